@@ -1,0 +1,54 @@
+# Guided self-organization - ROS 2 Jazzy node stack.
+#   make setup   venv + pinned requirements + colcon build (idempotent)
+#   make test    setup if needed, then lint and the whole test suite
+#   make demo    setup if needed, then the default scenario (see README)
+#   make bench   benchmarks (numbers printed, nothing asserted)
+SHELL := /bin/bash
+PYTHON ?= python3.11
+VENV := .venv
+WS := ros_ws
+STAMP := $(VENV)/.stamp
+PKGS := gso_msgs_py gso_controller gso_sim_bridge gso_experiments
+BUILD_INPUTS := $(foreach p,$(PKGS),$(p)/package.xml $(p)/setup.py $(p)/setup.cfg) \
+	$(wildcard gso_experiments/launch/*.yaml params/*.yaml gso_sim_bridge/gso_sim_bridge/models/*.xml)
+ACTIVATE := source $(WS)/activate
+PYTEST_ARGS ?=
+
+.PHONY: setup test demo bench lint clean
+setup: $(STAMP) $(WS)/install/.stamp $(VENV)/.ros2-stamp
+
+$(STAMP): requirements.txt
+	@command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON) on PATH"; exit 1; }
+	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install -q --disable-pip-version-check -r requirements.txt
+	touch $@
+
+$(WS)/install/.stamp: $(STAMP) $(BUILD_INPUTS)
+	$(ACTIVATE) && cd $(WS) && colcon --log-base log build --symlink-install \
+		--event-handlers console_direct- --base-paths src >/dev/null
+	touch $@
+
+# The ros2 command-line fallback goes into the venv only where no real ros2 exists.
+$(VENV)/.ros2-stamp: $(STAMP) ros_ws/ros2cli_fallback/ros2
+	@if [ -n "$${ROS_DISTRO:-}" ] && command -v ros2 >/dev/null && [ "$$(command -v ros2)" != "$(CURDIR)/$(VENV)/bin/ros2" ]; then \
+		echo "real ros2 found at $$(command -v ros2): fallback not installed"; \
+	else \
+		install -m 755 ros_ws/ros2cli_fallback/ros2 $(VENV)/bin/ros2; \
+	fi
+	touch $@
+
+test: setup
+	$(ACTIVATE) && ruff check --quiet .
+	$(ACTIVATE) && python -m pytest -q tests $(PYTEST_ARGS)
+
+demo: setup
+	$(ACTIVATE) && python -m gso_experiments.demo
+
+bench: setup
+	$(ACTIVATE) && for b in benchmarks/*.py; do echo "== $$b"; python $$b || exit 1; done
+
+lint: setup
+	$(ACTIVATE) && ruff check .
+
+clean:
+	rm -rf $(VENV) $(WS)/build $(WS)/install $(WS)/log

@@ -1,0 +1,292 @@
+"""Compiled kernel of the homeokinetic controller (numba, no ROS).
+
+This module is the *only* place where the homeokinetic equations of
+`docs/homeokinesis.md` are implemented. `homeokinesis.Homeokinetic` owns the
+state and calls into it; every node and the in-process runner go through that
+class.
+
+Why a flat state vector: a numba call costs roughly 100-300 ns per array
+argument for type dispatch, so the whole controller state (C, h, A, b, S,
+v_avg, ring buffers, step counter) lives in one float64 vector `s` and the
+kernel takes views into it. The step is computed on a scratch copy and only
+committed when every number is finite, which is how a step that would turn
+the state non-finite is rejected without touching the learned state.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+BUFFER_SIZE = 10  # ring buffer length of the reference implementation
+
+# parameter vector layout (HomeokineticParams -> float64 vector)
+P_EPS_C, P_EPS_A, P_GAMMA, P_SENSE, P_CREATIVITY, P_HARMONY = 0, 1, 2, 3, 4, 5
+P_CAUSEAWARE, P_DAMPING, P_LOGARITHMIC, P_EXTENDED = 6, 7, 8, 9
+N_PARAMS = 10
+
+# guidance vector layout: [kind, has_reward, reward, target (max(n, m))...]
+G_KIND, G_HAS_REWARD, G_REWARD, G_TARGET = 0, 1, 2, 3
+TEACH_NONE, TEACH_MOTOR = 0, 1
+
+# info vector layout (errors of the last learning step)
+I_PREDICTION, I_POSTDICTION, I_TEACHING, I_TEACHING_APPLIED, I_LEARNED = 0, 1, 2, 3, 4
+N_INFO = 5
+
+# kernel status codes
+OK, BAD_INPUT, REJECTED = 0, 1, 2
+
+
+def state_layout(n: int, m: int) -> dict[str, tuple[int, tuple[int, ...]]]:
+    """Offsets and shapes of every block in the flat state vector."""
+    blocks = [
+        ("t", (1,)),
+        ("C", (m, n)),  # controller matrix
+        ("h", (m,)),  # controller bias
+        ("A", (n, m)),  # model: motor -> sensor
+        ("b", (n,)),  # model bias
+        ("S", (n, n)),  # model: sensor -> sensor (extended model)
+        ("v_avg", (n,)),  # averaged postdiction error
+        ("x_buf", (BUFFER_SIZE, n)),
+        ("y_buf", (BUFFER_SIZE, m)),
+    ]
+    layout, off = {}, 0
+    for name, shape in blocks:
+        layout[name] = (off, shape)
+        off += int(np.prod(shape))
+    layout["size"] = (off, ())
+    return layout
+
+
+@numba.njit(cache=True)
+def _offsets(n, m):
+    o_c = 1
+    o_h = o_c + m * n
+    o_a = o_h + m
+    o_b = o_a + n * m
+    o_s = o_b + n
+    o_v = o_s + n * n
+    o_xb = o_v + n
+    o_yb = o_xb + BUFFER_SIZE * n
+    return o_c, o_h, o_a, o_b, o_s, o_v, o_xb, o_yb
+
+
+@numba.njit(cache=True)
+def _mm(a, b):
+    """Matrix product with plain loops: for these tiny matrices this beats a
+    BLAS call, and summation runs in index order."""
+    p, q = a.shape
+    r = b.shape[1]
+    out = np.zeros((p, r))
+    for i in range(p):
+        for k in range(q):
+            aik = a[i, k]
+            for j in range(r):
+                out[i, j] += aik * b[k, j]
+    return out
+
+
+@numba.njit(cache=True)
+def _mv(a, x):
+    """Matrix-vector product with plain loops."""
+    p, q = a.shape
+    out = np.zeros(p)
+    for i in range(p):
+        acc = 0.0
+        for k in range(q):
+            acc += a[i, k] * x[k]
+        out[i] = acc
+    return out
+
+
+@numba.njit(cache=True)
+def _invert(r):
+    """Gauss-Jordan inverse with partial pivoting; a singular matrix yields
+    non-finite entries (division by a zero pivot), which `pinv` detects."""
+    k = r.shape[0]
+    a = r.copy()
+    inv = np.eye(k)
+    for col in range(k):
+        piv = col
+        best = abs(a[col, col])
+        for row in range(col + 1, k):
+            if abs(a[row, col]) > best:
+                best = abs(a[row, col])
+                piv = row
+        if piv != col:
+            for j in range(k):
+                tmp = a[col, j]
+                a[col, j] = a[piv, j]
+                a[piv, j] = tmp
+                tmp = inv[col, j]
+                inv[col, j] = inv[piv, j]
+                inv[piv, j] = tmp
+        d = a[col, col]
+        for j in range(k):
+            a[col, j] = a[col, j] / d
+            inv[col, j] = inv[col, j] / d
+        for row in range(k):
+            if row != col:
+                f = a[row, col]
+                if f != 0.0:
+                    for j in range(k):
+                        a[row, j] -= f * a[col, j]
+                        inv[row, j] -= f * inv[col, j]
+    return inv
+
+
+@numba.njit(cache=True)
+def _all_finite(a):
+    for v in a.ravel():
+        if not np.isfinite(v):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def pinv(mat):
+    """Pseudo-inverse exactly as the spec defines it (p x q matrix)."""
+    p, q = mat.shape
+    tall = p > q
+    r = _mm(mat.T, mat) if tall else _mm(mat, mat.T)
+    rinv = _invert(r)
+    if not _all_finite(rinv):
+        rinv = _invert(r + 1e-8 * np.eye(r.shape[0]))
+    return _mm(rinv, mat.T) if tall else _mm(mat.T, rinv)
+
+
+@numba.njit(cache=True)
+def _clip_add(target, inc, bound):
+    """target += clip(inc, bound), element-wise, in place."""
+    t = target.ravel()
+    d = inc.ravel()
+    for i in range(t.size):
+        v = d[i]
+        if v > bound:
+            v = bound
+        elif v < -bound:
+            v = -bound
+        t[i] += v
+
+
+@numba.njit(cache=True)
+def sensor_to_motor_target(s, n, m, x_target):
+    """Distal teaching: y_G = clip(pinv(A) (x_G - b), 0.95) with the current A, b."""
+    _, _, o_a, o_b, _, _, _, _ = _offsets(n, m)
+    a = s[o_a:o_a + n * m].reshape((n, m))
+    b = s[o_b:o_b + n]
+    y_g = _mv(pinv(a), x_target - b)
+    return np.minimum(np.maximum(y_g, -0.95), 0.95)
+
+
+@numba.njit(cache=True)
+def controller_output(s, n, m, x, creativity):
+    """y = tanh(C (x + creativity v_avg) + h) with the current C, h."""
+    o_c, o_h, _, _, _, o_v, _, _ = _offsets(n, m)
+    c = s[o_c:o_c + m * n].reshape((m, n))
+    return np.tanh(_mv(c, x + creativity * s[o_v:o_v + n]) + s[o_h:o_h + m])
+
+
+@numba.njit(cache=True)
+def step(s, p, x, g, y_out, info, learn_enabled):
+    """One controller step. Returns OK, BAD_INPUT (s untouched) or REJECTED
+    (the update would be non-finite: s untouched, y_out still the answer)."""
+    n = x.shape[0]
+    m = y_out.shape[0]
+    if not _all_finite(x):
+        return BAD_INPUT
+    o_c, o_h, o_a, o_b, o_s, o_v, o_xb, o_yb = _offsets(n, m)
+    w = s.copy()  # scratch: committed only if everything stays finite
+    t = int(w[0])
+    slot = t % BUFFER_SIZE
+    w[o_xb + slot * n:o_xb + (slot + 1) * n] = x
+    y = controller_output(w, n, m, x, p[P_CREATIVITY])
+    w[o_yb + slot * m:o_yb + (slot + 1) * m] = y
+    y_out[:] = y
+    info[I_LEARNED] = 0.0
+    info[I_TEACHING_APPLIED] = 0.0
+    eps_c = p[P_EPS_C]
+    eps_a = p[P_EPS_A]
+    if learn_enabled and t >= BUFFER_SIZE and (eps_c != 0.0 or eps_a != 0.0):
+        _learn(w, p, g, n, m, t, info)
+    w[0] = t + 1
+    if not _all_finite(w):
+        return REJECTED
+    s[:] = w
+    return OK
+
+
+@numba.njit(cache=True)
+def _learn(w, p, g, n, m, t, info):
+    o_c, o_h, o_a, o_b, o_s, o_v, o_xb, o_yb = _offsets(n, m)
+    C = w[o_c:o_c + m * n].reshape((m, n))  # views into the scratch state
+    h = w[o_h:o_h + m]
+    A = w[o_a:o_a + n * m].reshape((n, m))
+    b = w[o_b:o_b + n]
+    S = w[o_s:o_s + n * n].reshape((n, n))
+    v_avg = w[o_v:o_v + n]
+    prev = (t - 1) % BUFFER_SIZE
+    cur = t % BUFFER_SIZE
+    x = w[o_xb + prev * n:o_xb + (prev + 1) * n].copy()
+    y_old = w[o_yb + prev * m:o_yb + (prev + 1) * m].copy()
+    x_fut = w[o_xb + cur * n:o_xb + (cur + 1) * n].copy()
+
+    eps_c = p[P_EPS_C]
+    eps_a = p[P_EPS_A]
+    gamma = p[P_GAMMA]
+    damping = p[P_DAMPING]
+    harmony = p[P_HARMONY]
+
+    xi = x_fut - ((_mv(A, y_old) + b) + _mv(S, x))  # prediction error
+    z = _mv(C, x) + h
+    y = np.tanh(z)
+    gp = 1.0 - np.tanh(z) ** 2
+    cg = C.copy()
+    for i in range(m):
+        cg[i, :] *= gp[i]
+    L = _mm(A, cg) + S  # Jacobian of the sensorimotor loop
+    eta = _mv(pinv(A), xi)
+    y_hat = y + p[P_CAUSEAWARE] * eta
+    Lp = pinv(L)
+    v = _mv(Lp, xi)  # postdiction error
+    chi = _mv(Lp.T, v)
+    atg = A.T.copy()
+    for i in range(m):
+        atg[i, :] *= gp[i]
+    mu = _mv(atg, chi)
+    epsrel = 2.0 * p[P_SENSE] * (mu * _mv(C, v))
+    v_hat = v + harmony * x
+    v_avg += 0.1 * (v - v_avg)
+    v2 = np.sum(v * v)
+    ee = 0.1 / (v2 + 0.001) if p[P_LOGARITHMIC] != 0.0 else 1.0
+    rho = 1.0
+    if g[G_HAS_REWARD] != 0.0:
+        rho = min(max(1.0 - gamma * np.tanh(g[G_REWARD]), 0.01), 2.0)
+
+    info[I_PREDICTION] = np.sum(xi * xi)
+    info[I_POSTDICTION] = v2
+    info[I_LEARNED] = 1.0
+
+    if eps_a > 0.0:
+        _clip_add(A, eps_a * np.outer(xi, y_hat), 0.1)
+        a_native = np.eye(n, m)
+        _clip_add(A, damping * (a_native - A) ** 3, 0.1)
+        if p[P_EXTENDED] != 0.0:
+            _clip_add(S, eps_a * np.outer(xi, x) - 10.0 * damping * S, 0.1)
+        _clip_add(b, eps_a * xi - damping * b, 0.1)
+    if eps_c > 0.0:
+        rate = ee * eps_c * rho
+        _clip_add(C, rate * (np.outer(mu, v_hat) - np.outer(epsrel * y, x)), 0.05)
+        c_native = 1.2 * np.eye(m, n)
+        _clip_add(C, damping * (c_native - C) ** 3, 0.05)
+        _clip_add(h, rate * (harmony * mu - epsrel * y), 0.05)
+        if g[G_KIND] == TEACH_MOTOR and gamma > 0.0:
+            y_g = g[G_TARGET:G_TARGET + m]
+            metric = _mm(_mm(A.T, _mm(Lp.T, Lp)), A)  # natural-gradient scaling (Box 2)
+            delta = (y_g - y_old) * gp
+            md = _mv(metric, delta)
+            _clip_add(C, gamma * eps_c * np.outer(md, x), 0.05)
+            _clip_add(h, gamma * eps_c * md, 0.05)
+            err = y_g - y_old
+            info[I_TEACHING] = np.sum(err * err)
+            info[I_TEACHING_APPLIED] = 1.0

@@ -1,0 +1,339 @@
+"""The homeokinetic controller with guidance (no ROS import).
+
+Implements `docs/homeokinesis.md` (Martius & Herrmann, Box 1 and Box 2; the
+LpzRobots `Sox` update) through the compiled kernel in `_kernel.py`.
+
+    ctl = Homeokinetic(n_sensors=3, n_motors=3, params=HomeokineticParams(gamma=0.01))
+    ctl.set_motor_teaching(y_target)   # for the next step only
+    y = ctl.step(x)                    # x: (n,) sensor values, y: (m,) motors in [-1, 1]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import _kernel as K
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One tunable: the single source of its default, range and meaning
+    (the ROS node builds its ParameterDescriptors from this table)."""
+
+    name: str
+    default: float | bool
+    low: float | None
+    high: float | None
+    description: str
+    runtime: bool = True  # may change while running
+
+
+PARAM_SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec("eps_c", 0.1, 0.0, 5.0, "controller learning rate epsilon_C"),
+    ParamSpec("eps_a", 0.1, 0.0, 5.0, "world-model learning rate epsilon_A"),
+    ParamSpec("gamma", 0.01, 0.0, 100.0, "guidance factor gamma (teaching strength)"),
+    ParamSpec("sense", 1.0, 0.0, 100.0, "sensitivity factor of the controller update"),
+    ParamSpec("creativity", 0.0, 0.0, 1.0, "feeds the averaged postdiction error into the input"),
+    ParamSpec("harmony", 0.0, 0.0, 5.0, "harmony term of the controller update"),
+    ParamSpec("causeaware", 0.01, 0.0, 1.0,
+              "model update uses y + causeaware*pinv(A) xi (default 0 without extended model)"),
+    ParamSpec("damping", 1e-5, 0.0, 0.1, "pulls A, C to their native values; decays S, b"),
+    ParamSpec("logarithmic", False, None, None, "minimise log|v|^2 instead of |v|^2"),
+    ParamSpec("extended_model", True, None, None, "learn the sensor-to-sensor model S",
+              runtime=False),
+    ParamSpec("init_feedback_strength", 1.0, 0.0, 10.0, "diagonal c0 of the initial C",
+              runtime=False),
+)
+SPEC_BY_NAME = {spec.name: spec for spec in PARAM_SPECS}
+
+
+def validate_param(name: str, value) -> float | bool:
+    """Return the checked value or raise ValueError with a readable reason."""
+    spec = SPEC_BY_NAME.get(name)
+    if spec is None:
+        raise ValueError(f"unknown parameter {name!r}")
+    if isinstance(spec.default, bool):
+        if not isinstance(value, (bool, np.bool_)):
+            raise ValueError(f"{name} must be a bool, got {type(value).__name__} {value!r}")
+        return bool(value)
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        raise ValueError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value}")
+    if spec.low is not None and value < spec.low:
+        raise ValueError(f"{name} must be >= {spec.low}, got {value}")
+    if spec.high is not None and value > spec.high:
+        raise ValueError(f"{name} must be <= {spec.high}, got {value}")
+    return value
+
+
+@dataclass(frozen=True)
+class HomeokineticParams:
+    """Controller parameters (defaults of the spec). Validated on creation."""
+
+    eps_c: float = 0.1
+    eps_a: float = 0.1
+    gamma: float = 0.01
+    sense: float = 1.0
+    creativity: float = 0.0
+    harmony: float = 0.0
+    causeaware: float | None = None  # None: 0.01 with extended model, else 0
+    damping: float = 1e-5
+    logarithmic: bool = False
+    extended_model: bool = True
+    init_feedback_strength: float = 1.0
+
+    def __post_init__(self):
+        if self.causeaware is None:
+            object.__setattr__(self, "causeaware", 0.01 if self.extended_model else 0.0)
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, validate_param(f.name, getattr(self, f.name)))
+
+    def as_vector(self) -> np.ndarray:
+        p = np.zeros(K.N_PARAMS)
+        p[K.P_EPS_C], p[K.P_EPS_A], p[K.P_GAMMA] = self.eps_c, self.eps_a, self.gamma
+        p[K.P_SENSE], p[K.P_CREATIVITY], p[K.P_HARMONY] = self.sense, self.creativity, self.harmony
+        p[K.P_CAUSEAWARE], p[K.P_DAMPING] = self.causeaware, self.damping
+        p[K.P_LOGARITHMIC] = float(self.logarithmic)
+        p[K.P_EXTENDED] = float(self.extended_model)
+        return p
+
+
+@dataclass
+class Errors:
+    """Errors of the last learning step (squared norms)."""
+
+    prediction: float = 0.0  # |xi|^2
+    postdiction: float = 0.0  # |v|^2
+    teaching: float | None = None  # |y_G - y|^2 when teaching was applied
+    learned: bool = False
+
+
+@dataclass
+class Counters:
+    steps: int = 0
+    rejected_steps: int = 0  # updates refused because they would be non-finite
+    rejected_inputs: int = 0  # ValueError raised for bad x or targets
+
+
+class Homeokinetic:
+    """Homeokinetic controller y = tanh(C x + h) with world model x' = A y + S x + b."""
+
+    def __init__(self, n_sensors: int, n_motors: int,
+                 params: HomeokineticParams | None = None):
+        if int(n_sensors) < 1 or int(n_motors) < 1:
+            raise ValueError(f"need n_sensors, n_motors >= 1, got {n_sensors}, {n_motors}")
+        self.n, self.m = int(n_sensors), int(n_motors)
+        self._params = params if params is not None else HomeokineticParams()
+        self._p = self._params.as_vector()
+        self._layout = K.state_layout(self.n, self.m)
+        self._s = np.zeros(self._layout["size"][0])
+        self._g = np.zeros(K.G_TARGET + max(self.n, self.m))
+        self._y = np.zeros(self.m)
+        self._info = np.zeros(K.N_INFO)
+        self.counters = Counters()
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Back to the initial state of the spec (params kept)."""
+        n, m = self.n, self.m
+        self._s[:] = 0.0
+        self.C[:] = self._params.init_feedback_strength * np.eye(m, n)
+        self.A[:] = np.eye(n, m)
+        self.S[:] = 0.05 * np.eye(n)
+        self._g[:] = 0.0
+        self._info[:] = 0.0
+        self.counters = Counters()
+
+    def _view(self, name: str) -> np.ndarray:
+        off, shape = self._layout[name]
+        return self._s[off:off + int(np.prod(shape))].reshape(shape)
+
+    C = property(lambda self: self._view("C"), doc="(m, n) controller matrix")
+    h = property(lambda self: self._view("h"), doc="(m,) controller bias")
+    A = property(lambda self: self._view("A"), doc="(n, m) model matrix")
+    b = property(lambda self: self._view("b"), doc="(n,) model bias")
+    S = property(lambda self: self._view("S"), doc="(n, n) sensor-to-sensor model")
+    v_avg = property(lambda self: self._view("v_avg"), doc="(n,) averaged postdiction error")
+
+    @property
+    def t(self) -> int:
+        """Number of steps taken so far."""
+        return int(self._s[0])
+
+    @property
+    def errors(self) -> Errors:
+        i = self._info
+        return Errors(prediction=float(i[K.I_PREDICTION]), postdiction=float(i[K.I_POSTDICTION]),
+                      teaching=float(i[K.I_TEACHING]) if i[K.I_TEACHING_APPLIED] else None,
+                      learned=bool(i[K.I_LEARNED]))
+
+    # ------------------------------------------------------------- parameters
+    @property
+    def params(self) -> HomeokineticParams:
+        return self._params
+
+    def update_params(self, **changes) -> HomeokineticParams:
+        """Change parameters at run time (effective at the next step).
+        Raises ValueError (nothing changed) for an unknown, invalid or
+        start-up-only parameter."""
+        for name in changes:
+            spec = SPEC_BY_NAME.get(name)
+            if spec is None:
+                raise ValueError(f"unknown parameter {name!r}")
+            if not spec.runtime and changes[name] != getattr(self._params, name):
+                raise ValueError(f"{name} cannot be changed at run time")
+        new = dataclasses.replace(self._params, **changes)
+        self._params, self._p = new, new.as_vector()
+        return new
+
+    # --------------------------------------------------------------- guidance
+    def _shaped(self, vec, size: int, what: str) -> np.ndarray:
+        """float64 vector of shape (size,) or ValueError (counted)."""
+        try:
+            a = np.asarray(vec, dtype=np.float64)
+        except (TypeError, ValueError):
+            self.counters.rejected_inputs += 1
+            raise ValueError(f"{what} must be {size} numbers, got {vec!r}") from None
+        if a.shape != (size,):
+            self.counters.rejected_inputs += 1
+            raise ValueError(f"{what} must have shape ({size},), got {a.shape}")
+        return a
+
+    def _checked(self, vec, size: int, what: str) -> np.ndarray:
+        a = self._shaped(vec, size, what)
+        if not np.all(np.isfinite(a)):
+            self.counters.rejected_inputs += 1
+            raise ValueError(f"{what} must be finite, got {a.tolist()}")
+        return a
+
+    def set_motor_teaching(self, y_target) -> None:
+        """Motor target y_G (m,) for the next step; clipped to [-0.95, 0.95]."""
+        y_g = self._checked(y_target, self.m, "motor teaching target")
+        self._g[K.G_TARGET:K.G_TARGET + self.m] = np.clip(y_g, -0.95, 0.95)
+        self._g[K.G_KIND] = K.TEACH_MOTOR
+
+    def set_sensor_teaching(self, x_target) -> None:
+        """Sensor target x_G (n,) for the next step (distal teaching), turned
+        into a motor target through the current world model A, b."""
+        x_g = self._checked(x_target, self.n, "sensor teaching target")
+        y_g = K.sensor_to_motor_target(self._s, self.n, self.m, x_g)
+        if not np.all(np.isfinite(y_g)):
+            self.counters.rejected_inputs += 1
+            raise ValueError("sensor teaching target gave a non-finite motor target")
+        self._g[K.G_TARGET:K.G_TARGET + self.m] = y_g
+        self._g[K.G_KIND] = K.TEACH_MOTOR
+
+    def set_reward(self, reward: float) -> None:
+        """Scalar reward for the next step: scales the controller update by
+        clip(1 - gamma tanh(r), 0.01, 2)."""
+        r = float(reward)
+        if not math.isfinite(r):
+            self.counters.rejected_inputs += 1
+            raise ValueError(f"reward must be finite, got {r}")
+        self._g[K.G_HAS_REWARD], self._g[K.G_REWARD] = 1.0, r
+
+    def clear_guidance(self) -> None:
+        self._g[:] = 0.0
+
+    @property
+    def motor_teaching(self) -> np.ndarray | None:
+        """The pending motor target, if any (copy)."""
+        if self._g[K.G_KIND] == K.TEACH_MOTOR:
+            return self._g[K.G_TARGET:K.G_TARGET + self.m].copy()
+        return None
+
+    # ------------------------------------------------------------------- step
+    def step(self, x) -> np.ndarray:
+        """Learn from the last transition and act. x: (n,) sensors. Returns (m,)."""
+        return self._step(x, True)
+
+    def step_no_learning(self, x) -> np.ndarray:
+        """Act (and remember x, y) without changing C, h, A, b, S."""
+        return self._step(x, False)
+
+    def _step(self, x, learn: bool) -> np.ndarray:
+        xa = self._shaped(x, self.n, "sensor vector")  # finiteness is checked in the kernel
+        status = K.step(self._s, self._p, xa, self._g, self._y, self._info, learn)
+        if status == K.BAD_INPUT:
+            self.counters.rejected_inputs += 1
+            raise ValueError(f"sensor vector must be finite, got {xa.tolist()}")
+        if status == K.REJECTED:
+            self.counters.rejected_steps += 1
+        else:
+            self.counters.steps += 1
+        self._g[:] = 0.0  # guidance is for one step only
+        return self._y.copy()
+
+    # --------------------------------------------------------------- snapshot
+    def snapshot(self) -> dict:
+        """Everything needed to continue exactly (a copy)."""
+        return {"n": self.n, "m": self.m, "state": self._s.copy(),
+                "params": dataclasses.asdict(self._params),
+                "counters": dataclasses.asdict(self.counters)}
+
+    def restore(self, snap: dict) -> None:
+        """Restore a snapshot; raises ValueError (nothing changed) if it does not fit."""
+        if (int(snap["n"]), int(snap["m"])) != (self.n, self.m):
+            raise ValueError(f"snapshot is for {snap['n']}x{snap['m']} sensors x motors, "
+                             f"controller is {self.n}x{self.m}")
+        state = np.asarray(snap["state"], dtype=np.float64)
+        if state.shape != self._s.shape or not np.all(np.isfinite(state)):
+            raise ValueError("snapshot state has the wrong size or non-finite values")
+        params = HomeokineticParams(**snap["params"])
+        self._s[:] = state
+        self._params, self._p = params, params.as_vector()
+        self.counters = Counters(**snap.get("counters", {}))
+        self._g[:] = 0.0
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Atomic save: written to a temporary file, fsynced, then renamed."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        snap = self.snapshot()
+        meta = json.dumps({k: snap[k] for k in ("n", "m", "params", "counters")})
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, state=snap["state"], meta=np.array(meta))
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    def load(self, path: str | os.PathLike) -> None:
+        """Load a file written by `save`; raises ValueError for a broken file
+        and FileNotFoundError for a missing one (state unchanged in both)."""
+        try:
+            with np.load(Path(path), allow_pickle=False) as d:
+                meta = json.loads(str(d["meta"]))
+                state = d["state"]
+        except FileNotFoundError:
+            raise
+        except Exception as exc:  # zip, key or JSON damage
+            raise ValueError(f"cannot read controller state {path}: {exc}") from exc
+        self.restore({**meta, "state": state})
+
+    @classmethod
+    def from_file(cls, path: str | os.PathLike) -> Homeokinetic:
+        with np.load(Path(path), allow_pickle=False) as d:
+            meta = json.loads(str(d["meta"]))
+        ctl = cls(meta["n"], meta["m"], HomeokineticParams(**meta["params"]))
+        ctl.load(path)
+        return ctl
+
+
+__all__ = ["Homeokinetic", "HomeokineticParams", "PARAM_SPECS", "ParamSpec",
+           "validate_param", "Errors", "Counters"]

@@ -1,0 +1,32 @@
+import os  # noqa: F401  (used by data_files globs)
+from glob import glob  # noqa: F401
+
+from setuptools import find_packages, setup
+
+package_name = "gso_controller"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    package_data={package_name: ["models/*.xml"]},
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="GSO team",
+    maintainer_email="gso@example.org",
+    description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "homeokinetic = gso_controller.controller_node:main",
+            "motor_teacher = gso_controller.teacher_nodes:motor_teacher_main",
+            "sensor_teacher = gso_controller.teacher_nodes:sensor_teacher_main",
+            "cross_motor_teacher = gso_controller.teacher_nodes:cross_motor_teacher_main",
+            "reward_teacher = gso_controller.teacher_nodes:reward_teacher_main",
+        ],
+    },
+)

@@ -1,0 +1,31 @@
+import os  # noqa: F401  (used by data_files globs)
+from glob import glob  # noqa: F401
+
+from setuptools import find_packages, setup
+
+package_name = "gso_experiments"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ('share/' + package_name + '/launch', glob('launch/*.yaml')),
+        ('share/' + package_name + '/params', glob('params/*.yaml')),
+    ],
+    package_data={package_name: ["models/*.xml"]},
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="GSO team",
+    maintainer_email="gso@example.org",
+    description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "experiment = gso_experiments.cli:experiment_main",
+            "sweep = gso_experiments.cli:sweep_main",
+        ],
+    },
+)
