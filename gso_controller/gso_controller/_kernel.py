@@ -180,11 +180,21 @@ def sensor_to_motor_target(s, n, m, x_target):
 
 
 @numba.njit(cache=True)
-def controller_output(s, n, m, x, creativity):
-    """y = tanh(C (x + creativity v_avg) + h) with the current C, h."""
+def _output_into(y, s, n, m, x, creativity):
+    """y = tanh(C (x + creativity v_avg) + h) with the current C, h (in place)."""
     o_c, o_h, _, _, _, o_v, _, _ = _offsets(n, m)
-    c = s[o_c:o_c + m * n].reshape((m, n))
-    return np.tanh(_mv(c, x + creativity * s[o_v:o_v + n]) + s[o_h:o_h + m])
+    for i in range(m):
+        acc = 0.0
+        for j in range(n):
+            acc += s[o_c + i * n + j] * (x[j] + creativity * s[o_v + j])
+        y[i] = np.tanh(acc + s[o_h + i])
+
+
+@numba.njit(cache=True)
+def controller_output(s, n, m, x, creativity):
+    y = np.empty(m)
+    _output_into(y, s, n, m, x, creativity)
+    return y
 
 
 @numba.njit(cache=True)
@@ -200,9 +210,8 @@ def step(s, p, x, g, y_out, info, learn_enabled):
     t = int(w[0])
     slot = t % BUFFER_SIZE
     w[o_xb + slot * n:o_xb + (slot + 1) * n] = x
-    y = controller_output(w, n, m, x, p[P_CREATIVITY])
-    w[o_yb + slot * m:o_yb + (slot + 1) * m] = y
-    y_out[:] = y
+    _output_into(y_out, w, n, m, x, p[P_CREATIVITY])
+    w[o_yb + slot * m:o_yb + (slot + 1) * m] = y_out
     info[I_LEARNED] = 0.0
     info[I_TEACHING_APPLIED] = 0.0
     eps_c = p[P_EPS_C]
@@ -210,10 +219,20 @@ def step(s, p, x, g, y_out, info, learn_enabled):
     if learn_enabled and t >= BUFFER_SIZE and (eps_c != 0.0 or eps_a != 0.0):
         _learn(w, p, g, n, m, t, info)
     w[0] = t + 1
+    g[:] = 0.0  # guidance is for one step only, used or not
     if not _all_finite(w):
         return REJECTED
     s[:] = w
     return OK
+
+
+@numba.njit(cache=True)
+def _clip(v, bound):
+    if v > bound:
+        return bound
+    if v < -bound:
+        return -bound
+    return v  # NaN passes through and makes the step rejected
 
 
 @numba.njit(cache=True)
@@ -227,66 +246,115 @@ def _learn(w, p, g, n, m, t, info):
     v_avg = w[o_v:o_v + n]
     prev = (t - 1) % BUFFER_SIZE
     cur = t % BUFFER_SIZE
-    x = w[o_xb + prev * n:o_xb + (prev + 1) * n].copy()
-    y_old = w[o_yb + prev * m:o_yb + (prev + 1) * m].copy()
-    x_fut = w[o_xb + cur * n:o_xb + (cur + 1) * n].copy()
+    x = w[o_xb + prev * n:o_xb + (prev + 1) * n]  # input of the previous step
+    y_old = w[o_yb + prev * m:o_yb + (prev + 1) * m]  # output given then
+    x_fut = w[o_xb + cur * n:o_xb + (cur + 1) * n]  # the input that followed
 
     eps_c = p[P_EPS_C]
     eps_a = p[P_EPS_A]
     gamma = p[P_GAMMA]
     damping = p[P_DAMPING]
     harmony = p[P_HARMONY]
+    causeaware = p[P_CAUSEAWARE]
 
-    xi = x_fut - ((_mv(A, y_old) + b) + _mv(S, x))  # prediction error
-    z = _mv(C, x) + h
-    y = np.tanh(z)
-    gp = 1.0 - np.tanh(z) ** 2
-    cg = C.copy()
+    xi = np.empty(n)  # prediction error
+    for i in range(n):
+        ay = 0.0
+        for j in range(m):
+            ay += A[i, j] * y_old[j]
+        sx = 0.0
+        for j in range(n):
+            sx += S[i, j] * x[j]
+        xi[i] = x_fut[i] - ((ay + b[i]) + sx)
+    y = np.empty(m)  # output recomputed with the current C, h
+    gp = np.empty(m)  # g'(z)
     for i in range(m):
-        cg[i, :] *= gp[i]
-    L = _mm(A, cg) + S  # Jacobian of the sensorimotor loop
-    eta = _mv(pinv(A), xi)
-    y_hat = y + p[P_CAUSEAWARE] * eta
+        acc = 0.0
+        for j in range(n):
+            acc += C[i, j] * x[j]
+        z = acc + h[i]
+        th = np.tanh(z)
+        y[i] = th
+        gp[i] = 1.0 - th * th
+    L = np.empty((n, n))  # Jacobian of the sensorimotor loop: A (C & g') + S
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for k in range(m):
+                acc += A[i, k] * (C[k, j] * gp[k])
+            L[i, j] = acc + S[i, j]
+    Ap = pinv(A)
     Lp = pinv(L)
     v = _mv(Lp, xi)  # postdiction error
     chi = _mv(Lp.T, v)
-    atg = A.T.copy()
+    mu = np.empty(m)
+    epsrel = np.empty(m)
     for i in range(m):
-        atg[i, :] *= gp[i]
-    mu = _mv(atg, chi)
-    epsrel = 2.0 * p[P_SENSE] * (mu * _mv(C, v))
-    v_hat = v + harmony * x
-    v_avg += 0.1 * (v - v_avg)
-    v2 = np.sum(v * v)
+        acc = 0.0
+        for j in range(n):
+            acc += A[j, i] * chi[j]
+        mu[i] = gp[i] * acc
+        cv = 0.0
+        for j in range(n):
+            cv += C[i, j] * v[j]
+        epsrel[i] = 2.0 * p[P_SENSE] * (mu[i] * cv)
+    v2 = 0.0
+    xi2 = 0.0
+    for i in range(n):
+        v_avg[i] += 0.1 * (v[i] - v_avg[i])
+        v2 += v[i] * v[i]
+        xi2 += xi[i] * xi[i]
     ee = 0.1 / (v2 + 0.001) if p[P_LOGARITHMIC] != 0.0 else 1.0
     rho = 1.0
     if g[G_HAS_REWARD] != 0.0:
         rho = min(max(1.0 - gamma * np.tanh(g[G_REWARD]), 0.01), 2.0)
 
-    info[I_PREDICTION] = np.sum(xi * xi)
+    info[I_PREDICTION] = xi2
     info[I_POSTDICTION] = v2
     info[I_LEARNED] = 1.0
 
     if eps_a > 0.0:
-        _clip_add(A, eps_a * np.outer(xi, y_hat), 0.1)
-        a_native = np.eye(n, m)
-        _clip_add(A, damping * (a_native - A) ** 3, 0.1)
+        eta = _mv(Ap, xi)  # pinv(A) xi: the motor cause of the misfit
+        for i in range(n):
+            for j in range(m):
+                A[i, j] += _clip(eps_a * xi[i] * (y[j] + causeaware * eta[j]), 0.1)
+        for i in range(n):  # damping toward A_native, with the A just updated
+            for j in range(m):
+                d = (1.0 if i == j else 0.0) - A[i, j]
+                A[i, j] += _clip(damping * (d * d * d), 0.1)
         if p[P_EXTENDED] != 0.0:
-            _clip_add(S, eps_a * np.outer(xi, x) - 10.0 * damping * S, 0.1)
-        _clip_add(b, eps_a * xi - damping * b, 0.1)
+            for i in range(n):
+                for j in range(n):
+                    S[i, j] += _clip(eps_a * xi[i] * x[j] - 10.0 * damping * S[i, j], 0.1)
+        for i in range(n):
+            b[i] += _clip(eps_a * xi[i] - damping * b[i], 0.1)
     if eps_c > 0.0:
         rate = ee * eps_c * rho
-        _clip_add(C, rate * (np.outer(mu, v_hat) - np.outer(epsrel * y, x)), 0.05)
-        c_native = 1.2 * np.eye(m, n)
-        _clip_add(C, damping * (c_native - C) ** 3, 0.05)
-        _clip_add(h, rate * (harmony * mu - epsrel * y), 0.05)
+        for i in range(m):
+            ey = epsrel[i] * y[i]
+            for j in range(n):
+                C[i, j] += _clip(rate * (mu[i] * (v[j] + harmony * x[j]) - ey * x[j]), 0.05)
+            for j in range(n):
+                d = (1.2 if i == j else 0.0) - C[i, j]
+                C[i, j] += _clip(damping * (d * d * d), 0.05)
+            h[i] += _clip(rate * (harmony * mu[i] - ey), 0.05)
         if g[G_KIND] == TEACH_MOTOR and gamma > 0.0:
             y_g = g[G_TARGET:G_TARGET + m]
-            metric = _mm(_mm(A.T, _mm(Lp.T, Lp)), A)  # natural-gradient scaling (Box 2)
-            delta = (y_g - y_old) * gp
-            md = _mv(metric, delta)
-            _clip_add(C, gamma * eps_c * np.outer(md, x), 0.05)
-            _clip_add(h, gamma * eps_c * md, 0.05)
-            err = y_g - y_old
-            info[I_TEACHING] = np.sum(err * err)
+            # natural-gradient scaling A^T (Lp^T Lp) A (Box 2), A after this update
+            lpa = _mm(Lp, A)
+            delta = np.empty(m)
+            err2 = 0.0
+            for i in range(m):
+                e = y_g[i] - y_old[i]
+                delta[i] = e * gp[i]
+                err2 += e * e
+            lpad = _mv(lpa, delta)
+            for i in range(m):
+                md = 0.0
+                for k in range(n):
+                    md += lpa[k, i] * lpad[k]
+                for j in range(n):
+                    C[i, j] += _clip(gamma * eps_c * md * x[j], 0.05)
+                h[i] += _clip(gamma * eps_c * md, 0.05)
+            info[I_TEACHING] = err2
             info[I_TEACHING_APPLIED] = 1.0

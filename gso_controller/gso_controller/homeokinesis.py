@@ -272,7 +272,6 @@ class Homeokinetic:
             self.counters.rejected_steps += 1
         else:
             self.counters.steps += 1
-        self._g[:] = 0.0  # guidance is for one step only
         return self._y.copy()
 
     # --------------------------------------------------------------- snapshot
