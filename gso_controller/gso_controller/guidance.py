@@ -101,3 +101,69 @@ class SensorTargetRule:
             if c is not None:
                 out[i] = c
         return out
+
+
+PATTERNS = ("constant", "sine", "square", "schedule")
+
+
+@dataclass(frozen=True)
+class MotorPattern:
+    """Motor teaching target as a function of time (paper Fig. 4).
+
+    constant: amplitude; sine / square: amplitude * sin / sign(sin) of
+    2 pi (t / period) + phase_i; schedule: sine until `switch_time`, square after.
+    phases: per-motor phase in radians (missing motors: 0)."""
+
+    pattern: str = "sine"
+    amplitude: float = 0.8
+    period: float = 4.0  # s
+    phases: tuple[float, ...] = ()
+    switch_time: float = 300.0  # s, for "schedule"
+
+    def __post_init__(self):
+        if self.pattern not in PATTERNS:
+            raise ValueError(f"pattern must be one of {PATTERNS}, got {self.pattern!r}")
+        if not (math.isfinite(self.amplitude) and 0 <= self.amplitude <= 1):
+            raise ValueError(f"amplitude must be in [0, 1], got {self.amplitude}")
+        if not (math.isfinite(self.period) and self.period > 0):
+            raise ValueError(f"period must be > 0, got {self.period}")
+        if not all(math.isfinite(p) for p in self.phases):
+            raise ValueError("phases must be finite")
+
+    def target(self, t: float, n_motors: int) -> np.ndarray:
+        """y_G (n_motors,) at time t (s)."""
+        phase = np.zeros(n_motors)
+        k = min(n_motors, len(self.phases))
+        phase[:k] = self.phases[:k]
+        if self.pattern == "constant":
+            return np.full(n_motors, self.amplitude)
+        s = np.sin(2 * np.pi * t / self.period + phase)
+        square = self.pattern == "square" or (self.pattern == "schedule" and t >= self.switch_time)
+        return self.amplitude * (np.where(s >= 0, 1.0, -1.0) if square else s)
+
+
+REWARDS = ("speed", "rotation", "neg_speed", "neg_rotation")
+
+
+@dataclass(frozen=True)
+class RewardFunction:
+    """Scalar reward from the body's motion (Martius et al. 2007):
+    speed = |v| (linear speed, m/s), rotation = |w_z| (turning about the
+    vertical axis, rad/s), and their negatives; multiplied by `scale`."""
+
+    kind: str = "speed"
+    scale: float = 1.0
+
+    def __post_init__(self):
+        if self.kind not in REWARDS:
+            raise ValueError(f"reward kind must be one of {REWARDS}, got {self.kind!r}")
+        if not math.isfinite(self.scale):
+            raise ValueError(f"reward scale must be finite, got {self.scale}")
+
+    def reward(self, linear_velocity_world: np.ndarray,
+               angular_velocity_world: np.ndarray) -> float:
+        if self.kind.endswith("speed"):
+            value = float(np.linalg.norm(linear_velocity_world))
+        else:
+            value = abs(float(angular_velocity_world[2]))
+        return self.scale * (-value if self.kind.startswith("neg_") else value)

@@ -307,14 +307,16 @@ class Homeokinetic:
                 np.savez(f, state=snap["state"], meta=np.array(meta))
                 f.flush()
                 os.fsync(f.fileno())
+            os.chmod(tmp, 0o644)
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
             raise
 
-    def load(self, path: str | os.PathLike) -> None:
+    def load(self, path: str | os.PathLike, keep_params: bool = False) -> None:
         """Load a file written by `save`; raises ValueError for a broken file
-        and FileNotFoundError for a missing one (state unchanged in both)."""
+        and FileNotFoundError for a missing one (state unchanged in both).
+        keep_params: restore the learned state but keep the current parameters."""
         try:
             with np.load(Path(path), allow_pickle=False) as d:
                 meta = json.loads(str(d["meta"]))
@@ -323,6 +325,8 @@ class Homeokinetic:
             raise
         except Exception as exc:  # zip, key or JSON damage
             raise ValueError(f"cannot read controller state {path}: {exc}") from exc
+        if keep_params:
+            meta["params"] = dataclasses.asdict(self._params)
         self.restore({**meta, "state": state})
 
     @classmethod

@@ -1,0 +1,107 @@
+"""The interface contract of the GSO node stack: topic names, QoS, message <->
+numpy conversion, stamp rules. Every node imports its names from here.
+
+Topics (relative, so a namespace or remap moves a whole robot):
+
+| topic | type | who publishes |
+|---|---|---|
+| `sensors` | sensor_msgs/JointState (name = sensor names, position = values) | sim_bridge |
+| `odom` | nav_msgs/Odometry (ground truth of the robot body) | sim_bridge |
+| `/clock` | rosgraph_msgs/Clock | sim_bridge |
+| `motors` | sensor_msgs/JointState (name = motor names, position = y) | homeokinetic |
+| `teaching/motor_target` | JointState, y_G | motor_teacher, cross_motor_teacher |
+| `teaching/sensor_target` | JointState, x_G | sensor_teacher |
+| `teaching/reward` | JointState, one entry `reward` | reward_teacher |
+| `homeokinetic/errors` etc. | monitoring, see the controller node | homeokinetic |
+
+Stamp rules: `sensors` and `odom` carry the sim time of the state. A `motors`
+message carries the stamp of the `sensors` message it answers. A teaching
+message carries the stamp of the sensor reading it is meant for (the step at
+which the controller consumes it); in lock-step the controller waits for it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_sensor_data,
+)
+from sensor_msgs.msg import JointState
+
+SENSORS = "sensors"
+MOTORS = "motors"
+ODOM = "odom"
+CLOCK = "/clock"
+MOTOR_TARGET = "teaching/motor_target"
+SENSOR_TARGET = "teaching/sensor_target"
+REWARD = "teaching/reward"
+MODES = ("realtime", "lockstep")
+
+NS_PER_S = 1_000_000_000
+
+# lock-step must not lose a message; real time wants the newest one
+RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+TEACHING_QOS = RELIABLE
+MONITOR_QOS = RELIABLE
+# state that changes rarely (e.g. which guidance is active): late joiners get the last value
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def stream_qos(mode: str) -> QoSProfile:
+    """QoS of the sensor and motor streams: sensor-data (best effort, shallow)
+    in real time, reliable in lock-step."""
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    return RELIABLE if mode == "lockstep" else qos_profile_sensor_data
+
+
+def time_from_ns(ns: int) -> Time:
+    return Time(sec=int(ns // NS_PER_S), nanosec=int(ns % NS_PER_S))
+
+
+def stamp_ns(stamp: Time) -> int:
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
+
+
+def vector_msg(values: Sequence[float] | np.ndarray, names: Sequence[str],
+               stamp_ns_: int, frame_id: str = "") -> JointState:
+    """A stamped, named vector (JointState.position carries the values)."""
+    msg = JointState()
+    msg.header.stamp = time_from_ns(stamp_ns_)
+    msg.header.frame_id = frame_id
+    msg.name = list(names)
+    msg.position = [float(v) for v in values]
+    return msg
+
+
+class BadMessage(ValueError):
+    """A message that must be dropped (and counted), with the reason."""
+
+
+def vector_from_msg(msg: JointState, size: int, what: str) -> np.ndarray:
+    """Values of a named vector message, checked: exactly `size` finite numbers."""
+    values = msg.position
+    if len(values) != size:
+        raise BadMessage(f"{what}: expected {size} values, got {len(values)}")
+    out = np.array(values, dtype=np.float64)
+    if not np.all(np.isfinite(out)):
+        raise BadMessage(f"{what}: non-finite values {out.tolist()}")
+    return out
+
+
+def scalar_from_msg(msg: JointState, what: str) -> float:
+    if len(msg.position) != 1 or not math.isfinite(msg.position[0]):
+        raise BadMessage(f"{what}: expected one finite value, got {list(msg.position)}")
+    return float(msg.position[0])

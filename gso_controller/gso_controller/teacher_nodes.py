@@ -1,0 +1,204 @@
+"""Teacher nodes: each publishes one kind of teaching that the controller
+blends in with gamma. Thin shells over the pieces in `guidance.py`.
+
+Every teaching message is stamped for the step that consumes it (the
+contract's stamp rule): the motor, sensor and reward teachers answer the
+sensor / odometry message of step t with stamp t; the cross-motor teacher
+answers the motor command of step t-1 with stamp (t-1) + control_period.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+import gso_msgs_py as contract
+from gso_msgs_py.node_main import run
+from gso_msgs_py.node_params import Param, declare
+
+from .guidance import (
+    PATTERNS,
+    REWARDS,
+    CrossMotorTeaching,
+    MotorPattern,
+    RewardFunction,
+    SensorTargetRule,
+)
+
+MODE = Param("mode", "realtime", "QoS of the sensor/motor streams: realtime | lockstep",
+             choices=contract.MODES, read_only=True)
+
+
+class TeacherNode(Node):
+    """Shared shell: parameters, the teaching publisher, bad-input counting."""
+
+    topic = ""
+    params: tuple[Param, ...] = ()
+
+    def __init__(self, name: str, **kwargs):
+        super().__init__(name, **kwargs)
+        self.cfg = declare(self, (MODE, *self.params), on_change=self._on_change)
+        self.piece = self.build(self.cfg)  # an invalid start configuration raises here
+        self.qos = contract.stream_qos(self.cfg["mode"])
+        self.pub = self.create_publisher(JointState, self.topic, contract.TEACHING_QOS)
+        self.rejected = 0
+        self.published = 0
+
+    def _on_change(self, changes: dict) -> None:
+        """Build the piece from the changed parameters first: if that raises
+        ValueError the change is refused with its reason and nothing changes."""
+        cfg = {**self.cfg, **changes}
+        piece = self.build(cfg)
+        self.cfg, self.piece = cfg, piece
+
+    def build(self, cfg: dict):  # the core piece from the parameters
+        raise NotImplementedError
+
+    def reject(self, exc: Exception) -> None:
+        self.rejected += 1
+        self.get_logger().warning(f"dropped: {exc}", throttle_duration_sec=2.0)
+
+    def publish(self, values, names, stamp_ns: int) -> None:
+        self.pub.publish(contract.vector_msg(values, names, stamp_ns))
+        self.published += 1
+
+
+class MotorTeacher(TeacherNode):
+    """Motor target pattern over (sim) time, answered to each sensor message."""
+
+    topic = contract.MOTOR_TARGET
+    params = (
+        Param("pattern", "sine", "constant | sine | square | schedule (sine, then square "
+              "from switch_time)", choices=PATTERNS),
+        Param("amplitude", 0.8, "amplitude of the target, in motor units", 0.0, 1.0),
+        Param("period", 4.0, "period of sine / square, s", 1e-3, 1e6),
+        Param("phases", [0.0], "per-motor phase, rad (missing motors: 0)"),
+        Param("switch_time", 300.0, "schedule: sine before, square from this time, s",
+              0.0, 1e9),
+        Param("n_motors", 0, "motors to teach; 0: as many as sensors", 0, 1000),
+    )
+
+    def __init__(self, **kwargs):
+        super().__init__("motor_teacher", **kwargs)
+        self.create_subscription(JointState, contract.SENSORS, self._on_sensors, self.qos)
+
+    def build(self, cfg):
+        return MotorPattern(cfg["pattern"], cfg["amplitude"], cfg["period"],
+                            tuple(cfg["phases"]), cfg["switch_time"])
+
+    def _on_sensors(self, msg: JointState) -> None:
+        stamp = contract.stamp_ns(msg.header.stamp)
+        m = self.cfg["n_motors"] or len(msg.position)
+        if m == 0:
+            return self.reject(ValueError("sensor message without values"))
+        target = self.piece.target(stamp / contract.NS_PER_S, m)
+        self.publish(target, [f"y{i}" for i in range(m)], stamp)
+
+
+class SensorTeacher(TeacherNode):
+    """Distal teaching: a sensor target from the current sensors by a rule per
+    component (a number fixes it, 'keep' keeps the current value)."""
+
+    topic = contract.SENSOR_TARGET
+    params = (Param("rule", ["0", "keep", "keep"], "per sensor: a number, or 'keep' "
+                    "(paper, SPHERICAL: ['0', 'keep', 'keep'])"),)
+
+    def __init__(self, **kwargs):
+        super().__init__("sensor_teacher", **kwargs)
+        self.create_subscription(JointState, contract.SENSORS, self._on_sensors, self.qos)
+
+    def build(self, cfg):
+        return SensorTargetRule.parse(cfg["rule"])
+
+    def _on_sensors(self, msg: JointState) -> None:
+        try:
+            x = contract.vector_from_msg(msg, len(self.piece.components), "sensor message")
+        except contract.BadMessage as exc:
+            return self.reject(exc)
+        self.publish(self.piece.target(x), list(msg.name),
+                     contract.stamp_ns(msg.header.stamp))
+
+
+class CrossMotorTeacher(TeacherNode):
+    """Cross-motor teaching: the controller's previous outputs, permuted."""
+
+    topic = contract.MOTOR_TARGET
+    params = (
+        Param("permutation", [1, 0], "source motor of each motor, 0-based (paper: [1, 0])"),
+        Param("signs", [1.0, 1.0], "sign per motor: 1 symmetry, -1 anti-symmetry"),
+        Param("threshold", 0.0, "a source weaker than this teaches the motor its own value",
+              0.0, 1.0),
+        Param("control_period", 0.01, "s; the target of y(t-1) is stamped t-1 + this",
+              1e-4, 1.0),
+    )
+
+    def __init__(self, **kwargs):
+        super().__init__("cross_motor_teacher", **kwargs)
+        self.create_subscription(JointState, contract.MOTORS, self._on_motors, self.qos)
+
+    def build(self, cfg):
+        return CrossMotorTeaching(tuple(cfg["permutation"]), tuple(cfg["signs"]),
+                                  cfg["threshold"])
+
+    def _on_motors(self, msg: JointState) -> None:
+        try:
+            y = contract.vector_from_msg(msg, len(self.piece.permutation), "motor message")
+        except contract.BadMessage as exc:
+            return self.reject(exc)
+        stamp = contract.stamp_ns(msg.header.stamp) + round(
+            self.cfg["control_period"] * contract.NS_PER_S)
+        self.publish(self.piece.target(y), list(msg.name), stamp)
+
+
+class RewardTeacher(TeacherNode):
+    """Reward from the odometry: speed or rotation about the vertical axis."""
+
+    topic = contract.REWARD
+    params = (
+        Param("kind", "speed", "speed | rotation | neg_speed | neg_rotation", choices=REWARDS),
+        Param("scale", 1.0, "reward = scale * measure", -1e3, 1e3),
+    )
+
+    def __init__(self, **kwargs):
+        super().__init__("reward_teacher", **kwargs)
+        self.create_subscription(Odometry, contract.ODOM, self._on_odom, self.qos)
+
+    def build(self, cfg):
+        return RewardFunction(cfg["kind"], cfg["scale"])
+
+    def _on_odom(self, msg: Odometry) -> None:
+        q = msg.pose.pose.orientation
+        rot = quaternion_matrix(q.w, q.x, q.y, q.z)
+        tw = msg.twist.twist  # body frame (nav_msgs convention)
+        lin = rot @ np.array([tw.linear.x, tw.linear.y, tw.linear.z])
+        ang = rot @ np.array([tw.angular.x, tw.angular.y, tw.angular.z])
+        if not (np.all(np.isfinite(lin)) and np.all(np.isfinite(ang))):
+            return self.reject(ValueError("odometry with non-finite values"))
+        self.publish([self.piece.reward(lin, ang)], ["reward"],
+                     contract.stamp_ns(msg.header.stamp))
+
+
+def quaternion_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
+    """Rotation matrix (body -> world) of a unit quaternion."""
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def motor_teacher_main(args=None):
+    run(MotorTeacher, args)
+
+
+def sensor_teacher_main(args=None):
+    run(SensorTeacher, args)
+
+
+def cross_motor_teacher_main(args=None):
+    run(CrossMotorTeacher, args)
+
+
+def reward_teacher_main(args=None):
+    run(RewardTeacher, args)

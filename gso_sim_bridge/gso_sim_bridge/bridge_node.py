@@ -1,0 +1,229 @@
+"""`ros2 run gso_sim_bridge sim_bridge`: the MuJoCo robot as a ROS 2 node.
+
+A thin shell around `robots.Robot`: publishes `sensors`, `odom` and `/clock`
+(state before the clock tick of the same time), applies `motors`.
+
+- realtime: physics at wall-clock pace x real_time_factor; the newest motor
+  command is held, and decays to zero once older than `motor_timeout`.
+- lockstep: publish x_t, wait for the motor command stamped t, apply, step,
+  publish x_{t+1}. If no answer comes within `lockstep_timeout` (wall time),
+  x_t is published again (a lost message never deadlocks the loop).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+
+import gso_msgs_py as contract
+from gso_msgs_py.node_main import run
+from gso_msgs_py.node_params import Param, declare
+
+from .robots import ARENAS, ROBOTS, ArenaConfig, make_robot
+
+PARAMS = (
+    Param("robot", "spherical", "robot model", choices=tuple(ROBOTS), read_only=True),
+    Param("arena", "none", "arena: none | walls | cluttered", choices=ARENAS, read_only=True),
+    Param("arena_size", 5.0, "half side length of the square arena, m", 2.5, 100.0,
+          read_only=True),
+    Param("obstacles", 12, "number of obstacles in the cluttered arena", 0, 200, read_only=True),
+    Param("arena_seed", 0, "seed of the obstacle layout", 0, 2**31 - 1, read_only=True),
+    Param("seed", 0, "seed of the sensor noise (used at start and by ~/reset)", 0, 2**31 - 1),
+    Param("control_period", 0.01, "control period, s (one sensor message each)", 1e-4, 1.0,
+          read_only=True),
+    Param("physics_substeps", 4, "physics steps per control period", 1, 1000, read_only=True),
+    Param("sensor_noise", 0.05, "sigma of the coloured uniform sensor noise", 0.0, 1.0,
+          read_only=True),
+    Param("mode", "realtime", "realtime | lockstep", choices=contract.MODES, read_only=True),
+    Param("real_time_factor", 1.0, "realtime mode: simulated seconds per wall second",
+          0.01, 1000.0),
+    Param("publish_clock", True, "publish /clock (sim time) after each step", read_only=True),
+    Param("motor_timeout", 0.5, "realtime: a motor command older than this (wall s) decays "
+          "to zero", 0.01, 60.0),
+    Param("lockstep_timeout", 0.5, "lockstep: re-publish x_t when no answer within this "
+          "(wall s)", 0.01, 60.0),
+    Param("duration", 0.0, "pause when sim time reaches this, s (0: run forever)", 0.0, 1e9),
+    Param("start_paused", False, "start paused (use ~/pause and ~/step)", read_only=True),
+    Param("odom_frame", "odom", "frame_id of odometry", read_only=True),
+    Param("base_frame", "base_link", "child_frame_id of odometry", read_only=True),
+)
+
+
+class SimBridge(Node):
+    def __init__(self, **kwargs):
+        super().__init__("sim_bridge", **kwargs)
+        cfg = declare(self, PARAMS, on_change=self._on_param_change)
+        self.cfg = cfg
+        self.robot = make_robot(
+            cfg["robot"], seed=cfg["seed"], control_period=cfg["control_period"],
+            physics_substeps=cfg["physics_substeps"], sensor_noise=cfg["sensor_noise"],
+            arena=ArenaConfig(kind=cfg["arena"], half_size=cfg["arena_size"],
+                              obstacles=cfg["obstacles"], layout_seed=cfg["arena_seed"]))
+        self.period_ns = round(cfg["control_period"] * contract.NS_PER_S)
+        self.mode = cfg["mode"]
+        qos = contract.stream_qos(self.mode)
+        self.pub_sensors = self.create_publisher(JointState, contract.SENSORS, qos)
+        self.pub_odom = self.create_publisher(Odometry, contract.ODOM, qos)
+        self.pub_clock = (self.create_publisher(ClockMsg, contract.CLOCK, 10)
+                          if cfg["publish_clock"] else None)
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(JointState, contract.MOTORS, self._on_motors, qos)
+        self.create_service(Trigger, "~/reset", self._srv_reset)
+        self.create_service(SetBool, "~/pause", self._srv_pause)
+        self.create_service(Trigger, "~/step", self._srv_step)
+
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.paused = bool(cfg["start_paused"])
+        self.counters = {"steps": 0, "rejected_motor_messages": 0, "republished": 0,
+                         "stale_motor_periods": 0}
+        self._motor = np.zeros(self.robot.m)
+        self._motor_wall = -1e9  # wall time of the newest motor command
+        self._wall_start = time.monotonic()
+        self._x = self.robot.reset()
+        self._publish_state()
+        self._last_publish_wall = time.monotonic()
+        if self.mode == "realtime":
+            self._timer = self.create_timer(self._tick_period(), self._realtime_tick,
+                                            clock=self.steady)
+        else:
+            self.create_timer(min(0.05, cfg["lockstep_timeout"] / 2), self._lockstep_watchdog,
+                              clock=self.steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
+        self.get_logger().info(
+            f"{cfg['robot']} in arena '{cfg['arena']}', mode {self.mode}, "
+            f"sensors {list(self.robot.sensor_names)}, motors {list(self.robot.motor_names)}")
+
+    # ----------------------------------------------------------- stepping
+    @property
+    def sim_ns(self) -> int:
+        return self.robot.steps * self.period_ns
+
+    def _tick_period(self) -> float:
+        return self.cfg["control_period"] / self.cfg["real_time_factor"]
+
+    def _duration_reached(self) -> bool:
+        d = self.cfg["duration"]
+        return d > 0 and self.sim_ns >= round(d * contract.NS_PER_S)
+
+    def _advance(self, y: np.ndarray) -> None:
+        self._x = self.robot.step(y)
+        self.counters["steps"] += 1
+        self._publish_state()
+        if self._duration_reached() and not self.paused:
+            self.paused = True
+            self.get_logger().info(f"duration {self.cfg['duration']} s reached: paused")
+
+    def _publish_state(self) -> None:
+        """Sensors and odometry of the current state, then the clock tick."""
+        ns = self.sim_ns
+        self.pub_sensors.publish(contract.vector_msg(self._x, self.robot.sensor_names, ns))
+        self.pub_odom.publish(self._odometry(ns))
+        if self.pub_clock is not None:
+            self.pub_clock.publish(ClockMsg(clock=contract.time_from_ns(ns)))
+        self._last_publish_wall = time.monotonic()
+
+    def _odometry(self, ns: int) -> Odometry:
+        gt = self.robot.ground_truth()
+        msg = Odometry()
+        msg.header.stamp = contract.time_from_ns(ns)
+        msg.header.frame_id = self.cfg["odom_frame"]
+        msg.child_frame_id = self.cfg["base_frame"]
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        p.x, p.y, p.z = (float(v) for v in gt.position)
+        q.w, q.x, q.y, q.z = (float(v) for v in gt.quaternion)
+        lin, ang = msg.twist.twist.linear, msg.twist.twist.angular  # child (body) frame
+        lin.x, lin.y, lin.z = (float(v) for v in gt.linear_velocity_body)
+        ang.x, ang.y, ang.z = (float(v) for v in gt.angular_velocity_body)
+        return msg
+
+    def _realtime_tick(self) -> None:
+        if self.paused:
+            return
+        age = time.monotonic() - self._motor_wall
+        if age > self.cfg["motor_timeout"]:
+            self._motor *= 0.9  # stale command: decay to zero (time constant ~10 periods)
+            self.counters["stale_motor_periods"] += 1
+        self._advance(self._motor)
+
+    def _lockstep_watchdog(self) -> None:
+        if self.paused:
+            return
+        if time.monotonic() - self._last_publish_wall > self.cfg["lockstep_timeout"]:
+            self.counters["republished"] += 1
+            self._publish_state()  # lost or late answer: ask again
+
+    # ----------------------------------------------------------- inputs
+    def _on_motors(self, msg: JointState) -> None:
+        try:
+            y = contract.vector_from_msg(msg, self.robot.m, "motor command")
+        except contract.BadMessage as exc:
+            self.counters["rejected_motor_messages"] += 1
+            self.get_logger().warning(f"dropped: {exc}", throttle_duration_sec=2.0)
+            return
+        if self.mode == "realtime":
+            self._motor = y
+            self._motor_wall = time.monotonic()
+            return
+        if contract.stamp_ns(msg.header.stamp) != self.sim_ns or self.paused:
+            return  # an answer to an older state (e.g. after a re-publish)
+        self._advance(y)
+
+    def _on_param_change(self, changes: dict) -> None:
+        self.cfg.update(changes)
+        if "real_time_factor" in changes and self.mode == "realtime":
+            self._timer.cancel()
+            self.destroy_timer(self._timer)
+            self._timer = self.create_timer(self._tick_period(), self._realtime_tick,
+                                            clock=self.steady)
+
+    # ----------------------------------------------------------- services
+    def _srv_reset(self, request, response):
+        self._x = self.robot.reset(seed=self.cfg["seed"])
+        self._motor[:] = 0.0
+        self._publish_state()
+        response.success, response.message = True, f"reset with seed {self.cfg['seed']}"
+        return response
+
+    def _srv_pause(self, request, response):
+        self.paused = bool(request.data)
+        if not self.paused:
+            self._last_publish_wall = 0.0  # lock-step: ask for the answer again at once
+        response.success, response.message = True, "paused" if self.paused else "running"
+        return response
+
+    def _srv_step(self, request, response):
+        if not self.paused:
+            response.success, response.message = False, "single step needs the bridge paused"
+            return response
+        self._advance(self._motor)
+        response.success, response.message = True, f"stepped to {self.sim_ns / 1e9:.3f} s"
+        return response
+
+    def _publish_diagnostics(self) -> None:
+        wall = time.monotonic() - self._wall_start
+        status = DiagnosticStatus(name="sim_bridge", hardware_id=self.cfg["robot"])
+        bad = self.counters["rejected_motor_messages"]
+        status.level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
+        status.message = "paused" if self.paused else f"running ({self.mode})"
+        values = {**self.counters, "sim_time": f"{self.sim_ns / 1e9:.3f}",
+                  "real_time_factor_achieved": f"{self.sim_ns / 1e9 / max(wall, 1e-9):.2f}"}
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(msg)
+
+
+def main(args=None) -> None:
+    run(SimBridge, args)
+
+
+if __name__ == "__main__":
+    main()
