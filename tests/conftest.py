@@ -16,3 +16,34 @@ def reference_dir() -> Path:
     if not REFERENCE.is_dir():
         pytest.fail(f"reference traces not found at {REFERENCE} (set GSO_SHARED)")
     return REFERENCE
+
+
+class RosTest:
+    """Per-test ROS world: own domain, a probe node, started processes stopped at the end."""
+
+    def __init__(self, tmp_path: Path):
+        from rosproc import Probe, fresh_domain
+        self.domain = fresh_domain()
+        self.tmp = tmp_path
+        self.probe = Probe(self.domain)
+        self.procs = []
+
+    def start(self, pkg: str, exe: str, params: dict | None = None, **kw):
+        from rosproc import NodeProcess
+        proc = NodeProcess(self.domain, self.tmp, pkg, exe, params, **kw)
+        self.procs.append(proc)
+        return proc
+
+    def close(self):
+        for p in self.procs:
+            p.stop()
+        self.probe.close()
+
+
+@pytest.fixture
+def ros(tmp_path):
+    world = RosTest(tmp_path)
+    try:
+        yield world
+    finally:
+        world.close()

@@ -1,0 +1,137 @@
+"""Real processes over real DDS for node tests.
+
+Every test gets its own ROS_DOMAIN_ID (loopback only); nodes are started with
+`ros2 run` as a user would, and stopped with SIGINT (then SIGKILL if needed).
+The test side is an rclpy node on its own Context in the same domain. Every
+wait is bounded in wall time.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+_counter = itertools.count()
+
+
+def fresh_domain() -> int:
+    """A domain id for one test: spread by process id so parallel runs differ."""
+    return 1 + (os.getpid() * 7 + next(_counter)) % 100
+
+
+def ros_env(domain: int) -> dict:
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+class NodeProcess:
+    """`ros2 run pkg exe --ros-args ...` as a child process with its output in a file."""
+
+    def __init__(self, domain: int, log_dir: Path, pkg: str, exe: str, params: dict | None = None,
+                 extra: list[str] | None = None, name: str | None = None):
+        args = ["ros2", "run", pkg, exe, "--ros-args"]
+        for key, value in (params or {}).items():
+            args += ["-p", f"{key}:={format_value(value)}"]
+        args += extra or []
+        self.name = name or exe
+        self.log_path = log_dir / f"{self.name}-{next(_counter)}.log"
+        self.log = open(self.log_path, "w")  # noqa: SIM115 - closed in stop()
+        self.proc = subprocess.Popen(args, env=ros_env(domain), stdout=self.log,
+                                     stderr=subprocess.STDOUT, start_new_session=True)
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, sig=signal.SIGINT, timeout: float = 15.0) -> int:
+        if self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, sig)
+            except ProcessLookupError:
+                pass
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(5)
+        self.log.close()
+        return self.proc.returncode
+
+    def kill(self) -> int:
+        return self.stop(signal.SIGKILL)
+
+    def output(self) -> str:
+        if not self.log.closed:
+            self.log.flush()
+        return self.log_path.read_text()
+
+
+def format_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):  # strings quoted, or YAML may mix types
+        return "[" + ",".join(f"'{v}'" if isinstance(v, str) else format_value(v)
+                              for v in value) + "]"
+    if isinstance(value, str):
+        return value
+    return repr(value)
+
+
+class Probe:
+    """The test's own node on its own context in the test's domain."""
+
+    def __init__(self, domain: int, name: str = "probe"):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, predicate: Callable[[], bool], timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.01)
+        return predicate()
+
+    def spin_for(self, seconds: float) -> None:
+        self.spin_until(lambda: False, seconds)
+
+    def call(self, srv_type, name: str, request, timeout: float = 10.0):
+        client = self.node.create_client(srv_type, name)
+        if not self.spin_until(client.service_is_ready, timeout):
+            raise TimeoutError(f"service {name} not available within {timeout} s")
+        future = client.call_async(request)
+        if not self.spin_until(future.done, timeout):
+            raise TimeoutError(f"service {name} did not answer within {timeout} s")
+        self.node.destroy_client(client)
+        return future.result()
+
+    def set_parameter(self, node_name: str, name: str, value):
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+        return self.call(SetParameters, f"/{node_name}/set_parameters", req).results[0]
+
+    def get_parameter(self, node_name: str, name: str):
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.parameter import parameter_value_to_python
+        res = self.call(GetParameters, f"/{node_name}/get_parameters",
+                        GetParameters.Request(names=[name]))
+        return parameter_value_to_python(res.values[0])
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)

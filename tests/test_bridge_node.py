@@ -1,0 +1,152 @@
+"""sim_bridge as a real process over DDS."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+
+import gso_msgs_py as contract
+
+
+def diag_values(msgs, name):
+    for msg in reversed(msgs):
+        for status in msg.status:
+            if status.name == name:
+                return {kv.key: kv.value for kv in status.values}
+    return None
+
+
+def test_bridge_publishes_sensors_odometry_and_clock_in_realtime(ros):
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled", "seed": 1})
+    got = {"sensors": [], "odom": [], "clock": []}
+    qos = contract.stream_qos("realtime")
+    ros.probe.node.create_subscription(JointState, "sensors", got["sensors"].append, qos)
+    ros.probe.node.create_subscription(Odometry, "odom", got["odom"].append, qos)
+    ros.probe.node.create_subscription(Clock, "/clock", got["clock"].append, 10)
+    assert ros.probe.spin_until(lambda: all(len(v) > 50 for v in got.values()), 20)
+    s = got["sensors"][-1]
+    assert list(s.name) == ["wheel_left_speed", "wheel_right_speed"]
+    assert len(s.position) == 2 and all(math.isfinite(v) for v in s.position)
+    assert got["odom"][-1].child_frame_id == "base_link"
+    stamps = [contract.stamp_ns(m.header.stamp) for m in got["sensors"]]
+    assert all(b - a == 10_000_000 for a, b in zip(stamps, stamps[1:], strict=False)
+               if b > a)  # best effort may drop, but sim time advances by whole periods
+    assert stamps == sorted(stamps)
+
+
+class LockstepDriver:
+    """The test acts as the controller: answers each sensor message of the
+    bridge with a motor command stamped like it."""
+
+    def __init__(self, ros, command, n_motors):
+        self.ros, self.command, self.m = ros, command, n_motors
+        self.sensors: list[tuple[int, list[float]]] = []
+        qos = contract.stream_qos("lockstep")
+        self.pub = ros.probe.node.create_publisher(JointState, "motors", qos)
+        ros.probe.node.create_subscription(JointState, "sensors", self.on_sensors, qos)
+        self.answered = set()
+
+    def on_sensors(self, msg):
+        stamp = contract.stamp_ns(msg.header.stamp)
+        if stamp in self.answered:
+            return
+        self.answered.add(stamp)
+        k = len(self.sensors)
+        self.sensors.append((stamp, list(msg.position)))
+        self.pub.publish(contract.vector_msg(self.command(k), ["a"] * self.m, stamp))
+
+
+def lockstep_run(ros, seed, steps=300):
+    bridge = ros.start("gso_sim_bridge", "sim_bridge",
+                       {"robot": "spherical", "mode": "lockstep", "seed": seed})
+    drv = LockstepDriver(ros, lambda k: [math.sin(0.05 * k), math.cos(0.03 * k), 0.5], 3)
+    assert ros.probe.spin_until(lambda: len(drv.sensors) >= steps, 60), len(drv.sensors)
+    bridge.stop()
+    ros.procs.remove(bridge)
+    return drv.sensors[:steps]
+
+
+def test_lockstep_same_seed_and_commands_give_identical_sensor_streams(ros):
+    first = lockstep_run(ros, seed=5)
+    second = lockstep_run(ros, seed=5)
+    assert [s for s, _ in first] == [k * 10_000_000 for k in range(len(first))]
+    assert first == second
+    np.testing.assert_array_less(0.01, np.ptp(np.array([v for _, v in first]), axis=0))
+
+
+def test_lockstep_bad_motor_messages_are_counted_and_do_not_stop_it(ros):
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical", "mode": "lockstep"})
+    qos = contract.stream_qos("lockstep")
+    pub = ros.probe.node.create_publisher(JointState, "motors", qos)
+    sensors, diags = [], []
+    ros.probe.node.create_subscription(JointState, "sensors", sensors.append, qos)
+    ros.probe.node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+    assert ros.probe.spin_until(lambda: sensors, 20)
+    stamp = contract.stamp_ns(sensors[-1].header.stamp)
+    for bad in ([float("nan"), 0.0, 0.0], [0.0, 0.0], [], [float("inf")] * 3):
+        pub.publish(contract.vector_msg(bad, [], stamp))
+    ros.probe.spin_for(0.5)
+    for k in range(20):  # and it carries on with good ones
+        pub.publish(contract.vector_msg([0.1, 0.2, 0.3], [], stamp + k * 10_000_000))
+        assert ros.probe.spin_until(
+            lambda k=k: contract.stamp_ns(sensors[-1].header.stamp) == stamp + (k + 1) * 10**7,
+            10)
+
+    def counted():
+        v = diag_values(diags, "sim_bridge")
+        return v is not None and v["rejected_motor_messages"] == "4"
+    assert ros.probe.spin_until(counted, 5), diag_values(diags, "sim_bridge")
+
+
+def test_lockstep_without_answer_republishes_instead_of_deadlocking(ros):
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical", "mode": "lockstep",
+                                               "lockstep_timeout": 0.2})
+    sensors = []
+    ros.probe.node.create_subscription(JointState, "sensors", sensors.append,
+                                       contract.stream_qos("lockstep"))
+    assert ros.probe.spin_until(lambda: len(sensors) >= 3, 20)
+    assert {contract.stamp_ns(m.header.stamp) for m in sensors} == {0}
+
+
+def test_services_pause_step_and_reset(ros):
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled", "real_time_factor": 5.0})
+    sensors = []
+    ros.probe.node.create_subscription(JointState, "sensors", sensors.append,
+                                       contract.stream_qos("realtime"))
+    assert ros.probe.spin_until(lambda: len(sensors) > 10, 20)
+    assert ros.probe.call(SetBool, "/sim_bridge/pause", SetBool.Request(data=True)).success
+    ros.probe.spin_for(0.3)
+    before = contract.stamp_ns(sensors[-1].header.stamp)
+    ros.probe.spin_for(0.5)
+    assert contract.stamp_ns(sensors[-1].header.stamp) == before  # paused: time stands
+    res = ros.probe.call(Trigger, "/sim_bridge/step", Trigger.Request())
+    assert res.success
+    assert ros.probe.spin_until(
+        lambda: contract.stamp_ns(sensors[-1].header.stamp) == before + 10_000_000, 5)
+    assert ros.probe.call(Trigger, "/sim_bridge/reset", Trigger.Request()).success
+    assert ros.probe.spin_until(lambda: contract.stamp_ns(sensors[-1].header.stamp) == 0, 5)
+
+
+def test_invalid_bridge_parameters_are_refused_with_a_reason(ros):
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
+    assert ros.probe.spin_until(
+        lambda: ros.probe.node.count_publishers("sensors") > 0, 20)
+    res = ros.probe.set_parameter("sim_bridge", "real_time_factor", -2.0)
+    assert not res.successful and res.reason
+    res = ros.probe.set_parameter("sim_bridge", "real_time_factor", "fast")
+    assert not res.successful
+    res = ros.probe.set_parameter("sim_bridge", "robot", "twowheeled")
+    assert not res.successful and "read-only" in res.reason
+    assert ros.probe.set_parameter("sim_bridge", "real_time_factor", 2.0).successful
+
+
+def test_bridge_with_an_invalid_start_parameter_exits_with_a_clear_error(ros):
+    proc = ros.start("gso_sim_bridge", "sim_bridge", {"robot": "hexapod"})
+    proc.proc.wait(30)
+    assert proc.proc.returncode != 0
+    assert "robot must be one of" in proc.output()

@@ -1,0 +1,306 @@
+"""The homeokinetic controller node and the teacher nodes as real processes."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import Trigger
+
+import gso_msgs_py as contract
+
+PERIOD = 10_000_000
+
+
+def diag_values(msgs, name="homeokinetic"):
+    for msg in reversed(msgs):
+        for status in msg.status:
+            if status.name == name:
+                return {kv.key: kv.value for kv in status.values}
+    return None
+
+
+class ToyPlant:
+    """Plays the bridge in lock-step: x_{t+1} = 0.9 y_t + noise; optionally also
+    plays a motor teacher (teaching stamped for the step it applies to)."""
+
+    def __init__(self, ros, n=2, seed=0, teach=None):
+        self.ros, self.n, self.teach = ros, n, teach
+        self.rng = np.random.default_rng(seed)
+        node = ros.probe.node
+        qos = contract.stream_qos("lockstep")
+        self.pub = node.create_publisher(JointState, "sensors", qos)
+        self.pub_teach = node.create_publisher(JointState, contract.MOTOR_TARGET,
+                                               contract.TEACHING_QOS)
+        node.create_subscription(JointState, "motors", self.on_motors, qos)
+        self.k = 0
+        self.x = 0.05 * self.rng.uniform(-1, 1, n)
+        self.answers: list[tuple[int, np.ndarray]] = []
+        self.targets: list[np.ndarray] = []
+        self.limit = 0
+
+    def send(self):
+        stamp = self.k * PERIOD
+        if self.teach is not None:
+            target = self.teach(self.k)
+            self.targets.append(target)
+            self.pub_teach.publish(contract.vector_msg(target, [], stamp))
+        self.pub.publish(contract.vector_msg(self.x, [f"x{i}" for i in range(self.n)], stamp))
+
+    def on_motors(self, msg):
+        stamp = contract.stamp_ns(msg.header.stamp)
+        if stamp != self.k * PERIOD:
+            return
+        y = np.array(msg.position)
+        self.answers.append((stamp, y))
+        self.k += 1
+        self.x = 0.9 * y + 0.05 * self.rng.uniform(-1, 1, self.n)
+        if self.k < self.limit:
+            self.send()
+
+    def run(self, steps, timeout=90):
+        self.limit = steps
+        # the first message may be lost before discovery completes: resend until answered
+        ready = self.ros.probe.spin_until(
+            lambda: self.ros.probe.node.count_subscribers("sensors") > 0, 30)
+        assert ready, "controller did not come up"
+        self.ros.probe.spin_for(0.3)
+        end = time.monotonic() + timeout
+        self.send()
+        while self.k < steps and time.monotonic() < end:
+            k0 = self.k
+            if not self.ros.probe.spin_until(lambda k0=k0: self.k > k0, 1.0):
+                self.send()  # lost (e.g. before discovery completed): send again
+        return self.answers
+
+
+def start_controller(ros, **params):
+    base = {"mode": "lockstep", "use_sim_time": False}
+    return ros.start("gso_controller", "homeokinetic", {**base, **params})
+
+
+def test_controller_answers_every_sensor_message_in_lockstep_with_its_stamp(ros):
+    start_controller(ros)
+    answers = ToyPlant(ros).run(300)
+    assert len(answers) >= 300
+    assert [s for s, _ in answers[:300]] == [k * PERIOD for k in range(300)]
+    assert all(y.shape == (2,) and np.all(np.abs(y) <= 1) for _, y in answers)
+
+
+def test_gamma_is_set_at_run_time_and_invalid_values_are_refused_with_reason(ros):
+    start_controller(ros)
+    ToyPlant(ros).run(20)
+    res = ros.probe.set_parameter("homeokinetic", "gamma", 0.05)
+    assert res.successful
+    assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.05
+    res = ros.probe.set_parameter("homeokinetic", "gamma", -1.0)
+    assert not res.successful and res.reason
+    res = ros.probe.set_parameter("homeokinetic", "gamma", "strong")
+    assert not res.successful
+    res = ros.probe.set_parameter("homeokinetic", "eps_c", float("nan"))
+    assert not res.successful and "nan" in res.reason
+    res = ros.probe.set_parameter("homeokinetic", "extended_model", False)
+    assert not res.successful
+    assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.05
+
+
+def teaching_error(ros, gamma):
+    start_controller(ros, gamma=gamma, wait_for_teaching=True)
+    plant = ToyPlant(ros, teach=lambda k: np.full(2, 0.6 * np.sin(2 * np.pi * k / 200)))
+    answers = plant.run(3000)
+    assert len(answers) >= 3000
+    ys = np.array([y for _, y in answers[1500:3000]])
+    targets = np.array(plant.targets[1500:3000])
+    return float(np.mean(np.sum((targets - ys) ** 2, axis=1)))
+
+
+def test_motor_teaching_at_positive_gamma_lowers_the_teaching_error(ros):
+    free = teaching_error(ros, 0.0)
+    for p in ros.procs:
+        p.stop()
+    ros.procs.clear()
+    ros.probe.close()
+    from rosproc import Probe, fresh_domain
+    ros.domain = fresh_domain()
+    ros.probe = Probe(ros.domain)
+    taught = teaching_error(ros, 0.1)
+    assert taught < 0.5 * free, (free, taught)
+
+
+def test_bad_sensor_and_teaching_messages_are_dropped_counted_and_state_kept(ros):
+    start_controller(ros)
+    plant = ToyPlant(ros)
+    plant.run(50)
+    c_msgs, diags = [], []
+    ros.probe.node.create_subscription(Float64MultiArray, "/homeokinetic/C", c_msgs.append,
+                                       contract.MONITOR_QOS)
+    ros.probe.node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+    plant.run(55)
+    assert ros.probe.spin_until(lambda: c_msgs, 5)
+    ros.probe.spin_for(1.0)  # drain what is still queued
+    c_before = list(c_msgs[-1].data)
+    n_before = len(c_msgs)
+    stamp = plant.k * PERIOD
+    for bad in ([float("nan"), 0.0], [0.0, 0.0, 0.0], [], [float("inf"), 1.0]):
+        plant.pub.publish(contract.vector_msg(bad, [], stamp))
+        plant.pub_teach.publish(contract.vector_msg(bad, [], stamp))
+    ros.probe.spin_for(1.0)
+    assert len(c_msgs) == n_before  # no step was taken on garbage
+    assert list(c_msgs[-1].data) == c_before
+
+    def counted():
+        v = diag_values(diags)
+        return v and v["rejected_sensor_messages"] == "4" and \
+            v["rejected_teaching_messages"] == "4"
+    assert ros.probe.spin_until(counted, 5), diag_values(diags)
+    assert len(plant.run(70)) >= 70  # and it goes on
+
+
+def test_stale_sensors_stop_learning_zero_the_motors_and_resume(ros):
+    start_controller(ros, mode="realtime", sensor_timeout=0.3)
+    node = ros.probe.node
+    pub = node.create_publisher(JointState, "sensors", contract.stream_qos("realtime"))
+    motors, diags = [], []
+    node.create_subscription(JointState, "motors", motors.append, contract.stream_qos("realtime"))
+    node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+    assert ros.probe.spin_until(lambda: node.count_subscribers("sensors") > 0, 30)
+    for k in range(150):
+        pub.publish(contract.vector_msg([0.5, -0.5], [], k * PERIOD))
+        ros.probe.spin_for(0.01)
+    assert motors and np.any(np.abs(motors[-1].position) > 0)
+    ros.probe.spin_for(1.5)  # sensors stop
+    assert np.all(np.array(motors[-1].position) == 0.0)
+    assert ros.probe.spin_until(lambda: (diag_values(diags) or {}).get("stale") == "True", 5)
+    n = len(motors)
+    for k in range(150, 200):
+        pub.publish(contract.vector_msg([0.5, -0.5], [], k * PERIOD))
+        ros.probe.spin_for(0.01)
+    assert len(motors) > n and np.any(np.abs(motors[-1].position) > 0)
+    assert ros.probe.spin_until(lambda: (diag_values(diags) or {}).get("stale") == "False", 5)
+
+
+def test_teaching_from_a_dead_teacher_stops_being_applied_after_its_timeout(ros):
+    start_controller(ros, mode="realtime", teaching_timeout=0.3, gamma=0.1)
+    node = ros.probe.node
+    qos = contract.stream_qos("realtime")
+    pub = node.create_publisher(JointState, "sensors", qos)
+    teach = node.create_publisher(JointState, contract.MOTOR_TARGET, contract.TEACHING_QOS)
+    guidance = []
+    node.create_subscription(String, "/homeokinetic/guidance", guidance.append,
+                             contract.LATCHED_QOS)
+    assert ros.probe.spin_until(lambda: node.count_subscribers("sensors") > 0, 30)
+    for k in range(100):
+        teach.publish(contract.vector_msg([0.5, 0.5], [], k * PERIOD))
+        pub.publish(contract.vector_msg([0.1, 0.1], [], k * PERIOD))
+        ros.probe.spin_for(0.01)
+    assert ros.probe.spin_until(lambda: guidance and guidance[-1].data.startswith("motor"), 5)
+    for k in range(100, 200):  # the teacher is dead, sensors go on
+        pub.publish(contract.vector_msg([0.1, 0.1], [], k * PERIOD))
+        ros.probe.spin_for(0.01)
+    assert guidance[-1].data.startswith("none"), [g.data for g in guidance]
+    for k in range(200, 260):  # the teacher is back
+        teach.publish(contract.vector_msg([0.5, 0.5], [], k * PERIOD))
+        pub.publish(contract.vector_msg([0.1, 0.1], [], k * PERIOD))
+        ros.probe.spin_for(0.01)
+    assert guidance[-1].data.startswith("motor")
+
+
+def load_state(path):
+    with np.load(path) as d:
+        return d["state"].copy()
+
+
+def test_killed_controller_restarts_from_its_state_file(ros):
+    state = ros.tmp / "learned.npz"
+    ctl = start_controller(ros, state_file=str(state), save_period=0.0)
+    ToyPlant(ros).run(400)
+    res = ros.probe.call(Trigger, "/homeokinetic/save", Trigger.Request())
+    assert res.success, res.message
+    saved = load_state(state)
+    ctl.kill()  # SIGKILL: no shutdown save
+    assert np.array_equal(load_state(state), saved)
+    again = start_controller(ros, state_file=str(state), save_period=0.0)
+    assert ros.probe.spin_until(lambda: "loaded learned state" in again.output(), 30)
+    again.stop()  # SIGINT: the shutdown save writes what it holds, unchanged
+    assert "shutdown: saved" in again.output()
+    assert np.array_equal(load_state(state), saved)
+
+
+def test_corrupt_state_file_is_set_aside_and_the_controller_starts_fresh(ros):
+    state = ros.tmp / "learned.npz"
+    state.write_bytes(b"garbage")
+    proc = start_controller(ros, state_file=str(state))
+    assert ros.probe.spin_until(lambda: "unreadable" in proc.output(), 30), proc.output()
+    assert (ros.tmp / "learned.npz.corrupt").read_bytes() == b"garbage"
+    assert len(ToyPlant(ros).run(30)) >= 30
+
+
+def test_motor_teacher_answers_each_sensor_message_with_the_pattern(ros):
+    ros.start("gso_controller", "motor_teacher",
+              {"pattern": "square", "amplitude": 0.5, "period": 1.0, "n_motors": 2})
+    node = ros.probe.node
+    pub = node.create_publisher(JointState, "sensors", contract.stream_qos("realtime"))
+    got = []
+    node.create_subscription(JointState, contract.MOTOR_TARGET, got.append,
+                             contract.TEACHING_QOS)
+    assert ros.probe.spin_until(lambda: node.count_subscribers("sensors") > 0, 30)
+    ros.probe.spin_for(0.3)
+    for stamp in (250_000_000, 750_000_000):
+        pub.publish(contract.vector_msg([0.0, 0.0, 0.0], [], stamp))
+    assert ros.probe.spin_until(lambda: len(got) >= 2, 5)
+    assert [contract.stamp_ns(m.header.stamp) for m in got] == [250_000_000, 750_000_000]
+    assert list(got[0].position) == [0.5, 0.5] and list(got[1].position) == [-0.5, -0.5]
+
+
+def test_cross_motor_teacher_permutes_previous_outputs_for_the_next_step(ros):
+    ros.start("gso_controller", "cross_motor_teacher", {"signs": [1.0, -1.0]})
+    node = ros.probe.node
+    pub = node.create_publisher(JointState, "motors", contract.stream_qos("realtime"))
+    got = []
+    node.create_subscription(JointState, contract.MOTOR_TARGET, got.append,
+                             contract.TEACHING_QOS)
+    assert ros.probe.spin_until(lambda: node.count_subscribers("motors") > 0, 30)
+    ros.probe.spin_for(0.3)
+    pub.publish(contract.vector_msg([0.3, 0.7], [], 40_000_000))
+    pub.publish(contract.vector_msg([float("nan"), 0.7], [], 50_000_000))
+    assert ros.probe.spin_until(lambda: got, 5)
+    ros.probe.spin_for(0.3)
+    assert len(got) == 1
+    assert contract.stamp_ns(got[0].header.stamp) == 50_000_000
+    assert list(got[0].position) == [0.7, -0.3]
+
+
+def test_sensor_teacher_fixes_component_one_and_keeps_the_others(ros):
+    ros.start("gso_controller", "sensor_teacher", {"rule": ["0", "keep", "keep"]})
+    node = ros.probe.node
+    pub = node.create_publisher(JointState, "sensors", contract.stream_qos("realtime"))
+    got = []
+    node.create_subscription(JointState, contract.SENSOR_TARGET, got.append,
+                             contract.TEACHING_QOS)
+    assert ros.probe.spin_until(lambda: node.count_subscribers("sensors") > 0, 30)
+    ros.probe.spin_for(0.3)
+    pub.publish(contract.vector_msg([0.3, -0.2, 0.9], [], 70_000_000))
+    assert ros.probe.spin_until(lambda: got, 5)
+    assert list(got[0].position) == [0.0, -0.2, 0.9]
+    assert contract.stamp_ns(got[0].header.stamp) == 70_000_000
+
+
+def test_reward_teacher_rewards_speed_from_odometry(ros):
+    from nav_msgs.msg import Odometry
+    ros.start("gso_controller", "reward_teacher", {"kind": "neg_speed", "scale": 2.0})
+    node = ros.probe.node
+    pub = node.create_publisher(Odometry, "odom", contract.stream_qos("realtime"))
+    got = []
+    node.create_subscription(JointState, contract.REWARD, got.append, contract.TEACHING_QOS)
+    assert ros.probe.spin_until(lambda: node.count_subscribers("odom") > 0, 30)
+    ros.probe.spin_for(0.3)
+    odom = Odometry()
+    odom.pose.pose.orientation.w = 1.0
+    odom.twist.twist.linear.x, odom.twist.twist.linear.y = 3.0, 4.0
+    pub.publish(odom)
+    assert ros.probe.spin_until(lambda: got, 5)
+    assert list(got[0].position) == [-10.0]
+    res = ros.probe.set_parameter("reward_teacher", "kind", "happiness")
+    assert not res.successful and "one of" in res.reason
