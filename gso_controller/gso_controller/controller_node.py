@@ -119,19 +119,14 @@ class HomeokineticNode(Node):
         if any(s.name == name for s in PARAM_SPECS):
             validate_param(name, value)
 
-    def _core_params(self) -> HomeokineticParams:
-        kw = {s.name: self.cfg[s.name] for s in PARAM_SPECS}
-        if kw["causeaware"] == -1.0:
-            kw["causeaware"] = None
-        return HomeokineticParams(**kw)
+    def _core_params(self, cfg: dict | None = None) -> HomeokineticParams:
+        return HomeokineticParams.from_dict(self.cfg if cfg is None else cfg)
 
     def _on_param_change(self, changes: dict) -> None:
         new = {**self.cfg, **changes}
         if self.ctl is not None and any(s.name in changes for s in PARAM_SPECS):
-            core = {s.name: new[s.name] for s in PARAM_SPECS if s.runtime}
-            if core["causeaware"] == -1.0:
-                core["causeaware"] = 0.01 if new["extended_model"] else 0.0
-            self.ctl.update_params(**core)  # raises ValueError -> refused
+            # raises ValueError -> the change is refused, nothing changed
+            self.ctl.update_params(**self._core_params(new).runtime_values())
         self.cfg.update(changes)
 
     # ------------------------------------------------------------ state file
@@ -141,8 +136,7 @@ class HomeokineticNode(Node):
             return
         try:
             ctl = Homeokinetic.from_file(path)
-            ctl.update_params(**{s.name: getattr(self._core_params(), s.name)
-                                 for s in PARAM_SPECS if s.runtime})
+            ctl.update_params(**self._core_params().runtime_values())
         except (ValueError, KeyError, OSError) as exc:
             broken = Path(path).with_suffix(Path(path).suffix + ".corrupt")
             Path(path).replace(broken)

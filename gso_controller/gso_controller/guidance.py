@@ -167,3 +167,43 @@ class RewardFunction:
         else:
             value = abs(float(angular_velocity_world[2]))
         return self.scale * (-value if self.kind.startswith("neg_") else value)
+
+    def reward_from_odometry(self, quaternion_wxyz, linear_body, angular_body) -> float:
+        """The same reward from odometry as published (pose quaternion, body-frame
+        twist): used by the reward teacher node and the in-process runner alike."""
+        rot = quaternion_matrix(*quaternion_wxyz)
+        lin = rot @ np.asarray(linear_body, dtype=np.float64)
+        ang = rot @ np.asarray(angular_body, dtype=np.float64)
+        if not (np.all(np.isfinite(lin)) and np.all(np.isfinite(ang))):
+            raise ValueError("odometry with non-finite values")
+        return self.reward(lin, ang)
+
+
+def quaternion_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
+    """Rotation matrix (body -> world) of a unit quaternion."""
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+TEACHERS = ("none", "motor_teacher", "sensor_teacher", "cross_motor_teacher", "reward_teacher")
+
+
+def teacher_piece(teacher: str, cfg: dict):
+    """The core piece a teacher node builds from its parameters (missing keys:
+    defaults). Shared by the teacher nodes and the in-process runner."""
+    if teacher == "motor_teacher":
+        d = MotorPattern()
+        return MotorPattern(cfg.get("pattern", d.pattern), cfg.get("amplitude", d.amplitude),
+                            cfg.get("period", d.period), tuple(cfg.get("phases", ())),
+                            cfg.get("switch_time", d.switch_time))
+    if teacher == "sensor_teacher":
+        return SensorTargetRule.parse(cfg.get("rule", ["0", "keep", "keep"]))
+    if teacher == "cross_motor_teacher":
+        return CrossMotorTeaching(tuple(cfg.get("permutation", (1, 0))),
+                                  tuple(cfg.get("signs", (1.0, 1.0))),
+                                  cfg.get("threshold", 0.0))
+    if teacher == "reward_teacher":
+        return RewardFunction(cfg.get("kind", "speed"), cfg.get("scale", 1.0))
+    raise ValueError(f"teacher must be one of {TEACHERS[1:]}, got {teacher!r}")

@@ -98,6 +98,19 @@ class HomeokineticParams:
         for f in dataclasses.fields(self):
             object.__setattr__(self, f.name, validate_param(f.name, getattr(self, f.name)))
 
+    @classmethod
+    def from_dict(cls, cfg: dict) -> HomeokineticParams:
+        """From a parameter dict (e.g. the node's ROS parameters); other keys are
+        ignored, missing ones take the defaults; causeaware -1 means the default."""
+        kw = {f.name: cfg[f.name] for f in dataclasses.fields(cls) if f.name in cfg}
+        if kw.get("causeaware") == -1.0:
+            kw["causeaware"] = None
+        return cls(**kw)
+
+    def runtime_values(self) -> dict:
+        """The parameters that may change while running, by name."""
+        return {s.name: getattr(self, s.name) for s in PARAM_SPECS if s.runtime}
+
     def as_vector(self) -> np.ndarray:
         p = np.zeros(K.N_PARAMS)
         p[K.P_EPS_C], p[K.P_EPS_A], p[K.P_GAMMA] = self.eps_c, self.eps_a, self.gamma

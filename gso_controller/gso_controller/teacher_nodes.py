@@ -9,7 +9,6 @@ answers the motor command of step t-1 with stamp (t-1) + control_period.
 
 from __future__ import annotations
 
-import numpy as np
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -18,14 +17,7 @@ import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
 from gso_msgs_py.node_params import Param, declare
 
-from .guidance import (
-    PATTERNS,
-    REWARDS,
-    CrossMotorTeaching,
-    MotorPattern,
-    RewardFunction,
-    SensorTargetRule,
-)
+from .guidance import PATTERNS, REWARDS, teacher_piece
 
 MODE = Param("mode", "realtime", "QoS of the sensor/motor streams: realtime | lockstep",
              choices=contract.MODES, read_only=True)
@@ -85,8 +77,7 @@ class MotorTeacher(TeacherNode):
         self.create_subscription(JointState, contract.SENSORS, self._on_sensors, self.qos)
 
     def build(self, cfg):
-        return MotorPattern(cfg["pattern"], cfg["amplitude"], cfg["period"],
-                            tuple(cfg["phases"]), cfg["switch_time"])
+        return teacher_piece("motor_teacher", cfg)
 
     def _on_sensors(self, msg: JointState) -> None:
         stamp = contract.stamp_ns(msg.header.stamp)
@@ -110,7 +101,7 @@ class SensorTeacher(TeacherNode):
         self.create_subscription(JointState, contract.SENSORS, self._on_sensors, self.qos)
 
     def build(self, cfg):
-        return SensorTargetRule.parse(cfg["rule"])
+        return teacher_piece("sensor_teacher", cfg)
 
     def _on_sensors(self, msg: JointState) -> None:
         try:
@@ -139,8 +130,7 @@ class CrossMotorTeacher(TeacherNode):
         self.create_subscription(JointState, contract.MOTORS, self._on_motors, self.qos)
 
     def build(self, cfg):
-        return CrossMotorTeaching(tuple(cfg["permutation"]), tuple(cfg["signs"]),
-                                  cfg["threshold"])
+        return teacher_piece("cross_motor_teacher", cfg)
 
     def _on_motors(self, msg: JointState) -> None:
         try:
@@ -166,26 +156,17 @@ class RewardTeacher(TeacherNode):
         self.create_subscription(Odometry, contract.ODOM, self._on_odom, self.qos)
 
     def build(self, cfg):
-        return RewardFunction(cfg["kind"], cfg["scale"])
+        return teacher_piece("reward_teacher", cfg)
 
     def _on_odom(self, msg: Odometry) -> None:
-        q = msg.pose.pose.orientation
-        rot = quaternion_matrix(q.w, q.x, q.y, q.z)
-        tw = msg.twist.twist  # body frame (nav_msgs convention)
-        lin = rot @ np.array([tw.linear.x, tw.linear.y, tw.linear.z])
-        ang = rot @ np.array([tw.angular.x, tw.angular.y, tw.angular.z])
-        if not (np.all(np.isfinite(lin)) and np.all(np.isfinite(ang))):
-            return self.reject(ValueError("odometry with non-finite values"))
-        self.publish([self.piece.reward(lin, ang)], ["reward"],
-                     contract.stamp_ns(msg.header.stamp))
-
-
-def quaternion_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
-    """Rotation matrix (body -> world) of a unit quaternion."""
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+        q, tw = msg.pose.pose.orientation, msg.twist.twist  # twist: body frame (nav_msgs)
+        try:
+            r = self.piece.reward_from_odometry(
+                (q.w, q.x, q.y, q.z), (tw.linear.x, tw.linear.y, tw.linear.z),
+                (tw.angular.x, tw.angular.y, tw.angular.z))
+        except ValueError as exc:
+            return self.reject(exc)
+        self.publish([r], ["reward"], contract.stamp_ns(msg.header.stamp))
 
 
 def motor_teacher_main(args=None):

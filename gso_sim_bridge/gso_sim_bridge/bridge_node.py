@@ -27,7 +27,7 @@ import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
 from gso_msgs_py.node_params import Param, declare
 
-from .robots import ARENAS, ROBOTS, ArenaConfig, make_robot
+from .robots import ARENAS, ROBOTS, robot_from_params
 
 PARAMS = (
     Param("robot", "spherical", "robot model", choices=tuple(ROBOTS), read_only=True),
@@ -62,11 +62,7 @@ class SimBridge(Node):
         super().__init__("sim_bridge", **kwargs)
         cfg = declare(self, PARAMS, on_change=self._on_param_change)
         self.cfg = cfg
-        self.robot = make_robot(
-            cfg["robot"], seed=cfg["seed"], control_period=cfg["control_period"],
-            physics_substeps=cfg["physics_substeps"], sensor_noise=cfg["sensor_noise"],
-            arena=ArenaConfig(kind=cfg["arena"], half_size=cfg["arena_size"],
-                              obstacles=cfg["obstacles"], layout_seed=cfg["arena_seed"]))
+        self.robot = robot_from_params(cfg)
         self.period_ns = round(cfg["control_period"] * contract.NS_PER_S)
         self.mode = cfg["mode"]
         qos = contract.stream_qos(self.mode)

@@ -265,3 +265,16 @@ def make_robot(kind: str, **kwargs) -> Robot:
     except KeyError:
         raise ValueError(f"robot must be one of {sorted(ROBOTS)}, got {kind!r}") from None
     return cls(**kwargs)
+
+
+def robot_from_params(cfg: dict, seed: int | None = None) -> Robot:
+    """The robot the sim_bridge node builds from its parameters (missing keys:
+    defaults). Shared by the node and the in-process runner."""
+    arena = ArenaConfig(kind=cfg.get("arena", "none"), half_size=cfg.get("arena_size", 5.0),
+                        obstacles=cfg.get("obstacles", 12),
+                        layout_seed=cfg.get("arena_seed", 0))
+    return make_robot(cfg.get("robot", "spherical"),
+                      seed=cfg.get("seed", 0) if seed is None else seed,
+                      control_period=cfg.get("control_period", 0.01),
+                      physics_substeps=cfg.get("physics_substeps", 4),
+                      sensor_noise=cfg.get("sensor_noise", 0.05), arena=arena)

@@ -1,0 +1,107 @@
+"""Command line of the experiments (no ROS graph needed):
+
+    ros2 run gso_experiments experiment <scenario> [--gamma G] [--seed S] [--minutes M] [--out DIR]
+    ros2 run gso_experiments sweep <scenario> --gammas 0 0.01 0.1 --seeds 5 [--workers K]
+    python -m gso_experiments experiment|sweep|figures ...
+
+Results go to `out/` (see sweep.py for the folder layout); every command prints
+where it wrote.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .scenario import load_scenario, scenario_names
+
+DEFAULT_OUT = Path("out")
+
+
+def _scenario_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help=f"name in params/ ({', '.join(scenario_names())}) "
+                                    "or a path to a params file")
+
+
+def experiment_main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="experiment", description="one in-process run")
+    _scenario_arg(p)
+    p.add_argument("--gamma", type=float, help="guidance factor (default: the params file)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--minutes", type=float, help="simulated minutes (default: the protocol)")
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT / "runs")
+    a = p.parse_args(argv)
+    if a.gamma is not None and a.gamma < 0:
+        p.error(f"--gamma must be >= 0, got {a.gamma}")
+    from .runner import run
+    from .sweep import run_id, write_json
+    try:
+        sc = load_scenario(a.scenario).with_overrides(gamma=a.gamma, minutes=a.minutes,
+                                                      seed=a.seed)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"experiment: {exc}", file=sys.stderr)
+        return 2
+    res = run(sc, record=False)
+    path = a.out / f"{sc.name}_{run_id(res.gamma, res.seed)}.json"
+    write_json(path, {"scenario": sc.name, "gamma": res.gamma, "seed": res.seed,
+                      "minutes": res.minutes, "wall_seconds": res.wall_seconds,
+                      "summary": res.summary, "counters": res.counters})
+    print(json.dumps(res.summary, indent=1))
+    print(f"{res.minutes:g} simulated min in {res.wall_seconds:.1f} s wall "
+          f"({60 * res.minutes / res.wall_seconds:.0f}x real time); summary: {path}")
+    return 0
+
+
+def sweep_main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="sweep", description="gamma sweep, parallel, resumable")
+    _scenario_arg(p)
+    p.add_argument("--gammas", type=float, nargs="+", required=True)
+    p.add_argument("--seeds", type=int, default=5, help="runs per gamma (seeds 0..N-1)")
+    p.add_argument("--minutes", type=float, help="simulated minutes per run")
+    p.add_argument("--workers", type=int, help="worker processes (default: all cores)")
+    p.add_argument("--out", type=Path, help="default: out/sweeps/<scenario>")
+    a = p.parse_args(argv)
+    if any(g < 0 for g in a.gammas):
+        p.error("gammas must be >= 0")
+    from .figures import plot_sweep
+    from .sweep import sweep
+    try:
+        sc = load_scenario(a.scenario).with_overrides(minutes=a.minutes)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"sweep: {exc}", file=sys.stderr)
+        return 2
+    out = a.out or DEFAULT_OUT / "sweeps" / sc.name
+    doc = sweep(sc, a.gammas, a.seeds, out, workers=a.workers)
+    figure = plot_sweep(out, sc)
+    print(f"{doc['total_runs']} runs ({doc['simulated_hours']:.1f} simulated h) in {out}; "
+          f"table {out / 'runs.csv'}, summary {out / 'sweep.json'}, figure {figure}")
+    for f in doc["failed"]:
+        print(f"FAILED {f['run']}: {f['error']}", file=sys.stderr)
+    return 1 if doc["failed"] else 0
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    commands = {"experiment": experiment_main, "sweep": sweep_main,
+                "figures": figures_main, "demo": demo_main}
+    if not argv or argv[0] not in commands:
+        print(f"usage: python -m gso_experiments {{{','.join(commands)}}} ...", file=sys.stderr)
+        return 2
+    return commands[argv[0]](argv[1:])
+
+
+def figures_main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="figures", description="redraw a sweep's figure")
+    p.add_argument("sweep_dir", type=Path)
+    a = p.parse_args(argv)
+    from .figures import plot_sweep
+    doc = json.loads((a.sweep_dir / "sweep.json").read_text())
+    print(plot_sweep(a.sweep_dir, load_scenario(doc["scenario"])))
+    return 0
+
+
+def demo_main(argv=None) -> int:
+    from .demo import main as demo
+    return demo(argv)

@@ -1,0 +1,82 @@
+"""Behaviour measures (robots-and-experiments.md), each defined once here.
+
+Definitions, fixed for all gamma:
+- Major axis of rotation (SPHERICAL): the body-frame angular velocity
+  |w_i| of each internal axis is smoothed by an exponential moving average
+  with time constant MAJOR_AXIS_TAU = 1 s; at each sample the major axis is
+  argmax_i of the smoothed values if that maximum is at least
+  MIN_ROTATION = 1 rad/s (rolling at ~0.5 m/s), otherwise "none" (not rolling).
+  share_i = time with major axis i / time with any major axis; changes = number
+  of switches between different axes (periods of "none" in between do not count
+  as a change by themselves).
+- Area coverage (TwoWheeled): box counting with square cells of COVERAGE_CELL =
+  1.0 m (about one robot diameter): the number of cells the body position visits.
+  Reported relative to the mean of the gamma = 0 runs by the sweep.
+- <|v|>: mean horizontal speed of the body, m/s; <|w_z|>: mean absolute turning
+  speed about the vertical (world z) axis, rad/s.
+- E_G: mean over the guided samples of ||y_G(t) - y(t)||^2, with y_G the motor
+  target given for step t and y(t) the output of that step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+MAJOR_AXIS_TAU = 1.0  # s
+MIN_ROTATION = 1.0  # rad/s
+COVERAGE_CELL = 1.0  # m
+
+
+def smoothed(values: np.ndarray, dt: float, tau: float) -> np.ndarray:
+    """Exponential moving average along axis 0 of a (T, d) array, time constant tau."""
+    return _ema(np.ascontiguousarray(values, dtype=np.float64), 1.0 - math.exp(-dt / tau))
+
+
+@numba.njit(cache=True)
+def _ema(values, a):
+    out = np.empty_like(values)
+    acc = np.zeros(values.shape[1])
+    for k in range(values.shape[0]):
+        for j in range(values.shape[1]):
+            acc[j] += a * (values[k, j] - acc[j])
+            out[k, j] = acc[j]
+    return out
+
+
+def major_axis(angular_velocity_body: np.ndarray, dt: float) -> np.ndarray:
+    """Major axis index per sample (0, 1, 2) or -1 when not rotating."""
+    s = smoothed(np.abs(angular_velocity_body), dt, MAJOR_AXIS_TAU)
+    axis = np.argmax(s, axis=1)
+    return np.where(s.max(axis=1) >= MIN_ROTATION, axis, -1)
+
+
+def axis_shares(axes: np.ndarray, n_axes: int = 3) -> dict:
+    valid = axes[axes >= 0]
+    shares = [float(np.mean(valid == i)) if len(valid) else 0.0 for i in range(n_axes)]
+    changes = int(np.count_nonzero(np.diff(valid) != 0)) if len(valid) > 1 else 0
+    return {"share_per_axis": shares, "axis_changes": changes,
+            "rotating_fraction": float(len(valid) / max(len(axes), 1))}
+
+
+def box_count(xy: np.ndarray, cell: float = COVERAGE_CELL) -> int:
+    """Number of distinct cells of size `cell` visited by the (x, y) trajectory."""
+    if len(xy) == 0:
+        return 0
+    cells = np.floor(np.asarray(xy) / cell).astype(np.int64)
+    return int(len(np.unique(cells, axis=0)))
+
+
+def mean_speeds(linear_velocity_world: np.ndarray, angular_velocity_world: np.ndarray) -> dict:
+    return {"mean_abs_v": float(np.mean(np.linalg.norm(linear_velocity_world[:, :2], axis=1))),
+            "mean_abs_omega_z": float(np.mean(np.abs(angular_velocity_world[:, 2])))}
+
+
+def teaching_error(targets: np.ndarray, outputs: np.ndarray) -> float | None:
+    """E_G over samples where a target exists (rows of NaN: no target)."""
+    mask = np.all(np.isfinite(targets), axis=1)
+    if not mask.any():
+        return None
+    return float(np.mean(np.sum((targets[mask] - outputs[mask]) ** 2, axis=1)))

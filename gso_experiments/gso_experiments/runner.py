@@ -1,0 +1,147 @@
+"""The in-process runner: a scenario without ROS, far faster than real time.
+
+It calls the same core objects in the same order as the nodes do in
+lock-step: the bridge publishes x_k (and odometry) at stamp k; the teacher
+answers with the teaching stamped k (cross-motor: from y_{k-1}); the
+controller applies it if gamma > 0 and t_k >= guidance_start, steps, and
+answers y_k; the bridge applies y_k and steps the physics to x_{k+1}.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gso_controller.guidance import teacher_piece
+from gso_controller.homeokinesis import Homeokinetic, HomeokineticParams
+from gso_sim_bridge.robots import Robot, robot_from_params
+
+from . import metrics
+from .scenario import Scenario
+
+
+@dataclass
+class Trajectory:
+    """Per-step record of a run (float32 for the bulk, to keep sweeps light)."""
+
+    dt: float
+    x: np.ndarray  # (T, n) sensors given to the controller at step k
+    y: np.ndarray  # (T, m) its answer
+    target: np.ndarray  # (T, m) motor target applied at step k (NaN: none)
+    position: np.ndarray  # (T, 3) body position at step k
+    linear_velocity: np.ndarray  # (T, 3) world
+    angular_velocity: np.ndarray  # (T, 3) world
+    angular_velocity_body: np.ndarray  # (T, 3)
+
+    @property
+    def time(self) -> np.ndarray:
+        return np.arange(len(self.x)) * self.dt
+
+
+@dataclass
+class RunResult:
+    scenario: str
+    gamma: float
+    seed: int
+    minutes: float
+    summary: dict
+    trajectory: Trajectory | None = None
+    wall_seconds: float = 0.0
+    counters: dict = field(default_factory=dict)
+
+
+class TeachingSource:
+    """Turns the scenario's teacher piece into the controller's guidance for one step."""
+
+    def __init__(self, teacher: str, params: dict, period: float):
+        self.kind = teacher
+        self.piece = None if teacher == "none" else teacher_piece(teacher, params)
+        self.n_motors = int(params.get("n_motors", 0))
+        self.period = period
+
+    def apply(self, ctl: Homeokinetic, k: int, x: np.ndarray, y_prev: np.ndarray | None,
+              robot: Robot) -> np.ndarray | None:
+        """Give the controller this step's teaching; returns the motor target
+        (after the controller's clip) when there is one, for E_G."""
+        if self.kind == "motor_teacher":
+            ctl.set_motor_teaching(self.piece.target(k * self.period, self.n_motors or len(x)))
+        elif self.kind == "sensor_teacher":
+            ctl.set_sensor_teaching(self.piece.target(x))
+        elif self.kind == "cross_motor_teacher":
+            if y_prev is None:
+                return None  # no previous output yet (the node has no motor message yet)
+            ctl.set_motor_teaching(self.piece.target(y_prev))
+        elif self.kind == "reward_teacher":
+            gt = robot.ground_truth()
+            ctl.set_reward(self.piece.reward_from_odometry(
+                gt.quaternion, gt.linear_velocity_body, gt.angular_velocity_body))
+            return None
+        else:
+            return None
+        return ctl.motor_teaching
+
+
+def run(scenario: Scenario, record: bool = True, progress=None) -> RunResult:
+    """Run a scenario in-process. progress(k, total) is called every 1000 steps."""
+    wall0 = time.perf_counter()
+    robot = robot_from_params(scenario.bridge)
+    x = robot.reset()  # as the bridge does after building the robot
+    ctl = Homeokinetic(robot.n, robot.m, HomeokineticParams.from_dict(scenario.controller))
+    period = robot.control_period
+    teacher = TeachingSource(scenario.teacher, scenario.teacher_params, period)
+    gamma = ctl.params.gamma
+    guidance_start_ns = round(scenario.controller.get("guidance_start", 0.0) * 1e9)
+    period_ns = round(period * 1e9)
+    steps = int(round(scenario.duration / period))
+    n, m = robot.n, robot.m
+    rec = Trajectory(period, *(np.full((steps, d), np.nan, dtype=np.float32)
+                               for d in (n, m, m, 3, 3, 3, 3)))
+    y_prev = None
+    for k in range(steps):
+        gt = robot.ground_truth()
+        rec.position[k], rec.linear_velocity[k] = gt.position, gt.linear_velocity
+        rec.angular_velocity[k] = gt.angular_velocity
+        rec.angular_velocity_body[k] = gt.angular_velocity_body
+        if gamma > 0 and k * period_ns >= guidance_start_ns:
+            target = teacher.apply(ctl, k, x, y_prev, robot)
+            if target is not None:
+                rec.target[k] = target
+        y = ctl.step(x)
+        rec.x[k], rec.y[k] = x, y
+        x = robot.step(y)
+        y_prev = y
+        if progress is not None and k % 1000 == 0:
+            progress(k, steps)
+    summary = summarize(scenario, rec, robot.kind)
+    summary["controller_state_finite"] = bool(np.all(np.isfinite(ctl.snapshot()["state"])))
+    return RunResult(scenario=scenario.name, gamma=gamma, seed=int(scenario.bridge.get("seed", 0)),
+                     minutes=scenario.duration / 60.0, summary=summary,
+                     trajectory=rec if record else None,
+                     wall_seconds=time.perf_counter() - wall0,
+                     counters={"rejected_steps": ctl.counters.rejected_steps,
+                               "steps": ctl.counters.steps})
+
+
+def summarize(scenario: Scenario, rec: Trajectory, robot_kind: str) -> dict:
+    """All measures over the measured part of the run (t >= measure_from)."""
+    k0 = int(round(scenario.measure_from / rec.dt))
+    sl = slice(k0, None)
+    out = {"measure_from_s": scenario.measure_from, "samples": int(len(rec.x) - k0)}
+    out.update(metrics.mean_speeds(rec.linear_velocity[sl].astype(np.float64),
+                                   rec.angular_velocity[sl].astype(np.float64)))
+    out["mean_abs_y"] = float(np.mean(np.abs(rec.y[sl])))
+    out["teaching_error"] = metrics.teaching_error(rec.target[sl].astype(np.float64),
+                                                   rec.y[sl].astype(np.float64))
+    if robot_kind == "spherical":
+        axes = metrics.major_axis(rec.angular_velocity_body.astype(np.float64), rec.dt)[sl]
+        out.update(metrics.axis_shares(axes))
+    out["coverage_cells"] = metrics.box_count(rec.position[sl, :2].astype(np.float64))
+    out["distance_m"] = float(np.sum(np.linalg.norm(np.diff(rec.position[sl, :2], axis=0),
+                                                    axis=1))) if len(rec.x) > k0 + 1 else 0.0
+    for key, value in list(out.items()):
+        if isinstance(value, float) and not math.isfinite(value):
+            out[key] = None
+    return out
