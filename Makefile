@@ -33,7 +33,9 @@ $(VENV)/.ros2-stamp: $(STAMP) ros_ws/ros2cli_fallback/ros2
 	@if [ -n "$${ROS_DISTRO:-}" ] && command -v ros2 >/dev/null && [ "$$(command -v ros2)" != "$(CURDIR)/$(VENV)/bin/ros2" ]; then \
 		echo "real ros2 found at $$(command -v ros2): fallback not installed"; \
 	else \
-		install -m 755 ros_ws/ros2cli_fallback/ros2 $(VENV)/bin/ros2; \
+		printf '#!%s\nimport sys\nsys.path.insert(0, "%s")\nfrom gso_ros2cli.main import main\nsys.exit(main())\n' \
+			"$(CURDIR)/$(VENV)/bin/python" "$(CURDIR)/ros_ws/ros2cli_fallback" > $(VENV)/bin/ros2; \
+		chmod 755 $(VENV)/bin/ros2; \
 	fi
 	touch $@
 

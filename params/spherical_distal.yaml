@@ -1,25 +1,25 @@
 # Paper Fig. 5: SPHERICAL with distal (sensor) teaching x_G = (0, x2, x3): prefer rolling
 # about internal axis 1. Protocol: 60 min runs, guidance from 10 min on (the first 10 min
 # are excluded from the measures); eps_C = eps_A = 0.1.
-scenario:
+/**/scenario:
   ros__parameters:
     teacher: sensor_teacher
     duration: 3600.0
     measure_from: 600.0      # s; measures are taken from here on
-sim_bridge:
+/**/sim_bridge:
   ros__parameters:
     robot: spherical
     arena: none
     sensor_noise: 0.05
     control_period: 0.01
     physics_substeps: 4
-homeokinetic:
+/**/homeokinetic:
   ros__parameters:
     eps_c: 0.1
     eps_a: 0.1
     gamma: 0.01
     guidance_start: 600.0
     wait_for_teaching: true
-sensor_teacher:
+/**/sensor_teacher:
   ros__parameters:
     rule: ['0', 'keep', 'keep']

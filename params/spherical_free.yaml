@@ -1,16 +1,16 @@
 # Paper Fig. 3: SPHERICAL, no guidance; rolling modes come and go.
-scenario:
+/**/scenario:
   ros__parameters:
     teacher: none            # none | motor_teacher | sensor_teacher | cross_motor_teacher | reward_teacher
     duration: 600.0          # s of simulated time
-sim_bridge:
+/**/sim_bridge:
   ros__parameters:
     robot: spherical
     arena: none
     sensor_noise: 0.05
     control_period: 0.01
     physics_substeps: 4
-homeokinetic:
+/**/homeokinetic:
   ros__parameters:
     eps_c: 0.1
     eps_a: 0.1

@@ -1,24 +1,24 @@
 # Martius et al. 2007: SPHERICAL with reward = speed: more fast rolling.
-scenario:
+/**/scenario:
   ros__parameters:
     teacher: reward_teacher
     duration: 1800.0
     measure_from: 300.0
-sim_bridge:
+/**/sim_bridge:
   ros__parameters:
     robot: spherical
     arena: none
     sensor_noise: 0.05
     control_period: 0.01
     physics_substeps: 4
-homeokinetic:
+/**/homeokinetic:
   ros__parameters:
     eps_c: 0.1
     eps_a: 0.1
     gamma: 0.5
     guidance_start: 300.0
     wait_for_teaching: true
-reward_teacher:
+/**/reward_teacher:
   ros__parameters:
     kind: speed
     scale: 1.0

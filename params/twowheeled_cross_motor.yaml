@@ -1,11 +1,11 @@
 # Paper Fig. 6: TwoWheeled in a cluttered arena with cross-motor teaching y_G1 = y2,
 # y_G2 = y1 (both motors teach each other); 20 min runs; eps_C = eps_A = 0.01.
-scenario:
+/**/scenario:
   ros__parameters:
     teacher: cross_motor_teacher
     duration: 1200.0
     measure_from: 0.0
-sim_bridge:
+/**/sim_bridge:
   ros__parameters:
     robot: twowheeled
     arena: cluttered
@@ -13,13 +13,13 @@ sim_bridge:
     sensor_noise: 0.05
     control_period: 0.01
     physics_substeps: 4
-homeokinetic:
+/**/homeokinetic:
   ros__parameters:
     eps_c: 0.01
     eps_a: 0.01
     gamma: 0.01
     wait_for_teaching: true
-cross_motor_teacher:
+/**/cross_motor_teacher:
   ros__parameters:
     permutation: [1, 0]
     signs: [1.0, 1.0]

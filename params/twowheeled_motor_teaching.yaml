@@ -1,25 +1,25 @@
 # Paper Fig. 4: TwoWheeled with motor teaching, the same target for both motors: a sine
 # first, later a square wave; teaching on at 60 s with gamma = 0.01. Fig. 4c: 5 min runs.
-scenario:
+/**/scenario:
   ros__parameters:
     teacher: motor_teacher
     duration: 300.0
     measure_from: 60.0
-sim_bridge:
+/**/sim_bridge:
   ros__parameters:
     robot: twowheeled
     arena: walls
     sensor_noise: 0.05
     control_period: 0.01
     physics_substeps: 4
-homeokinetic:
+/**/homeokinetic:
   ros__parameters:
     eps_c: 0.1
     eps_a: 0.1
     gamma: 0.01
     guidance_start: 60.0
     wait_for_teaching: true
-motor_teacher:
+/**/motor_teacher:
   ros__parameters:
     pattern: schedule
     amplitude: 0.8

@@ -1,12 +1,246 @@
-"""`make demo`: the default scenario through the node stack (not built yet)."""
+"""`make demo`: the default scenario through the real node stack.
+
+SPHERICAL with distal teaching x_G = (0, x2, x3), in lock-step (faster than
+real time): `ros2 launch` starts the bridge, the controller and the sensor
+teacher; `ros2 bag record` writes an MCAP bag; the first half runs with
+gamma = 0, then gamma is raised at run time with `ros2 param set`, exactly as
+a user would. At the end: a summary (share of rotation about each internal
+axis before / after, errors), a PNG figure and an MP4 of the robot (rendered
+from the recorded odometry and motor commands).
+
+    python -m gso_experiments.demo [--minutes 6] [--gamma 0.01] [--out out/demo]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
 import sys
+import time
+from pathlib import Path
+
+import numpy as np
 
 
-def main() -> int:
-    print("make demo: the default scenario (SPHERICAL with distal teaching) needs the "
-          "bridge and controller nodes, which are not built yet (see README, Status).",
-          file=sys.stderr)
-    return 2
+def _ros2(args: list[str], env: dict, **kw) -> subprocess.Popen:
+    return subprocess.Popen(["ros2", *args], env=env, start_new_session=True, **kw)
+
+
+def _stop(proc: subprocess.Popen, timeout: float = 20.0) -> None:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(5)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n\n")[0])
+    p.add_argument("--minutes", type=float, default=6.0, help="simulated minutes in all")
+    p.add_argument("--gamma", type=float, default=0.01, help="gamma of the second half")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--out", type=Path, default=Path("out/demo"))
+    p.add_argument("--video-seconds", type=float, default=20.0)
+    a = p.parse_args(argv)
+    if a.gamma < 0 or a.minutes <= 0:
+        p.error("need --gamma >= 0 and --minutes > 0")
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+    from tqdm import tqdm
+
+    import gso_msgs_py as contract
+
+    out = a.out
+    out.mkdir(parents=True, exist_ok=True)
+    bag_dir = out / "bag"
+    if bag_dir.exists():
+        import shutil
+        shutil.rmtree(bag_dir)
+    domain = 1 + (os.getpid() % 100)
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE":
+           "LOCALHOST", "PYTHONUNBUFFERED": "1"}
+    total = 60.0 * a.minutes
+    switch = total / 2
+    log = open(out / "launch.log", "w")  # noqa: SIM115 - closed in finally
+    print(f"demo: SPHERICAL, distal teaching, lock-step, {a.minutes:g} simulated min "
+          f"(gamma 0, then {a.gamma:g} from {switch:g} s); ROS_DOMAIN_ID={domain}")
+    launch = _ros2(["launch", "gso_experiments", "spherical_distal.launch.yaml",
+                    "mode:=lockstep", "gamma:=0.0", f"seed:={a.seed}", f"duration:={total}"],
+                   env, stdout=log, stderr=subprocess.STDOUT)
+    bag = None
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node("_gso_demo", context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    rec = {"t": [], "w_body": [], "pos": [], "quat": [], "y": {}, "err": []}
+
+    def on_odom(msg: Odometry):
+        rec["t"].append(contract.stamp_ns(msg.header.stamp) / 1e9)
+        tw, pp, q = msg.twist.twist.angular, msg.pose.pose.position, msg.pose.pose.orientation
+        rec["w_body"].append((tw.x, tw.y, tw.z))
+        rec["pos"].append((pp.x, pp.y, pp.z))
+        rec["quat"].append((q.w, q.x, q.y, q.z))
+
+    def on_motors(msg: JointState):
+        rec["y"][contract.stamp_ns(msg.header.stamp)] = tuple(msg.position)
+
+    def on_errors(msg: JointState):
+        rec["err"].append((contract.stamp_ns(msg.header.stamp) / 1e9, *msg.position))
+    qos = contract.stream_qos("lockstep")
+    node.create_subscription(Odometry, "odom", on_odom, qos)
+    node.create_subscription(JointState, "motors", on_motors, qos)
+    node.create_subscription(JointState, "/homeokinetic/errors", on_errors,
+                             contract.MONITOR_QOS)
+    raised = False
+    wall0 = time.monotonic()
+    try:
+        bag = _ros2(["bag", "record", "-o", str(bag_dir), "/sensors", "/motors", "/odom",
+                     "/teaching/sensor_target", "/homeokinetic/errors"], env,
+                    stdout=log, stderr=subprocess.STDOUT)
+        bar = tqdm(total=round(total), unit="sim s", desc="simulating",
+                   mininterval=0.5 if sys.stderr.isatty() else 5.0)
+        last_progress = time.monotonic()
+        while True:
+            ex.spin_once(timeout_sec=0.05)
+            now = rec["t"][-1] if rec["t"] else 0.0
+            bar.update(max(0, round(now) - bar.n))
+            if not rec["t"]:
+                last_progress = time.monotonic()
+            if launch.poll() is not None:
+                raise RuntimeError(f"the launch ended early; see {out / 'launch.log'}")
+            if not raised and now >= switch:
+                bar.write(f"t = {now:.1f} s: ros2 param set /homeokinetic gamma {a.gamma:g}")
+                for name, value in (("guidance_start", "0.0"), ("gamma", f"{a.gamma}")):
+                    r = subprocess.run(["ros2", "param", "set", "/homeokinetic", name, value],
+                                       env=env, capture_output=True, text=True, timeout=60)
+                    bar.write(f"  {name}: {(r.stdout + r.stderr).strip()}")
+                raised = True
+            if now >= total - 0.011:
+                break
+            if rec["t"] and time.monotonic() - last_progress > 60:
+                raise RuntimeError("no progress for 60 s")
+            if len(rec["t"]) > 1 and rec["t"][-1] != rec["t"][-2]:
+                last_progress = time.monotonic()
+        bar.close()
+    finally:
+        if bag is not None:
+            _stop(bag)
+        _stop(launch)
+        log.close()
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    wall = time.monotonic() - wall0
+    summary = summarize(rec, switch, a.gamma, total, wall)
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    figure = plot(rec, switch, out / "demo.png")
+    video = render_video(rec, out / "robot.mp4", a.video_seconds, switch)
+    print_summary(summary)
+    print(f"outputs:\n  bag     {bag_dir} (MCAP; `ros2 bag info {bag_dir}`)\n"
+          f"  summary {out / 'summary.json'}\n  figure  {figure}\n  video   {video}\n"
+          f"  log     {out / 'launch.log'}")
+    return 0
+
+
+def summarize(rec, switch, gamma, total, wall) -> dict:
+    from . import metrics
+    t = np.array(rec["t"])
+    w = np.array(rec["w_body"])
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.01
+    axes = metrics.major_axis(w, dt)
+    before, after = axes[t < switch], axes[t >= switch]
+    err = np.array(rec["err"]) if rec["err"] else np.zeros((0, 5))
+    eb, ea = err[err[:, 0] < switch], err[err[:, 0] >= switch]
+    return {"simulated_s": float(t[-1]) if len(t) else 0.0, "wall_s": wall,
+            "real_time_factor": float(t[-1] / wall) if len(t) else 0.0,
+            "gamma_after": gamma, "switch_s": switch,
+            "before": {**metrics.axis_shares(before),
+                       "prediction_error": float(eb[:, 1].mean()) if len(eb) else None,
+                       "postdiction_error": float(eb[:, 2].mean()) if len(eb) else None},
+            "after": {**metrics.axis_shares(after),
+                      "prediction_error": float(ea[:, 1].mean()) if len(ea) else None,
+                      "postdiction_error": float(ea[:, 2].mean()) if len(ea) else None,
+                      "teaching_error": float(ea[ea[:, 4] > 0, 3].mean())
+                      if len(ea) and (ea[:, 4] > 0).any() else None},
+            "odometry_messages": len(t)}
+
+
+def print_summary(s: dict) -> None:
+    print(f"\n{s['simulated_s']:.0f} simulated s in {s['wall_s']:.0f} s wall "
+          f"({s['real_time_factor']:.1f}x real time)")
+    for part, label in (("before", "gamma = 0"), ("after", f"gamma = {s['gamma_after']:g}")):
+        d = s[part]
+        shares = ", ".join(f"axis {i + 1}: {100 * v:.0f} %" for i, v in
+                           enumerate(d["share_per_axis"]))
+        extra = f", E_G {d['teaching_error']:.3g}" if d.get("teaching_error") else ""
+        print(f"  {label:12s} rotation {shares} (rolling {100 * d['rotating_fraction']:.0f} % "
+              f"of the time, {d['axis_changes']} changes); prediction error "
+              f"{d['prediction_error']:.3g}, postdiction error {d['postdiction_error']:.3g}"
+              f"{extra}")
+
+
+def plot(rec, switch, path: Path) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from . import metrics
+    t = np.array(rec["t"])
+    w = np.array(rec["w_body"])
+    fig, ax = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    smooth = metrics.smoothed(np.abs(w), 0.01, metrics.MAJOR_AXIS_TAU)
+    for i, c in enumerate(("tab:red", "tab:green", "tab:blue")):
+        ax[0].plot(t, smooth[:, i], color=c, lw=0.8, label=f"|ω| about axis {i + 1}")
+    ax[0].set_ylabel("rad/s (smoothed)")
+    ax[0].legend(loc="upper left")
+    if rec["err"]:
+        e = np.array(rec["err"])
+        ax[1].semilogy(e[:, 0], metrics.smoothed(e[:, 2:3], 0.01, 1.0), lw=0.8,
+                       label="postdiction error |v|²")
+        ax[1].semilogy(e[:, 0], metrics.smoothed(e[:, 1:2], 0.01, 1.0), lw=0.8,
+                       label="prediction error |ξ|²")
+        ax[1].legend(loc="upper left")
+    for a_ in ax:
+        a_.axvline(switch, color="k", ls="--", lw=1)
+    ax[1].set_xlabel("simulated time, s (dashed: gamma raised)")
+    fig.suptitle("SPHERICAL, distal teaching toward rolling about axis 1")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def render_video(rec, path: Path, seconds: float, switch: float) -> Path | None:
+    """Replay the recorded poses (odometry) and mass positions (motor commands)."""
+    try:
+        import mujoco
+
+        from gso_sim_bridge.render import VideoRecorder
+        from gso_sim_bridge.robots import make_robot
+    except ImportError:
+        return None
+    robot = make_robot("spherical")
+    t = np.array(rec["t"])
+    start = np.searchsorted(t, max(switch, t[-1] - seconds)) if len(t) else 0
+    vid = VideoRecorder(robot, path, fps=25, every=4, width=480, height=360)
+    sliders = [robot.model.joint(f"slider{i}").qposadr[0] for i in (1, 2, 3)]
+    for k in range(start, len(t)):
+        robot.data.qpos[0:3] = rec["pos"][k]
+        robot.data.qpos[3:7] = rec["quat"][k]
+        y = rec["y"].get(round(t[k] * 1e9))
+        if y is not None:
+            robot.data.qpos[sliders] = np.asarray(y) * robot.ctrl_scale
+        mujoco.mj_forward(robot.model, robot.data)
+        vid.capture()
+    return vid.close() if vid.frames else None
 
 
 if __name__ == "__main__":

@@ -69,8 +69,11 @@ def load_scenario(name_or_path: str) -> Scenario:
                                 f"(known: {', '.join(scenario_names())})")
     doc = yaml.safe_load(path.read_text()) or {}
 
-    def section(key):
-        return dict((doc.get(key) or {}).get("ros__parameters") or {})
+    def section(key):  # node keys as rcl accepts them: `name`, `/name` or `/**/name`
+        for k in (f"/**/{key}", key, f"/{key}"):
+            if k in doc:
+                return dict((doc[k] or {}).get("ros__parameters") or {})
+        return {}
     meta = section("scenario")
     teacher = meta.get("teacher", "none")
     if teacher not in TEACHERS:

@@ -1,0 +1,29 @@
+# The bridge and the controller of one scenario; included by each scenario's launch file.
+launch:
+- arg: {name: params_file, description: "scenario parameter file (params/*.yaml)"}
+- arg: {name: gamma, default: "0.01", description: "guidance factor gamma (>= 0)"}
+- arg: {name: mode, default: "realtime", description: "realtime | lockstep"}
+- arg: {name: seed, default: "0", description: "seed of the sensor noise"}
+- arg: {name: duration, default: "0.0", description: "pause the simulation at this sim time, s (0: run on)"}
+- arg: {name: real_time_factor, default: "1.0", description: "realtime mode: sim s per wall s"}
+- arg: {name: state_file, default: "", description: "controller state file ('' : none)"}
+- node:
+    pkg: gso_sim_bridge
+    exec: sim_bridge
+    name: sim_bridge
+    param:
+    - {from: $(var params_file)}
+    - {name: mode, value: $(var mode)}
+    - {name: seed, value: $(var seed)}
+    - {name: duration, value: $(var duration)}
+    - {name: real_time_factor, value: $(var real_time_factor)}
+- node:
+    pkg: gso_controller
+    exec: homeokinetic
+    name: homeokinetic
+    param:
+    - {from: $(var params_file)}
+    - {name: mode, value: $(var mode)}
+    - {name: gamma, value: $(var gamma)}
+    - {name: state_file, value: $(var state_file)}
+    - {name: use_sim_time, value: true}

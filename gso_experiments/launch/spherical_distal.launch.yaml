@@ -1,0 +1,28 @@
+# Scenario spherical_distal: the bridge, the controller and the sensor_teacher, with params/spherical_distal.yaml.
+#   ros2 launch gso_experiments spherical_distal.launch.yaml gamma:=0.05 mode:=lockstep
+launch:
+- arg: {name: gamma, default: "0.01", description: "guidance factor gamma (>= 0)"}
+- arg: {name: mode, default: "realtime", description: "realtime | lockstep"}
+- arg: {name: seed, default: "0", description: "seed of the sensor noise"}
+- arg: {name: duration, default: "0.0", description: "pause the simulation at this sim time, s (0: run on)"}
+- arg: {name: real_time_factor, default: "1.0", description: "realtime mode: sim s per wall s"}
+- arg: {name: state_file, default: "", description: "controller state file ('' : none)"}
+- arg: {name: params_file, default: "$(find-pkg-share gso_experiments)/params/spherical_distal.yaml"}
+- include:
+    file: $(find-pkg-share gso_experiments)/launch/gso_stack.launch.yaml
+    arg:
+    - {name: params_file, value: $(var params_file)}
+    - {name: gamma, value: $(var gamma)}
+    - {name: mode, value: $(var mode)}
+    - {name: seed, value: $(var seed)}
+    - {name: duration, value: $(var duration)}
+    - {name: real_time_factor, value: $(var real_time_factor)}
+    - {name: state_file, value: $(var state_file)}
+- node:
+    pkg: gso_controller
+    exec: sensor_teacher
+    name: sensor_teacher
+    param:
+    - {from: $(var params_file)}
+    - {name: mode, value: $(var mode)}
+    - {name: use_sim_time, value: true}

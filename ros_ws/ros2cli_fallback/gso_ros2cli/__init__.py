@@ -1,0 +1,1 @@
+"""A faithful subset of ros2cli for machines that only have the Jazzy wheels."""

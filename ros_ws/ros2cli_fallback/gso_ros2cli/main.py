@@ -1,0 +1,56 @@
+"""Entry point: `ros2 <command> ...` for the subset this fallback implements."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from .common import CliError
+
+COMMANDS = "run, launch, param, topic, node, service, interface, bag"
+
+
+def run_executable(argv: list[str]) -> int:
+    """ros2 run <package> <executable> [args]: found through the ament index."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+    if len(argv) < 2:
+        print("usage: ros2 run [-h] package_name executable_name ...", file=sys.stderr)
+        return 2
+    pkg, exe, rest = argv[0], argv[1], argv[2:]
+    try:
+        prefix = get_package_prefix(pkg)
+    except (PackageNotFoundError, ValueError):
+        print("Package not found", file=sys.stderr)
+        return 1
+    path = os.path.join(prefix, "lib", pkg, exe)
+    if not (os.path.isfile(path) and os.access(path, os.X_OK)):
+        print("No executable found", file=sys.stderr)
+        return 1
+    os.execv(path, [path, *rest])  # becomes the node: signals reach it directly
+    return 0  # not reached
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "run":
+        return run_executable(argv[1:])
+    parser = argparse.ArgumentParser(prog="ros2", description="ros2 fallback "
+                                     f"(commands: {COMMANDS})")
+    sub = parser.add_subparsers(dest="command", metavar="Call `ros2 <command> -h`",
+                                required=True)
+    sub.add_parser("run", help="Run a package specific executable")
+    from . import bag, launch, misc, param, topic
+    param.add_parser(sub)
+    topic.add_parser(sub)
+    misc.add_parsers(sub)
+    launch.add_parser(sub)
+    bag.add_parser(sub)
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args) or 0
+    except CliError as exc:
+        print(exc, file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 0

@@ -1,0 +1,162 @@
+"""ros2 param list|get|set|describe|dump|load"""
+
+from __future__ import annotations
+
+import sys
+
+import yaml
+from rcl_interfaces.msg import Parameter, ParameterType
+from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
+from rclpy.parameter import get_parameter_value, parameter_value_to_python
+
+from .common import CliError, CliNode, absolute_node_name
+
+TYPE_NAMES = {ParameterType.PARAMETER_BOOL: "boolean", ParameterType.PARAMETER_INTEGER: "integer",
+              ParameterType.PARAMETER_DOUBLE: "double", ParameterType.PARAMETER_STRING: "string",
+              ParameterType.PARAMETER_BYTE_ARRAY: "byte array",
+              ParameterType.PARAMETER_BOOL_ARRAY: "boolean array",
+              ParameterType.PARAMETER_INTEGER_ARRAY: "integer array",
+              ParameterType.PARAMETER_DOUBLE_ARRAY: "double array",
+              ParameterType.PARAMETER_STRING_ARRAY: "string array",
+              ParameterType.PARAMETER_NOT_SET: "not set"}
+GET_LABELS = {ParameterType.PARAMETER_BOOL: "Boolean value is:",
+              ParameterType.PARAMETER_INTEGER: "Integer value is:",
+              ParameterType.PARAMETER_DOUBLE: "Double value is:",
+              ParameterType.PARAMETER_STRING: "String value is:",
+              ParameterType.PARAMETER_BYTE_ARRAY: "Byte values are:",
+              ParameterType.PARAMETER_BOOL_ARRAY: "Boolean values are:",
+              ParameterType.PARAMETER_INTEGER_ARRAY: "Integer values are:",
+              ParameterType.PARAMETER_DOUBLE_ARRAY: "Double values are:",
+              ParameterType.PARAMETER_STRING_ARRAY: "String values are:"}
+
+
+def add_parser(sub):
+    p = sub.add_parser("param", help="Various param related sub-commands")
+    verbs = p.add_subparsers(dest="verb", required=True)
+    v = verbs.add_parser("list")
+    v.add_argument("node_name", nargs="?")
+    v = verbs.add_parser("get")
+    v.add_argument("node_name")
+    v.add_argument("parameter_name")
+    v.add_argument("--hide-type", action="store_true")
+    v = verbs.add_parser("set")
+    v.add_argument("node_name")
+    v.add_argument("params_and_values", nargs="+", metavar="name value")
+    v = verbs.add_parser("describe")
+    v.add_argument("node_name")
+    v.add_argument("parameter_names", nargs="+")
+    v = verbs.add_parser("dump")
+    v.add_argument("node_name")
+    v = verbs.add_parser("load")
+    v.add_argument("node_name")
+    v.add_argument("parameter_file")
+    p.set_defaults(func=main)
+
+
+def _node(cli: CliNode, name: str) -> str:
+    full = absolute_node_name(name)
+    if not cli.wait_for_node(full):
+        raise CliError("Node not found")
+    return full
+
+
+def _list_names(cli, node):
+    res = cli.call(ListParameters, f"{node}/list_parameters", ListParameters.Request())
+    return sorted(res.result.names)
+
+
+def _get(cli, node, names):
+    return cli.call(GetParameters, f"{node}/get_parameters",
+                    GetParameters.Request(names=names)).values
+
+
+def main(args) -> int:
+    with CliNode("param") as cli:
+        cli.discover()
+        if args.verb == "list":
+            nodes = [_node(cli, args.node_name)] if args.node_name else cli.node_names()
+            for node in nodes:
+                print(f"{node}:")
+                for name in _list_names(cli, node):
+                    print(f"  {name}")
+            return 0
+        node = _node(cli, args.node_name)
+        if args.verb == "get":
+            values = _get(cli, node, [args.parameter_name])
+            if not values or values[0].type == ParameterType.PARAMETER_NOT_SET:
+                raise CliError("Parameter not set")
+            v = values[0]
+            value = parameter_value_to_python(v)
+            print(value if args.hide_type else f"{GET_LABELS[v.type]} {value}")
+            return 0
+        if args.verb == "set":
+            pairs = args.params_and_values
+            if len(pairs) % 2:
+                raise CliError("Parameters must be provided as name/value pairs: "
+                               f"name value [name value ...]. Got {len(pairs)} argument(s).")
+            pairs = list(zip(pairs[::2], pairs[1::2], strict=True))
+            return _set(cli, node, pairs)
+        if args.verb == "describe":
+            res = cli.call(DescribeParameters, f"{node}/describe_parameters",
+                           DescribeParameters.Request(names=args.parameter_names))
+            for d in res.descriptors:
+                _print_descriptor(d)
+            return 0
+        if args.verb == "dump":
+            names = _list_names(cli, node)
+            values = _get(cli, node, names)
+            params = {n: parameter_value_to_python(v) for n, v in zip(names, values, strict=True)}
+            print(yaml.dump({node: {"ros__parameters": params}}, default_flow_style=False),
+                  end="")
+            return 0
+        if args.verb == "load":
+            return _load(cli, node, args.parameter_file)
+    return 0
+
+
+def _set(cli, node, pairs) -> int:
+    params = [Parameter(name=n, value=get_parameter_value(string_value=v)) for n, v in pairs]
+    res = cli.call(SetParameters, f"{node}/set_parameters", SetParameters.Request(
+        parameters=params))
+    multi = len(pairs) > 1
+    for (name, _), r in zip(pairs, res.results, strict=True):
+        msg = "Set parameter successful" if r.successful else "Setting parameter failed"
+        if r.reason:
+            msg += ": " + r.reason
+        print(f"{name}: {msg}" if multi else msg, file=sys.stdout if r.successful else sys.stderr)
+    return 0
+
+
+def _load(cli, node, path) -> int:
+    try:
+        with open(path) as f:
+            doc = yaml.safe_load(f) or {}
+    except OSError as exc:
+        raise CliError(f"cannot read {path}: {exc}") from None
+    params = {}
+    for key, section in doc.items():
+        if key in (node, node.lstrip("/"), "/**") and isinstance(section, dict):
+            params.update(section.get("ros__parameters", {}))
+    if not params:
+        raise CliError(f"Param file does not contain parameters for {node}")
+    pairs = [(k, yaml.safe_dump(v, default_flow_style=True).strip().removesuffix("...").strip())
+             for k, v in params.items()]
+    return _set(cli, node, pairs)
+
+
+def _print_descriptor(d) -> None:
+    print("Parameter name:", d.name)
+    print("  Type:", TYPE_NAMES.get(d.type, "unknown"))
+    if d.description:
+        print("  Description:", d.description)
+    print("  Constraints:")
+    if d.read_only:
+        print("    Read only: true")
+    ranges = list(d.floating_point_range) + list(d.integer_range)
+    if ranges:
+        print("    Min value:", ranges[0].from_value)
+        print("    Max value:", ranges[0].to_value)
+        if ranges[0].step:
+            print("    Step:", ranges[0].step)
+    if d.additional_constraints:
+        print("    Additional constraints:", d.additional_constraints)

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# The paper's full protocols (see docs/results.md). Resumable: rerun to finish.
+#   scripts/reproduce_paper.sh [OUT]     (default OUT=out/repro; needs `make setup`)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source ros_ws/activate
+OUT=${1:-out/repro}
+W=${WORKERS:-2}
+# Fig. 6: TwoWheeled, cluttered arena, cross-motor teaching, 5 runs x 20 min per gamma
+python -m gso_experiments sweep twowheeled_cross_motor --gammas 0 0.001 0.01 0.03 0.1 0.3 1 \
+    --seeds 5 --workers "$W" --out "$OUT/fig6"
+# Fig. 4c: TwoWheeled, motor teaching, 5 runs x 5 min per gamma
+python -m gso_experiments sweep twowheeled_motor_teaching \
+    --gammas 0.001 0.003 0.01 0.03 0.1 0.3 1 3 --seeds 5 --workers "$W" --out "$OUT/fig4c"
+# Fig. 5: SPHERICAL, distal teaching, 20 runs x 60 min per gamma (first 10 min unguided)
+python -m gso_experiments sweep spherical_distal --gammas 0 0.001 0.003 0.01 0.03 0.1 0.3 \
+    --seeds 20 --workers "$W" --out "$OUT/fig5"
