@@ -51,7 +51,7 @@ def main(argv=None) -> int:
         p.error("need --gamma >= 0 and --minutes > 0")
     import rclpy
     from nav_msgs.msg import Odometry
-    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from tqdm import tqdm
 
@@ -71,15 +71,10 @@ def main(argv=None) -> int:
     log = open(out / "launch.log", "w")  # noqa: SIM115 - closed in finally
     print(f"demo: SPHERICAL, distal teaching, lock-step, {a.minutes:g} simulated min "
           f"(gamma 0, then {a.gamma:g} from {switch:g} s); ROS_DOMAIN_ID={domain}")
-    launch = _ros2(["launch", "gso_experiments", "spherical_distal.launch.yaml",
-                    "mode:=lockstep", "gamma:=0.0", f"seed:={a.seed}", f"duration:={total}"],
-                   env, stdout=log, stderr=subprocess.STDOUT)
     bag = None
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)
-    node = rclpy.create_node("_gso_demo", context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
+    node = rclpy.create_node("_gso_demo", context=ctx, start_parameter_services=False)
     rec = {"t": [], "w_body": [], "pos": [], "quat": [], "y": {}, "err": []}
 
     def on_odom(msg: Odometry):
@@ -94,13 +89,36 @@ def main(argv=None) -> int:
 
     def on_errors(msg: JointState):
         rec["err"].append((contract.stamp_ns(msg.header.stamp) / 1e9, *msg.position))
-    qos = contract.stream_qos("lockstep")
-    node.create_subscription(Odometry, "odom", on_odom, qos)
-    node.create_subscription(JointState, "motors", on_motors, qos)
-    node.create_subscription(JointState, "/homeokinetic/errors", on_errors,
-                             contract.MONITOR_QOS)
-    raised = False
+    # taken with contract.drain (not an executor, which falls behind at ~1 kHz);
+    # reliable and deep: the summary sees every step
+    watch = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    handlers = {}
+    for cls, topic, fn in ((Odometry, "odom", on_odom), (JointState, "motors", on_motors),
+                           (JointState, "/homeokinetic/errors", on_errors)):
+        handlers[node.create_subscription(cls, topic, fn, watch)] = fn
+    raised = started = False
     wall0 = time.monotonic()
+
+    pending: list = []  # `ros2 param set` runs beside the loop, which keeps draining
+    effective = [switch]
+
+    def set_param(name, value):
+        cmd = ["ros2", "param", "set", "/homeokinetic", name, value]
+        pending.append((" ".join(cmd), subprocess.Popen(
+            cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)))
+
+    def report_params():
+        for item in list(pending):
+            cmd, proc = item
+            if proc.poll() is not None:
+                now = rec["t"][-1] if rec["t"] else 0.0
+                bar.write(f"  {cmd}: {proc.stdout.read().strip()} (at t = {now:.1f} s)")
+                if cmd.split()[-2] == "gamma":
+                    effective[0] = now  # before/after split at the change, not the request
+                pending.remove(item)
+    launch = _ros2(["launch", "gso_experiments", "spherical_distal.launch.yaml",
+                    "mode:=lockstep", "gamma:=0.0", f"seed:={a.seed}", f"duration:={total}"],
+                   env, stdout=log, stderr=subprocess.STDOUT)
     try:
         bag = _ros2(["bag", "record", "-o", str(bag_dir), "/sensors", "/motors", "/odom",
                      "/teaching/sensor_target", "/homeokinetic/errors"], env,
@@ -109,21 +127,25 @@ def main(argv=None) -> int:
                    mininterval=0.5 if sys.stderr.isatty() else 5.0)
         last_progress = time.monotonic()
         while True:
-            ex.spin_once(timeout_sec=0.05)
+            if not contract.drain(handlers, lambda sub, msg: handlers[sub](msg)):
+                time.sleep(0.002)
             now = rec["t"][-1] if rec["t"] else 0.0
             bar.update(max(0, round(now) - bar.n))
             if not rec["t"]:
                 last_progress = time.monotonic()
             if launch.poll() is not None:
                 raise RuntimeError(f"the launch ended early; see {out / 'launch.log'}")
+            if not started and rec["t"]:
+                # the scenario file delays guidance to 600 s (paper protocol); the demo
+                # switches it with gamma alone, so guidance may start at any time
+                set_param("guidance_start", "0.0")
+                started = True
             if not raised and now >= switch:
                 bar.write(f"t = {now:.1f} s: ros2 param set /homeokinetic gamma {a.gamma:g}")
-                for name, value in (("guidance_start", "0.0"), ("gamma", f"{a.gamma}")):
-                    r = subprocess.run(["ros2", "param", "set", "/homeokinetic", name, value],
-                                       env=env, capture_output=True, text=True, timeout=60)
-                    bar.write(f"  {name}: {(r.stdout + r.stderr).strip()}")
+                set_param("gamma", f"{a.gamma}")
                 raised = True
-            if now >= total - 0.011:
+            report_params()
+            if now >= total - 0.011 and not pending:
                 break
             if rec["t"] and time.monotonic() - last_progress > 60:
                 raise RuntimeError("no progress for 60 s")
@@ -135,14 +157,13 @@ def main(argv=None) -> int:
             _stop(bag)
         _stop(launch)
         log.close()
-        ex.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
     wall = time.monotonic() - wall0
-    summary = summarize(rec, switch, a.gamma, total, wall)
+    summary = summarize(rec, effective[0], a.gamma, total, wall)
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
-    figure = plot(rec, switch, out / "demo.png")
-    video = render_video(rec, out / "robot.mp4", a.video_seconds, switch)
+    figure = plot(rec, effective[0], out / "demo.png")
+    video = render_video(rec, out / "robot.mp4", a.video_seconds, effective[0])
     print_summary(summary)
     print(f"outputs:\n  bag     {bag_dir} (MCAP; `ros2 bag info {bag_dir}`)\n"
           f"  summary {out / 'summary.json'}\n  figure  {figure}\n  video   {video}\n"

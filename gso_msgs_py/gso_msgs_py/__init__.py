@@ -47,8 +47,10 @@ MODES = ("realtime", "lockstep")
 
 NS_PER_S = 1_000_000_000
 
-# lock-step must not lose a message; real time wants the newest one
-RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+# lock-step must not lose a message; real time wants the newest one. Depth 100: a
+# slower reliable reader (recorder, monitor) of a lock-step stream running at
+# ~1 kHz must not have unacknowledged samples overwritten in the writer's history.
+RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 TEACHING_QOS = RELIABLE
@@ -105,3 +107,21 @@ def scalar_from_msg(msg: JointState, what: str) -> float:
     if len(msg.position) != 1 or not math.isfinite(msg.position[0]):
         raise BadMessage(f"{what}: expected one finite value, got {list(msg.position)}")
     return float(msg.position[0])
+
+
+def drain(subscriptions, handle) -> int:
+    """Take every waiting message of each subscription and call handle(sub, msg).
+
+    For observers of lock-step streams at ~1 kHz (recorder, demo): the rclpy
+    executor costs ~1 ms per callback and falls behind; taking directly from the
+    subscription (rclpy 7.1's Subscription.handle.take_message) keeps up, and with
+    a reliable QoS nothing is lost. Returns the number of messages taken."""
+    n = 0
+    for sub in subscriptions:
+        while True:
+            taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is None:
+                break
+            handle(sub, taken[0])
+            n += 1
+    return n

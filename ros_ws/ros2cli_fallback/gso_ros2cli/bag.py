@@ -16,6 +16,8 @@ from pathlib import Path
 import yaml
 from ament_index_python.packages import get_package_share_directory
 
+from gso_msgs_py import drain
+
 from .common import CliError, CliNode, get_interface, qos_for_topic
 
 SEPARATOR = "=" * 80
@@ -78,12 +80,15 @@ def record(args) -> int:
     writer = Writer(stream)
     writer.start(profile="ros2", library="gso_ros2cli")
     stop = threading.Event()
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
     channels: dict[str, dict] = {}
+    by_sub: dict = {}
     wanted = {t if t.startswith("/") else "/" + t for t in args.topics}
     first, last = [None], [None]
-    with CliNode("bag") as cli:
+    cli = CliNode("bag")
+    # Ctrl-C / SIGTERM end the recording; the file is finished below in any case
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
         def subscribe_new():
             for topic, types in cli.node.get_topic_names_and_types():
                 if topic in channels or not (args.all or topic in wanted) or not types:
@@ -98,25 +103,32 @@ def record(args) -> int:
                 ch = {"id": cid, "type": tname, "count": 0}
                 channels[topic] = ch
 
-                def on_raw(data, ch=ch):
-                    now = time.time_ns()
-                    first[0] = first[0] or now
-                    last[0] = now
-                    writer.add_message(channel_id=ch["id"], log_time=now, data=bytes(data),
-                                       publish_time=now, sequence=ch["count"])
-                    ch["count"] += 1
-                cli.node.create_subscription(get_interface(tname), topic, on_raw,
-                                             qos_for_topic(cli.node, topic, depth=100), raw=True)
+                sub = cli.node.create_subscription(
+                    get_interface(tname), topic, lambda _m: None,
+                    qos_for_topic(cli.node, topic, depth=1000), raw=True)
+                by_sub[sub] = ch
                 print(f"[INFO] [rosbag2_recorder]: Subscribed to topic '{topic}'", flush=True)
+        def write(sub, data):
+            ch = by_sub[sub]
+            now = time.time_ns()
+            first[0] = first[0] or now
+            last[0] = now
+            writer.add_message(channel_id=ch["id"], log_time=now, data=bytes(data),
+                               publish_time=now, sequence=ch["count"])
+            ch["count"] += 1
         next_scan = 0.0
         while not stop.is_set():
             if time.monotonic() >= next_scan:
                 subscribe_new()
                 next_scan = time.monotonic() + 0.5
-            cli.executor.spin_once(timeout_sec=0.05)
-    writer.finish()
-    stream.close()
-    write_metadata(out, file_name, channels, first[0] or 0, last[0] or 0)
+            # taken directly (gso_msgs_py.drain): an executor falls behind at ~1 kHz
+            if not drain(by_sub, write):
+                time.sleep(0.002)
+    finally:
+        cli.close()
+        writer.finish()
+        stream.close()
+        write_metadata(out, file_name, channels, first[0] or 0, last[0] or 0)
     print(f"[INFO] [rosbag2_recorder]: Recording stopped: {out}", flush=True)
     return 0
 

@@ -1,0 +1,163 @@
+"""The ros2 command line end to end: the user's commands against real nodes."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import yaml
+from rosproc import ros_env
+from sensor_msgs.msg import JointState
+
+import gso_msgs_py as contract
+
+
+def ros2(ros, *args, timeout=60, check=False):
+    res = subprocess.run(["ros2", *args], env=ros_env(ros.domain), capture_output=True,
+                         text=True, timeout=timeout)
+    if check:
+        assert res.returncode == 0, (res.stdout, res.stderr)
+    return res
+
+
+def wait_node(ros, name, timeout=30):
+    return ros.probe.spin_until(
+        lambda: name in [n for n, _ in ros.probe.node.get_node_names_and_namespaces()], timeout)
+
+
+def test_param_set_get_describe_through_ros2_like_ros2cli(ros):
+    ros.start("gso_controller", "homeokinetic", {"mode": "realtime"})
+    assert wait_node(ros, "homeokinetic")
+    ok = ros2(ros, "param", "set", "/homeokinetic", "gamma", "0.05")
+    assert ok.returncode == 0 and ok.stdout.strip() == "Set parameter successful"
+    bad = ros2(ros, "param", "set", "/homeokinetic", "gamma", "-1.0")
+    assert bad.stderr.startswith("Setting parameter failed: ") and "gamma" in bad.stderr
+    assert bad.returncode == 0  # as ros2cli: the refusal is reported, the command succeeded
+    get = ros2(ros, "param", "get", "/homeokinetic", "gamma")
+    assert get.stdout.strip() == "Double value is: 0.05"
+    desc = ros2(ros, "param", "describe", "/homeokinetic", "gamma").stdout
+    assert "Parameter name: gamma" in desc and "Min value: 0.0" in desc
+    listing = ros2(ros, "param", "list", "/homeokinetic").stdout
+    assert listing.startswith("/homeokinetic:\n") and "  eps_c\n" in listing
+    dump = yaml.safe_load(ros2(ros, "param", "dump", "/homeokinetic").stdout)
+    assert dump["/homeokinetic"]["ros__parameters"]["gamma"] == 0.05
+    missing = ros2(ros, "param", "get", "/nobody", "gamma")
+    assert missing.returncode == 1 and "Node not found" in missing.stderr
+
+
+def test_topic_echo_once_prints_a_sensor_message_as_yaml(ros):
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
+    assert wait_node(ros, "sim_bridge")
+    res = ros2(ros, "topic", "echo", "--once", "/sensors", check=True)
+    assert res.stdout.endswith("---\n")
+    msg = yaml.safe_load(res.stdout.removesuffix("---\n"))
+    assert msg["name"] == ["axis1_z", "axis2_z", "axis3_z"]
+    assert len(msg["position"]) == 3 and set(msg["header"]["stamp"]) == {"sec", "nanosec"}
+    assert "\nposition:\n- " in res.stdout  # block style, as ros2cli
+    field = ros2(ros, "topic", "echo", "--once", "/odom", "--field", "child_frame_id")
+    assert field.stdout.startswith("base_link")
+    csv = ros2(ros, "topic", "echo", "--once", "/sensors", "--csv").stdout.strip().split(",")
+    assert len(csv) == 1 + 1 + 1 + 3 + 3  # sec, nanosec, frame_id, names, positions
+
+
+def test_topic_hz_reports_about_100_hz_for_the_motor_command_in_realtime(ros):
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled"})
+    ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "use_sim_time": True})
+    assert wait_node(ros, "homeokinetic") and wait_node(ros, "sim_bridge")
+    time.sleep(1.0)
+    res = ros2(ros, "topic", "hz", "/motors", "--duration", "4", check=True)
+    rates = [float(line.split(":")[1]) for line in res.stdout.splitlines()
+             if line.startswith("average rate:")]
+    assert rates, res.stdout
+    assert 50 < rates[-1] < 150, res.stdout  # loose: shared machine
+
+
+def test_node_list_info_topic_list_service_list_and_interface_show(ros):
+    ros.start("gso_controller", "homeokinetic", {"mode": "realtime"})
+    assert wait_node(ros, "homeokinetic")
+    assert "/homeokinetic" in ros2(ros, "node", "list").stdout.split()
+    info = ros2(ros, "node", "info", "/homeokinetic").stdout
+    assert "  Subscribers:\n" in info and "/sensors: sensor_msgs/msg/JointState" in info
+    topics = ros2(ros, "topic", "list", "-t").stdout
+    assert "/motors [sensor_msgs/msg/JointState]" in topics
+    assert "/homeokinetic/save" in ros2(ros, "service", "list").stdout.split()
+    call = ros2(ros, "service", "call", "/homeokinetic/save", "std_srvs/srv/Trigger").stdout
+    assert "response:" in call and "no state_file set" in call
+    show = ros2(ros, "interface", "show", "sensor_msgs/msg/JointState").stdout
+    assert "float64[] position" in show
+
+
+def test_unknown_package_and_executable_read_like_ros2cli(ros):
+    res = ros2(ros, "run", "no_such_pkg", "x")
+    assert res.returncode == 1 and res.stderr.strip() == "Package not found"
+    res = ros2(ros, "run", "gso_controller", "no_such_exe")
+    assert res.returncode == 1 and res.stderr.strip() == "No executable found"
+
+
+def test_launch_starts_all_nodes_and_sigint_stops_them_all(ros):
+    proc = subprocess.Popen(["ros2", "launch", "gso_experiments",
+                             "twowheeled_cross_motor.launch.yaml", "mode:=lockstep",
+                             "gamma:=0.05"], env=ros_env(ros.domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        for name in ("sim_bridge", "homeokinetic", "cross_motor_teacher"):
+            assert wait_node(ros, name), name
+        assert ros2(ros, "param", "get", "/homeokinetic", "gamma").stdout.strip() == \
+            "Double value is: 0.05"
+        os.killpg(proc.pid, signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    pids = [int(line.split("pid [")[1].split("]")[0]) for line in out.splitlines()
+            if "process started with pid" in line]
+    assert len(pids) == 3, out
+    for pid in pids:  # no orphan left behind
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    assert out.count("process has finished cleanly") == 3, out
+    assert "[homeokinetic-2]" in out  # output prefixed with the process name
+
+
+def test_bag_record_writes_mcap_that_reads_back_with_the_same_messages(ros, tmp_path):
+    from mcap_ros2.reader import read_ros2_messages
+    bag = tmp_path / "bag"
+    rec = subprocess.Popen(["ros2", "bag", "record", "-o", str(bag), "/probe_data"],
+                           env=ros_env(ros.domain), stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    pub = ros.probe.node.create_publisher(JointState, "/probe_data", contract.RELIABLE)
+    assert ros.probe.spin_until(lambda: pub.get_subscription_count() > 0, 30)
+    sent = [[k * 0.5, -k, 1e-9 * k] for k in range(50)]
+    for k, values in enumerate(sent):
+        pub.publish(contract.vector_msg(values, ["a", "b", "c"], k * 10_000_000))
+        ros.probe.spin_for(0.01)
+    ros.probe.spin_for(1.0)
+    os.killpg(rec.pid, signal.SIGINT)
+    rec.communicate(timeout=30)
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["storage_identifier"] == "mcap" and meta["message_count"] == 50
+    got = [list(m.ros_msg.position) for m in read_ros2_messages(str(bag / "bag_0.mcap"))]
+    assert got == sent
+    info = ros2(ros, "bag", "info", str(bag)).stdout
+    assert "Topic: /probe_data | Type: sensor_msgs/msg/JointState | Count: 50" in info
+
+
+def test_demo_runs_shortened_and_writes_all_outputs(tmp_path):
+    out = tmp_path / "demo"
+    res = subprocess.run([sys.executable, "-m", "gso_experiments.demo", "--minutes", "2.0",
+                          "--out", str(out), "--video-seconds", "2"], capture_output=True,
+                         text=True, timeout=400)
+    assert res.returncode == 0, res.stdout + res.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["simulated_s"] >= 119.9
+    assert summary["odometry_messages"] > 0.95 * 12000  # reliable, drained: (almost) all
+    assert summary["switch_s"] >= 60.0
+    assert summary["after"]["teaching_error"] is not None  # gamma was raised at run time
+    assert (out / "demo.png").stat().st_size > 10_000
+    assert (out / "robot.mp4").stat().st_size > 1_000
+    assert (out / "bag" / "metadata.yaml").exists()
+    assert "ros2 param set /homeokinetic gamma" in res.stdout + res.stderr
