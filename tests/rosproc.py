@@ -40,10 +40,11 @@ class NodeProcess:
 
     def __init__(self, domain: int, log_dir: Path, pkg: str, exe: str, params: dict | None = None,
                  extra: list[str] | None = None, name: str | None = None):
-        args = ["ros2", "run", pkg, exe, "--ros-args"]
+        # extra (e.g. --params-file) first: rcl lets the later argument win, and the
+        # -p overrides must win over a parameter file
+        args = ["ros2", "run", pkg, exe, "--ros-args", *(extra or [])]
         for key, value in (params or {}).items():
             args += ["-p", f"{key}:={format_value(value)}"]
-        args += extra or []
         self.name = name or exe
         self.log_path = log_dir / f"{self.name}-{next(_counter)}.log"
         self.log = open(self.log_path, "w")  # noqa: SIM115 - closed in stop()

@@ -50,7 +50,9 @@ NODE_PARAMS = (
           "applied", 0.01, 3600.0),
     Param("wait_for_teaching", False, "lockstep: wait for the teaching stamped for each "
           "step (deterministic guided runs)", read_only=True),
-    Param("teaching_wait", 0.2, "lockstep: longest wait for teaching, wall s", 0.0, 60.0),
+    Param("teaching_wait", 1.0, "lockstep: longest wait for a step's teaching, wall s; "
+          "after one expired wait the teacher counts as absent (no more waiting) until "
+          "it publishes again", 0.0, 60.0),
     Param("guidance_start", 0.0, "sim time (s) from which gamma applies; before: gamma "
           "counts as 0", 0.0, 1e9),
     Param("state_file", "", "learned state: loaded at start if it exists, saved on "
@@ -80,7 +82,7 @@ class HomeokineticNode(Node):
         self.ctl: Homeokinetic | None = None
         self.counters = {"steps": 0, "rejected_sensor_messages": 0,
                          "rejected_teaching_messages": 0, "saves": 0, "stale_events": 0,
-                         "duplicate_sensor_messages": 0}
+                         "duplicate_sensor_messages": 0, "teaching_timeouts": 0}
         self._sensor: tuple[np.ndarray, int] | None = None  # newest (x, stamp)
         self._sensor_wall = time.monotonic()
         self._stale = False
@@ -89,6 +91,7 @@ class HomeokineticNode(Node):
         self._teaching: dict[str, Teaching] = {}
         self._step_walls: list[float] = []
         self._pending_since: float | None = None
+        self._teacher_absent = False
         self._last_save = time.monotonic()
 
         self.pub_motors = self.create_publisher(JointState, contract.MOTORS, qos)
@@ -208,6 +211,7 @@ class HomeokineticNode(Node):
             return
         self._teaching[kind] = Teaching(kind, value, contract.stamp_ns(msg.header.stamp),
                                         time.monotonic())
+        self._teacher_absent = False
         if self.mode == "lockstep":
             self._try_lockstep()
 
@@ -237,11 +241,16 @@ class HomeokineticNode(Node):
             if self._last_answer is not None:
                 self.pub_motors.publish(self._last_answer)
             return
-        if (self.cfg["wait_for_teaching"] and self.cfg["gamma"] > 0
+        if (self.cfg["wait_for_teaching"] and self.cfg["gamma"] > 0 and not self._teacher_absent
                 and stamp >= self.cfg["guidance_start"] * contract.NS_PER_S
-                and not any(t.stamp == stamp for t in self._teaching.values())
-                and time.monotonic() - self._pending_since < self.cfg["teaching_wait"]):
-            return  # wait (bounded) for this step's teaching
+                and not any(t.stamp == stamp for t in self._teaching.values())):
+            if time.monotonic() - self._pending_since < self.cfg["teaching_wait"]:
+                return  # wait (bounded) for this step's teaching
+            self._teacher_absent = True
+            self.counters["teaching_timeouts"] += 1
+            self.get_logger().warning(
+                f"no teaching for step {stamp / 1e9:.2f} s within {self.cfg['teaching_wait']} s: "
+                "stepping without it, and not waiting again until the teacher is back")
         self._pending_since = None
         self._step(x, stamp)
 

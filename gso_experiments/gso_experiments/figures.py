@@ -75,10 +75,16 @@ def plot_sweep(out: Path, scenario: Scenario) -> Path:
         fig.suptitle("TwoWheeled, motor teaching")
     elif scenario.teacher == "cross_motor_teacher":
         fig, axes = plt.subplots(1, 4, figsize=(17, 4))
-        for ax, key, label in zip(axes[:3], ("coverage_relative", "mean_abs_v",
-                                             "mean_abs_omega_z"),
-                                  ("area coverage (relative to γ = 0)", "<|v|> (m/s)",
-                                   "<|ω_z|> (rad/s)"), strict=True):
+        g, mean, std = _series(per, "coverage_relative")
+        axes[0].errorbar(_gamma_axis(axes[0], g), mean, std, marker="o", capsize=3,
+                         color="grey", label="whole run (saturates)")
+        g, mean, std = _series(per, "coverage_per_window_relative")
+        axes[0].errorbar(_gamma_axis(axes[0], g), mean, std, marker="o", capsize=3,
+                         color="k", label="per 60 s window")
+        axes[0].set_ylabel("area coverage (relative to γ = 0)")
+        axes[0].legend(fontsize=8)
+        for ax, key, label in zip(axes[1:3], ("mean_abs_v", "mean_abs_omega_z"),
+                                  ("<|v|> (m/s)", "<|ω_z|> (rad/s)"), strict=True):
             g, mean, std = _series(per, key)
             ax.errorbar(_gamma_axis(ax, g), mean, std, marker="o", capsize=3, color="k")
             ax.set_ylabel(label)

@@ -11,7 +11,10 @@ Definitions, fixed for all gamma:
   as a change by themselves).
 - Area coverage (TwoWheeled): box counting with square cells of COVERAGE_CELL =
   1.0 m (about one robot diameter): the number of cells the body position visits.
-  Reported relative to the mean of the gamma = 0 runs by the sweep.
+  Reported relative to the mean of the gamma = 0 runs by the sweep. Over a whole
+  20-min run in our 10 x 10 m arena the count saturates (even the gamma = 0 robot
+  visits most cells), so `coverage_per_window` also counts the cells visited in
+  each COVERAGE_WINDOW = 60 s window and averages over the windows.
 - <|v|>: mean horizontal speed of the body, m/s; <|w_z|>: mean absolute turning
   speed about the vertical (world z) axis, rad/s.
 - E_G: mean over the guided samples of ||y_G(t) - y(t)||^2, with y_G the motor
@@ -28,6 +31,7 @@ import numpy as np
 MAJOR_AXIS_TAU = 1.0  # s
 MIN_ROTATION = 1.0  # rad/s
 COVERAGE_CELL = 1.0  # m
+COVERAGE_WINDOW = 60.0  # s
 
 
 def smoothed(values: np.ndarray, dt: float, tau: float) -> np.ndarray:
@@ -67,6 +71,14 @@ def box_count(xy: np.ndarray, cell: float = COVERAGE_CELL) -> int:
         return 0
     cells = np.floor(np.asarray(xy) / cell).astype(np.int64)
     return int(len(np.unique(cells, axis=0)))
+
+
+def box_count_per_window(xy: np.ndarray, dt: float, window: float = COVERAGE_WINDOW,
+                         cell: float = COVERAGE_CELL) -> float:
+    """Mean over consecutive windows of `window` s of the cells visited in each."""
+    k = max(1, int(round(window / dt)))
+    counts = [box_count(xy[i:i + k], cell) for i in range(0, len(xy) - k + 1, k)]
+    return float(np.mean(counts)) if counts else float(box_count(xy, cell))
 
 
 def mean_speeds(linear_velocity_world: np.ndarray, angular_velocity_world: np.ndarray) -> dict:

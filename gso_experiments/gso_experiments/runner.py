@@ -84,8 +84,10 @@ class TeachingSource:
         return ctl.motor_teaching
 
 
-def run(scenario: Scenario, record: bool = True, progress=None) -> RunResult:
-    """Run a scenario in-process. progress(k, total) is called every 1000 steps."""
+def run(scenario: Scenario, record: bool = True, progress=None,
+        dtype=np.float32) -> RunResult:
+    """Run a scenario in-process. progress(k, total) is called every 1000 steps;
+    dtype of the record: float32 keeps sweeps light, float64 keeps every bit."""
     wall0 = time.perf_counter()
     robot = robot_from_params(scenario.bridge)
     x = robot.reset()  # as the bridge does after building the robot
@@ -97,7 +99,7 @@ def run(scenario: Scenario, record: bool = True, progress=None) -> RunResult:
     period_ns = round(period * 1e9)
     steps = int(round(scenario.duration / period))
     n, m = robot.n, robot.m
-    rec = Trajectory(period, *(np.full((steps, d), np.nan, dtype=np.float32)
+    rec = Trajectory(period, *(np.full((steps, d), np.nan, dtype=dtype)
                                for d in (n, m, m, 3, 3, 3, 3)))
     y_prev = None
     for k in range(steps):
@@ -138,7 +140,9 @@ def summarize(scenario: Scenario, rec: Trajectory, robot_kind: str) -> dict:
     if robot_kind == "spherical":
         axes = metrics.major_axis(rec.angular_velocity_body.astype(np.float64), rec.dt)[sl]
         out.update(metrics.axis_shares(axes))
-    out["coverage_cells"] = metrics.box_count(rec.position[sl, :2].astype(np.float64))
+    xy = rec.position[sl, :2].astype(np.float64)
+    out["coverage_cells"] = metrics.box_count(xy)
+    out["coverage_per_window"] = metrics.box_count_per_window(xy, rec.dt)
     out["distance_m"] = float(np.sum(np.linalg.norm(np.diff(rec.position[sl, :2], axis=0),
                                                     axis=1))) if len(rec.x) > k0 + 1 else 0.0
     for key, value in list(out.items()):

@@ -121,7 +121,8 @@ def aggregate(out: Path, scenario: Scenario | None = None) -> dict:
             w.writeheader()
             w.writerows(rows)
     per_gamma = {}
-    base_cov = [r["coverage_cells"] for r in rows if r["gamma"] == 0 and "coverage_cells" in r]
+    base = {key: [r[key] for r in rows if r["gamma"] == 0 and key in r]
+            for key in ("coverage_cells", "coverage_per_window")}
     for g in sorted({r["gamma"] for r in rows}):
         group = [r for r in rows if r["gamma"] == g]
         stats = {"runs": len(group)}
@@ -132,9 +133,11 @@ def aggregate(out: Path, scenario: Scenario | None = None) -> dict:
                     and not isinstance(r.get(key), bool)]
             if vals:
                 stats[key] = {"mean": float(np.mean(vals)), "std": float(np.std(vals))}
-        if base_cov:
-            rel = [r["coverage_cells"] / np.mean(base_cov) for r in group]
-            stats["coverage_relative"] = {"mean": float(np.mean(rel)), "std": float(np.std(rel))}
+        for key, name in (("coverage_cells", "coverage_relative"),
+                          ("coverage_per_window", "coverage_per_window_relative")):
+            if base[key] and all(key in r for r in group):
+                rel = [r[key] / np.mean(base[key]) for r in group]
+                stats[name] = {"mean": float(np.mean(rel)), "std": float(np.std(rel))}
         per_gamma[f"{g:g}"] = stats
     return {"scenario": scenario.name if scenario else None,
             "duration_s": scenario.duration if scenario else None,
