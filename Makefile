@@ -4,6 +4,7 @@
 #   make demo    setup if needed, then the default scenario (see README)
 #   make bench   benchmarks (numbers printed, nothing asserted)
 SHELL := /bin/bash
+.SHELLFLAGS := -o pipefail -c
 PYTHON ?= python3.11
 VENV := .venv
 WS := ros_ws
@@ -20,12 +21,17 @@ setup: $(STAMP) $(WS)/install/.stamp $(VENV)/.ros2-stamp
 $(STAMP): requirements.txt
 	@command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON) on PATH"; exit 1; }
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/python -m pip install -q --disable-pip-version-check -r requirements.txt
+	@# (grep drops pip's notes about this machine's missing local index folders)
+	$(VENV)/bin/python -m pip install -q --disable-pip-version-check -r requirements.txt 2>&1 \
+		| { grep -v "^WARNING: Location 'file:///opt/" || true; }
 	touch $@
 
 $(WS)/install/.stamp: $(STAMP) $(BUILD_INPUTS)
 	$(ACTIVATE) && cd $(WS) && colcon --log-base log build --symlink-install \
 		--event-handlers console_direct- --base-paths src >/dev/null
+	@# compile the numba kernels once (cached): nodes must not compile in their first step
+	$(ACTIVATE) && python -c "from gso_controller.homeokinesis import warm_up; warm_up(); \
+		from gso_experiments.metrics import smoothed; import numpy; smoothed(numpy.ones((3, 2)), 0.01, 1.0)"
 	touch $@
 
 # The ros2 command-line fallback goes into the venv only where no real ros2 exists.

@@ -29,7 +29,13 @@ import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
 from gso_msgs_py.node_params import Param, declare
 
-from .homeokinesis import PARAM_SPECS, Homeokinetic, HomeokineticParams, validate_param
+from .homeokinesis import (
+    PARAM_SPECS,
+    Homeokinetic,
+    HomeokineticParams,
+    validate_param,
+    warm_up,
+)
 
 CORE_PARAMS = tuple(
     Param(s.name, s.default, s.description, s.low, s.high, read_only=not s.runtime)
@@ -108,6 +114,7 @@ class HomeokineticNode(Node):
         self.create_service(Trigger, "~/save", self._srv_save)
         self.create_service(Trigger, "~/reset", self._srv_reset)
 
+        warm_up()  # compile (or load) the kernels now, not inside the first step
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.mode == "realtime":
             self.create_timer(1.0 / self.cfg["rate_hz"], self._realtime_tick)
@@ -302,6 +309,12 @@ class HomeokineticNode(Node):
         if time.monotonic() - self._sensor_wall > self.cfg["sensor_timeout"]:
             self._stale = True
             self.counters["stale_events"] += 1
+            if self.mode == "lockstep":
+                # the bridge holds the physics until it gets an answer; a zero command
+                # stamped like the last reading would be taken as that answer
+                self.get_logger().warning(
+                    f"no sensors for {self.cfg['sensor_timeout']} s: waiting for the bridge")
+                return
             self.get_logger().warning(
                 f"no sensors for {self.cfg['sensor_timeout']} s: learning stopped, "
                 "motors zeroed")

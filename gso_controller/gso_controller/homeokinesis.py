@@ -351,5 +351,18 @@ class Homeokinetic:
         return ctl
 
 
+def warm_up() -> None:
+    """Compile (first time) or load (numba cache) every kernel path: steps with
+    and without learning, motor and sensor teaching, reward, a rejected step."""
+    ctl = Homeokinetic(2, 2, HomeokineticParams(gamma=0.1))
+    x = np.array([0.1, -0.1])
+    for k in range(12):
+        ctl.set_sensor_teaching(x) if k % 2 else ctl.set_motor_teaching(x)
+        ctl.set_reward(0.5)
+        ctl.step(x)
+    ctl.step_no_learning(x)
+    ctl.step(np.array([1e200, -1e200]))
+
+
 __all__ = ["Homeokinetic", "HomeokineticParams", "PARAM_SPECS", "ParamSpec",
-           "validate_param", "Errors", "Counters"]
+           "validate_param", "Errors", "Counters", "warm_up"]
