@@ -13,7 +13,7 @@ python -m gso_experiments sweep twowheeled_cross_motor --gammas 0 0.001 0.01 0.0
 python -m gso_experiments sweep twowheeled_motor_teaching \
     --gammas 0.001 0.003 0.01 0.03 0.1 0.3 1 3 --seeds 5 --workers "$W" --out "$OUT/fig4c"
 # Fig. 5: SPHERICAL, distal teaching, 20 runs x 60 min per gamma (first 10 min unguided)
-python -m gso_experiments sweep spherical_distal --gammas 0 0.001 0.003 0.01 0.03 0.1 0.3 \
+python -m gso_experiments sweep spherical_distal --gammas 0 0.001 0.003 0.01 0.03 0.1 0.3 1 3 \
     --seeds 20 --workers "$W" --out "$OUT/fig5"
 # Fig. 4c variant: sine target only (separates the cost of the square-wave reversals)
 python -m gso_experiments sweep params/variants/twowheeled_motor_teaching_sine.yaml \

@@ -51,8 +51,8 @@ class CliNode:
     def spin_for(self, seconds: float) -> None:
         self.spin_until(lambda: False, seconds)
 
-    def discover(self, minimum: float = 1.0, maximum: float = 3.0) -> None:
-        """No daemon to ask: spin until the graph has been unchanged for 0.5 s (at least 1 s)."""
+    def discover(self, minimum: float = 1.5, maximum: float = 4.0) -> None:
+        """No daemon to ask: spin until the graph has been unchanged for 0.7 s (at least 1.5 s)."""
         start = last_change = time.monotonic()
         seen = None
         while time.monotonic() - start < maximum:
@@ -61,7 +61,7 @@ class CliNode:
             if now_seen != seen:
                 seen, last_change = now_seen, time.monotonic()
             elif (time.monotonic() - start >= minimum
-                  and time.monotonic() - last_change >= 0.5):
+                  and time.monotonic() - last_change >= 0.7):
                 return
 
     def node_names(self) -> list[str]:

@@ -1,0 +1,174 @@
+"""Faults: the stack keeps working and loses nothing (real processes over DDS)."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from rosproc import ros_env
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+import gso_msgs_py as contract
+
+
+def diag(msgs, name="homeokinetic"):
+    for msg in reversed(msgs):
+        for status in msg.status:
+            if status.name == name:
+                return {kv.key: kv.value for kv in status.values}
+    return {}
+
+
+def watch(ros):
+    node = ros.probe.node
+    got = {"C": [], "diag": [], "sensors": [], "motors": []}
+    node.create_subscription(Float64MultiArray, "/homeokinetic/C", got["C"].append,
+                             contract.MONITOR_QOS)
+    node.create_subscription(DiagnosticArray, "/diagnostics", got["diag"].append, 10)
+    qos = contract.stream_qos("realtime")
+    node.create_subscription(JointState, "sensors", got["sensors"].append, qos)
+    node.create_subscription(JointState, "motors", got["motors"].append, qos)
+    return got
+
+
+def test_bridge_restart_controller_goes_stale_keeps_its_state_and_resumes(ros):
+    ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "use_sim_time": True,
+                                                 "sensor_timeout": 0.3})
+    bridge = ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
+    got = watch(ros)
+    assert ros.probe.spin_until(lambda: len(got["C"]) > 200, 60)
+    bridge.kill()
+    ros.probe.spin_until(lambda: diag(got["diag"]).get("stale") == "True", 10)
+    assert diag(got["diag"])["stale"] == "True"
+    ros.probe.spin_for(0.5)
+    c_stale = np.array(got["C"][-1].data)
+    n = len(got["C"])
+    ros.probe.spin_for(1.0)
+    assert len(got["C"]) == n  # no learning while stale
+    assert np.all(np.array(got["motors"][-1].position) == 0.0)  # motors zeroed
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
+    assert ros.probe.spin_until(lambda: len(got["C"]) > n + 100, 60)
+    assert diag(got["diag"]).get("stale") != "True" or ros.probe.spin_until(
+        lambda: diag(got["diag"]).get("stale") == "False", 5)
+    c_after = np.array(got["C"][n].data)  # first step after the restart
+    assert np.all(np.isfinite(c_after)) and np.max(np.abs(c_after - c_stale)) < 0.05
+
+
+def test_sigkilled_controller_continues_from_its_periodic_save(ros):
+    state = ros.tmp / "state.npz"
+    ctl = ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "use_sim_time": True,
+                                                       "state_file": str(state),
+                                                       "save_period": 1.0})
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled"})
+    assert ros.probe.spin_until(state.exists, 60)
+    ros.probe.spin_for(2.5)
+    ctl.kill()
+    with np.load(state) as d:  # a complete file (atomic writes), at most save_period old
+        saved_t = int(d["state"][0])
+    assert saved_t > 100
+    again = ros.start("gso_controller", "homeokinetic", {"mode": "realtime",
+                                                         "use_sim_time": True,
+                                                         "state_file": str(state)})
+    assert ros.probe.spin_until(lambda: f"(t = {saved_t} steps)" in again.output(), 30), \
+        again.output()
+
+
+def test_lockstep_teacher_death_costs_one_bounded_wait_and_guidance_resumes(ros):
+    params = {"mode": "lockstep"}
+    ros.start("gso_controller", "homeokinetic", {**params, "gamma": 0.05,
+                                                 "wait_for_teaching": True,
+                                                 "teaching_wait": 0.5})
+    teacher = ros.start("gso_controller", "motor_teacher", {**params, "n_motors": 3})
+    ros.start("gso_sim_bridge", "sim_bridge", {**params, "robot": "spherical"})
+    got = watch(ros)
+    assert ros.probe.spin_until(lambda: len(got["C"]) > 300, 60)
+    teacher.kill()
+    n = len(got["C"])
+    assert ros.probe.spin_until(lambda: len(got["C"]) > n + 500, 30)  # not stalled
+    assert ros.probe.spin_until(lambda: diag(got["diag"]).get("teaching_timeouts") == "1", 5)
+    ros.start("gso_controller", "motor_teacher", {**params, "n_motors": 3})
+    guidance = []
+    from std_msgs.msg import String
+    ros.probe.node.create_subscription(String, "/homeokinetic/guidance", guidance.append,
+                                       contract.LATCHED_QOS)
+    assert ros.probe.spin_until(lambda: guidance and guidance[-1].data.startswith("motor"), 30)
+
+
+def test_garbage_flood_is_counted_and_the_loop_keeps_its_rate(ros):
+    ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "use_sim_time": True})
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
+    got = watch(ros)
+    assert ros.probe.spin_until(lambda: len(got["C"]) > 100, 60)
+    pub = ros.probe.node.create_publisher(JointState, "sensors", contract.stream_qos("realtime"))
+    teach = ros.probe.node.create_publisher(JointState, contract.MOTOR_TARGET,
+                                            contract.TEACHING_QOS)
+    bad = [[float("nan")] * 3, [float("inf"), 0.0, 0.0], [0.0] * 5, []]
+    sent = 0
+    end = time.monotonic() + 3.0
+    while time.monotonic() < end:  # a few thousand messages per second, bounded in time
+        for values in bad:
+            pub.publish(contract.vector_msg(values, [], 0))
+            teach.publish(contract.vector_msg(values, [], 0))
+            sent += 1
+        ros.probe.executor.spin_once(timeout_sec=0)
+    assert sent > 2000
+    ros.probe.spin_for(2.5)
+    d = diag(got["diag"])
+    assert int(d["rejected_sensor_messages"]) > 100 and int(d["rejected_teaching_messages"]) > 100
+    assert float(d["loop_rate_hz"]) > 50, d  # loose: shared machine
+    assert np.all(np.isfinite(got["C"][-1].data))
+
+
+def test_burst_of_parameter_changes_leaves_the_controller_consistent(ros):
+    ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "use_sim_time": True})
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled"})
+    got = watch(ros)
+    assert ros.probe.spin_until(lambda: len(got["C"]) > 50, 60)
+    values = list(np.linspace(0.0, 0.5, 40)) + [-1.0, float("nan"), 0.123]
+    results = [ros.probe.set_parameter("homeokinetic", "gamma", float(v)).successful
+               for v in values]
+    assert results == [True] * 40 + [False, False, True]
+    assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.123
+    n = len(got["C"])
+    assert ros.probe.spin_until(lambda: len(got["C"]) > n + 50, 20)  # still running
+    assert diag(got["diag"]).get("gamma") in ("0.123", None) or ros.probe.spin_until(
+        lambda: diag(got["diag"]).get("gamma") == "0.123", 5)
+
+
+def test_controller_started_after_the_lockstep_bridge_is_picked_up(ros):
+    ros.start("gso_sim_bridge", "sim_bridge", {"mode": "lockstep", "robot": "spherical"})
+    got = watch(ros)
+    ros.probe.spin_for(2.0)  # the bridge waits, re-publishing x_0
+    ros.start("gso_controller", "homeokinetic", {"mode": "lockstep"})
+    assert ros.probe.spin_until(lambda: len(got["C"]) > 200, 60)
+
+
+def test_sigterm_of_a_launch_leaves_no_orphan_and_a_final_state_save(ros):
+    state = ros.tmp / "final.npz"
+    proc = subprocess.Popen(["ros2", "launch", "gso_experiments", "spherical_free.launch.yaml",
+                             "mode:=lockstep", f"state_file:={state}"],
+                            env=ros_env(ros.domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    got = watch(ros)
+    try:
+        assert ros.probe.spin_until(lambda: len(got["C"]) > 200, 60)
+        os.kill(proc.pid, signal.SIGTERM)  # the launcher only, as a service manager would
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert "shutdown: saved to" in out, out
+    with np.load(state) as d:
+        assert int(d["state"][0]) > 200
+    for line in out.splitlines():
+        if "process started with pid" in line:
+            pid = int(line.split("pid [")[1].split("]")[0])
+            try:
+                os.kill(pid, 0)
+                raise AssertionError(f"orphan {pid}")
+            except ProcessLookupError:
+                pass
