@@ -1,0 +1,63 @@
+"""Behaviour measures on synthetic trajectories with known answers."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gso_experiments import metrics
+
+DT = 0.01
+
+
+def test_major_axis_follows_the_fastest_body_axis_after_smoothing():
+    w = np.zeros((3000, 3))
+    w[:1000, 0] = 5.0  # rolls about axis 1 for 10 s
+    w[1000:2000, 2] = -4.0  # then about axis 3 (sign does not matter)
+    w[2000:, :] = 0.2  # then hardly rotates
+    axes = metrics.major_axis(w, DT)
+    assert np.all(axes[300:1000] == 0)
+    assert np.all(axes[1300:2000] == 2)
+    assert np.all(axes[2600:] == -1)  # below MIN_ROTATION: not rolling
+    shares = metrics.axis_shares(axes)
+    assert shares["axis_changes"] == 1
+    assert shares["share_per_axis"][1] == 0.0
+    assert shares["share_per_axis"][0] == pytest.approx(0.5, abs=0.02)
+    assert shares["rotating_fraction"] < 0.9
+
+
+def test_smoothing_suppresses_brief_flicker():
+    w = np.zeros((2000, 3))
+    w[:, 0] = 3.0
+    w[1000:1010, 1] = 10.0  # a 0.1 s blip about axis 2
+    assert metrics.axis_shares(metrics.major_axis(w, DT))["axis_changes"] == 0
+
+
+def test_box_count_counts_distinct_cells():
+    xy = np.array([[0.1, 0.1], [0.9, 0.2], [1.1, 0.1], [1.5, 1.5], [-0.5, 0.2], [0.2, 0.3]])
+    assert metrics.box_count(xy, cell=1.0) == 4  # (0,0) (1,0) (1,1) (-1,0)
+    line = np.stack([np.linspace(0, 9.99, 1000), np.zeros(1000)], axis=1)
+    assert metrics.box_count(line, cell=1.0) == 10
+    assert metrics.box_count(np.zeros((0, 2))) == 0
+
+
+def test_box_count_per_window_averages_windows():
+    # 2 windows of 60 s: the first stays in one cell, the second crosses 5 cells
+    still = np.zeros((6000, 2))
+    moving = np.stack([np.linspace(0, 4.99, 6000), np.zeros(6000)], axis=1)
+    xy = np.concatenate([still, moving])
+    assert metrics.box_count_per_window(xy, DT, window=60.0) == pytest.approx(3.0)
+
+
+def test_mean_speeds_use_horizontal_speed_and_absolute_turning():
+    v = np.array([[3.0, 4.0, 9.0], [0.0, 0.0, 0.0]])
+    w = np.array([[0.0, 0.0, -2.0], [5.0, 0.0, 2.0]])
+    out = metrics.mean_speeds(v, w)
+    assert out["mean_abs_v"] == pytest.approx(2.5)
+    assert out["mean_abs_omega_z"] == pytest.approx(2.0)
+
+
+def test_teaching_error_ignores_steps_without_target():
+    targets = np.array([[1.0, 1.0], [np.nan, np.nan], [0.0, 0.0]])
+    outputs = np.array([[0.0, 1.0], [5.0, 5.0], [0.0, 2.0]])
+    assert metrics.teaching_error(targets, outputs) == pytest.approx(2.5)
+    assert metrics.teaching_error(np.full((2, 2), np.nan), outputs[:2]) is None
