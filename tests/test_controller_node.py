@@ -237,16 +237,22 @@ def test_corrupt_state_file_is_set_aside_and_the_controller_starts_fresh(ros):
     assert len(ToyPlant(ros).run(30)) >= 30
 
 
-def test_motor_teacher_answers_each_sensor_message_with_the_pattern(ros):
-    ros.start("gso_controller", "motor_teacher",
-              {"pattern": "square", "amplitude": 0.5, "period": 1.0, "n_motors": 2})
+def teacher_under_test(ros, exe, params, in_topic, out_topic, in_type=JointState):
+    """Start a teacher node; return (publisher of its input, list of its teaching)."""
+    ros.start("gso_controller", exe, params)
     node = ros.probe.node
-    pub = node.create_publisher(JointState, "sensors", contract.stream_qos("realtime"))
+    pub = node.create_publisher(in_type, in_topic, contract.stream_qos("realtime"))
     got = []
-    node.create_subscription(JointState, contract.MOTOR_TARGET, got.append,
-                             contract.TEACHING_QOS)
-    assert ros.probe.spin_until(lambda: node.count_subscribers("sensors") > 0, 30)
+    node.create_subscription(JointState, out_topic, got.append, contract.TEACHING_QOS)
+    assert ros.probe.spin_until(lambda: node.count_subscribers(in_topic) > 0, 30)
     ros.probe.spin_for(0.3)
+    return pub, got
+
+
+def test_motor_teacher_answers_each_sensor_message_with_the_pattern(ros):
+    pub, got = teacher_under_test(
+        ros, "motor_teacher", {"pattern": "square", "amplitude": 0.5, "period": 1.0,
+                               "n_motors": 2}, "sensors", contract.MOTOR_TARGET)
     for stamp in (250_000_000, 750_000_000):
         pub.publish(contract.vector_msg([0.0, 0.0, 0.0], [], stamp))
     assert ros.probe.spin_until(lambda: len(got) >= 2, 5)
@@ -255,14 +261,8 @@ def test_motor_teacher_answers_each_sensor_message_with_the_pattern(ros):
 
 
 def test_cross_motor_teacher_permutes_previous_outputs_for_the_next_step(ros):
-    ros.start("gso_controller", "cross_motor_teacher", {"signs": [1.0, -1.0]})
-    node = ros.probe.node
-    pub = node.create_publisher(JointState, "motors", contract.stream_qos("realtime"))
-    got = []
-    node.create_subscription(JointState, contract.MOTOR_TARGET, got.append,
-                             contract.TEACHING_QOS)
-    assert ros.probe.spin_until(lambda: node.count_subscribers("motors") > 0, 30)
-    ros.probe.spin_for(0.3)
+    pub, got = teacher_under_test(ros, "cross_motor_teacher", {"signs": [1.0, -1.0]},
+                                  "motors", contract.MOTOR_TARGET)
     pub.publish(contract.vector_msg([0.3, 0.7], [], 40_000_000))
     pub.publish(contract.vector_msg([float("nan"), 0.7], [], 50_000_000))
     assert ros.probe.spin_until(lambda: got, 5)
@@ -273,14 +273,8 @@ def test_cross_motor_teacher_permutes_previous_outputs_for_the_next_step(ros):
 
 
 def test_sensor_teacher_fixes_component_one_and_keeps_the_others(ros):
-    ros.start("gso_controller", "sensor_teacher", {"rule": ["0", "keep", "keep"]})
-    node = ros.probe.node
-    pub = node.create_publisher(JointState, "sensors", contract.stream_qos("realtime"))
-    got = []
-    node.create_subscription(JointState, contract.SENSOR_TARGET, got.append,
-                             contract.TEACHING_QOS)
-    assert ros.probe.spin_until(lambda: node.count_subscribers("sensors") > 0, 30)
-    ros.probe.spin_for(0.3)
+    pub, got = teacher_under_test(ros, "sensor_teacher", {"rule": ["0", "keep", "keep"]},
+                                  "sensors", contract.SENSOR_TARGET)
     pub.publish(contract.vector_msg([0.3, -0.2, 0.9], [], 70_000_000))
     assert ros.probe.spin_until(lambda: got, 5)
     assert list(got[0].position) == [0.0, -0.2, 0.9]
@@ -289,13 +283,8 @@ def test_sensor_teacher_fixes_component_one_and_keeps_the_others(ros):
 
 def test_reward_teacher_rewards_speed_from_odometry(ros):
     from nav_msgs.msg import Odometry
-    ros.start("gso_controller", "reward_teacher", {"kind": "neg_speed", "scale": 2.0})
-    node = ros.probe.node
-    pub = node.create_publisher(Odometry, "odom", contract.stream_qos("realtime"))
-    got = []
-    node.create_subscription(JointState, contract.REWARD, got.append, contract.TEACHING_QOS)
-    assert ros.probe.spin_until(lambda: node.count_subscribers("odom") > 0, 30)
-    ros.probe.spin_for(0.3)
+    pub, got = teacher_under_test(ros, "reward_teacher", {"kind": "neg_speed", "scale": 2.0},
+                                  "odom", contract.REWARD, in_type=Odometry)
     odom = Odometry()
     odom.pose.pose.orientation.w = 1.0
     odom.twist.twist.linear.x, odom.twist.twist.linear.y = 3.0, 4.0

@@ -26,6 +26,7 @@ MODE = Param("mode", "realtime", "QoS of the sensor/motor streams: realtime | lo
 class TeacherNode(Node):
     """Shared shell: parameters, the teaching publisher, bad-input counting."""
 
+    kind = ""  # the teacher's name in guidance.TEACHERS (and its default node name)
     topic = ""
     params: tuple[Param, ...] = ()
 
@@ -45,8 +46,9 @@ class TeacherNode(Node):
         piece = self.build(cfg)
         self.cfg, self.piece = cfg, piece
 
-    def build(self, cfg: dict):  # the core piece from the parameters
-        raise NotImplementedError
+    def build(self, cfg: dict):
+        """The core piece from the parameters."""
+        return teacher_piece(self.kind, cfg)
 
     def reject(self, exc: Exception) -> None:
         self.rejected += 1
@@ -60,6 +62,7 @@ class TeacherNode(Node):
 class MotorTeacher(TeacherNode):
     """Motor target pattern over (sim) time, answered to each sensor message."""
 
+    kind = "motor_teacher"
     topic = contract.MOTOR_TARGET
     params = (
         Param("pattern", "sine", "constant | sine | square | schedule (sine, then square "
@@ -73,11 +76,8 @@ class MotorTeacher(TeacherNode):
     )
 
     def __init__(self, **kwargs):
-        super().__init__("motor_teacher", **kwargs)
+        super().__init__(self.kind, **kwargs)
         self.create_subscription(JointState, contract.SENSORS, self._on_sensors, self.qos)
-
-    def build(self, cfg):
-        return teacher_piece("motor_teacher", cfg)
 
     def _on_sensors(self, msg: JointState) -> None:
         stamp = contract.stamp_ns(msg.header.stamp)
@@ -92,16 +92,14 @@ class SensorTeacher(TeacherNode):
     """Distal teaching: a sensor target from the current sensors by a rule per
     component (a number fixes it, 'keep' keeps the current value)."""
 
+    kind = "sensor_teacher"
     topic = contract.SENSOR_TARGET
     params = (Param("rule", ["0", "keep", "keep"], "per sensor: a number, or 'keep' "
                     "(paper, SPHERICAL: ['0', 'keep', 'keep'])"),)
 
     def __init__(self, **kwargs):
-        super().__init__("sensor_teacher", **kwargs)
+        super().__init__(self.kind, **kwargs)
         self.create_subscription(JointState, contract.SENSORS, self._on_sensors, self.qos)
-
-    def build(self, cfg):
-        return teacher_piece("sensor_teacher", cfg)
 
     def _on_sensors(self, msg: JointState) -> None:
         try:
@@ -115,6 +113,7 @@ class SensorTeacher(TeacherNode):
 class CrossMotorTeacher(TeacherNode):
     """Cross-motor teaching: the controller's previous outputs, permuted."""
 
+    kind = "cross_motor_teacher"
     topic = contract.MOTOR_TARGET
     params = (
         Param("permutation", [1, 0], "source motor of each motor, 0-based (paper: [1, 0])"),
@@ -126,11 +125,8 @@ class CrossMotorTeacher(TeacherNode):
     )
 
     def __init__(self, **kwargs):
-        super().__init__("cross_motor_teacher", **kwargs)
+        super().__init__(self.kind, **kwargs)
         self.create_subscription(JointState, contract.MOTORS, self._on_motors, self.qos)
-
-    def build(self, cfg):
-        return teacher_piece("cross_motor_teacher", cfg)
 
     def _on_motors(self, msg: JointState) -> None:
         try:
@@ -145,6 +141,7 @@ class CrossMotorTeacher(TeacherNode):
 class RewardTeacher(TeacherNode):
     """Reward from the odometry: speed or rotation about the vertical axis."""
 
+    kind = "reward_teacher"
     topic = contract.REWARD
     params = (
         Param("kind", "speed", "speed | rotation | neg_speed | neg_rotation", choices=REWARDS),
@@ -152,11 +149,8 @@ class RewardTeacher(TeacherNode):
     )
 
     def __init__(self, **kwargs):
-        super().__init__("reward_teacher", **kwargs)
+        super().__init__(self.kind, **kwargs)
         self.create_subscription(Odometry, contract.ODOM, self._on_odom, self.qos)
-
-    def build(self, cfg):
-        return teacher_piece("reward_teacher", cfg)
 
     def _on_odom(self, msg: Odometry) -> None:
         q, tw = msg.pose.pose.orientation, msg.twist.twist  # twist: body frame (nav_msgs)
