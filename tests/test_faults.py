@@ -172,3 +172,24 @@ def test_sigterm_of_a_launch_leaves_no_orphan_and_a_final_state_save(ros):
                 raise AssertionError(f"orphan {pid}")
             except ProcessLookupError:
                 pass
+
+
+def test_lockstep_bridge_restart_the_controller_waits_and_resumes_with_its_state(ros):
+    ros.start("gso_controller", "homeokinetic", {"mode": "lockstep", "sensor_timeout": 0.3})
+    bridge = ros.start("gso_sim_bridge", "sim_bridge", {"mode": "lockstep", "robot": "spherical"})
+    got = watch(ros)
+    lockstep_motors = []
+    ros.probe.node.create_subscription(JointState, "motors", lockstep_motors.append,
+                                       contract.stream_qos("lockstep"))
+    assert ros.probe.spin_until(lambda: len(got["C"]) > 300, 60)
+    bridge.kill()
+    assert ros.probe.spin_until(lambda: diag(got["diag"]).get("stale") == "True", 10)
+    n_c, n_m = len(got["C"]), len(lockstep_motors)
+    ros.probe.spin_for(1.0)
+    assert len(got["C"]) == n_c  # waiting, not learning
+    assert len(lockstep_motors) == n_m  # and no stamped command that could pass as an answer
+    c_before = np.array(got["C"][-1].data)
+    ros.start("gso_sim_bridge", "sim_bridge", {"mode": "lockstep", "robot": "spherical"})
+    assert ros.probe.spin_until(lambda: len(got["C"]) > n_c + 300, 60)  # new run, t from 0
+    c_after = np.array(got["C"][n_c].data)
+    assert np.all(np.isfinite(c_after)) and np.max(np.abs(c_after - c_before)) < 0.05
