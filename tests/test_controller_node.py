@@ -265,7 +265,12 @@ def test_cross_motor_teacher_permutes_previous_outputs_for_the_next_step(ros):
                                   "motors", contract.MOTOR_TARGET)
     pub.publish(contract.vector_msg([0.3, 0.7], [], 40_000_000))
     pub.publish(contract.vector_msg([float("nan"), 0.7], [], 50_000_000))
+    diags = []
+    ros.probe.node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
     assert ros.probe.spin_until(lambda: got, 5)
+    assert ros.probe.spin_until(
+        lambda: (diag_values(diags, "cross_motor_teacher") or {}).get("rejected_messages")
+        == "1", 5)
     ros.probe.spin_for(0.3)
     assert len(got) == 1
     assert contract.stamp_ns(got[0].header.stamp) == 50_000_000

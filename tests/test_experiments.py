@@ -72,3 +72,11 @@ def test_sweep_writes_each_run_resumes_and_reports_a_failed_run(tmp_path, monkey
     assert (tmp_path / "runs" / "g0.1_s1.json").stat().st_mtime_ns == stamp  # not redone
     rel = doc["per_gamma"]["0.1"]["coverage_relative"]["mean"]
     assert rel > 0
+
+
+def test_sweep_refuses_a_folder_with_runs_of_another_length(tmp_path):
+    sc = load_scenario("twowheeled_cross_motor").with_overrides(minutes=0.05)
+    sweep_mod.sweep(sc, [0.0], 1, tmp_path, workers=1, show_progress=False)
+    with pytest.raises(ValueError, match="another --out"):
+        sweep_mod.sweep(sc.with_overrides(minutes=0.1), [0.0], 1, tmp_path, workers=1,
+                        show_progress=False)

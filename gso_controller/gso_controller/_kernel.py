@@ -191,13 +191,6 @@ def _output_into(y, s, n, m, x, creativity):
 
 
 @numba.njit(cache=True)
-def controller_output(s, n, m, x, creativity):
-    y = np.empty(m)
-    _output_into(y, s, n, m, x, creativity)
-    return y
-
-
-@numba.njit(cache=True)
 def step(s, p, x, g, y_out, info, learn_enabled):
     """One controller step. Returns OK, BAD_INPUT (s untouched) or REJECTED
     (the update would be non-finite: s untouched, y_out still the answer)."""

@@ -98,6 +98,7 @@ class HomeokineticNode(Node):
         self._step_walls: list[float] = []
         self._pending_since: float | None = None
         self._teacher_absent = False
+        self._last_guidance_text: str | None = None
         self._last_save = time.monotonic()
 
         self.pub_motors = self.create_publisher(JointState, contract.MOTORS, qos)
@@ -332,7 +333,7 @@ class HomeokineticNode(Node):
         self.pub_c.publish(matrix_msg(self.ctl.C, ("motors", "sensors")))
         self.pub_a.publish(matrix_msg(self.ctl.A, ("sensors", "motors")))
         text = self._guidance_text(teaching)
-        if text != getattr(self, "_last_guidance_text", None):
+        if text != self._last_guidance_text:
             self._last_guidance_text = text
             self.pub_guidance.publish(String(data=text))
 

@@ -9,7 +9,9 @@ answers the motor command of step t-1 with stamp (t-1) + control_period.
 
 from __future__ import annotations
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -38,6 +40,9 @@ class TeacherNode(Node):
         self.pub = self.create_publisher(JointState, self.topic, contract.TEACHING_QOS)
         self.rejected = 0
         self.published = 0
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_timer(1.0, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _on_change(self, changes: dict) -> None:
         """Build the piece from the changed parameters first: if that raises
@@ -49,6 +54,16 @@ class TeacherNode(Node):
     def build(self, cfg: dict):
         """The core piece from the parameters."""
         return teacher_piece(self.kind, cfg)
+
+    def _publish_diagnostics(self) -> None:
+        status = DiagnosticStatus(name=self.get_name(), hardware_id=self.kind)
+        status.level = DiagnosticStatus.WARN if self.rejected else DiagnosticStatus.OK
+        status.message = "rejected inputs" if self.rejected else "running"
+        status.values = [KeyValue(key="published", value=str(self.published)),
+                         KeyValue(key="rejected_messages", value=str(self.rejected))]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(msg)
 
     def reject(self, exc: Exception) -> None:
         self.rejected += 1

@@ -73,7 +73,11 @@ def sweep_main(argv=None) -> int:
         print(f"sweep: {exc}", file=sys.stderr)
         return 2
     out = a.out or DEFAULT_OUT / "sweeps" / sc.name
-    doc = sweep(sc, a.gammas, a.seeds, out, workers=a.workers)
+    try:
+        doc = sweep(sc, a.gammas, a.seeds, out, workers=a.workers)
+    except ValueError as exc:
+        print(f"sweep: {exc}", file=sys.stderr)
+        return 2
     figure = plot_sweep(out, sc)
     print(f"{doc['total_runs']} runs ({doc['simulated_hours']:.1f} simulated h) in {out}; "
           f"table {out / 'runs.csv'}, summary {out / 'sweep.json'}, figure {figure}")

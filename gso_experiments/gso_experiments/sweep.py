@@ -69,6 +69,12 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
     """Run every (gamma, seed) not yet done; then aggregate everything there is."""
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
+    minutes = scenario.duration / 60.0
+    for r in load_runs(out):
+        if abs(r["minutes"] - minutes) > 1e-9 or r["scenario"] != scenario.name:
+            raise ValueError(f"{out} holds runs of {r['scenario']} with {r['minutes']:g} min; "
+                             f"this sweep is {scenario.name} with {minutes:g} min: use "
+                             "another --out")
     todo = [(scenario, float(g), s, runs_dir) for g in gammas for s in range(seeds)
             if not (runs_dir / f"{run_id(float(g), s)}.json").exists()]
     workers = workers or os.cpu_count() or 1
