@@ -2,7 +2,7 @@
 #   make setup   venv + pinned requirements + colcon build (idempotent)
 #   make test    setup if needed, then lint and the whole test suite
 #   make demo    setup if needed, then the default scenario (see README)
-#   make bench   benchmarks (numbers printed, nothing asserted)
+#   make bench   benchmarks (numbers printed, nothing asserted; soak: benchmarks/soak.py)
 SHELL := /bin/bash
 .SHELLFLAGS := -o pipefail -c
 PYTHON ?= python3.11
@@ -53,7 +53,7 @@ demo: setup
 	$(ACTIVATE) && python -m gso_experiments.demo
 
 bench: setup
-	$(ACTIVATE) && for b in benchmarks/*.py; do echo "== $$b"; python $$b || exit 1; done
+	$(ACTIVATE) && for b in benchmarks/bench_*.py; do echo "== $$b"; python $$b || exit 1; done
 
 lint: setup
 	$(ACTIVATE) && ruff check .
