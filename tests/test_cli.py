@@ -154,7 +154,10 @@ def test_demo_runs_shortened_and_writes_all_outputs(tmp_path):
     assert res.returncode == 0, res.stdout + res.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["simulated_s"] >= 119.9
-    assert summary["odometry_messages"] > 0.95 * 12000  # reliable, drained: (almost) all
+    # reliable and drained: normally none is missing (the bridge starts paused until the
+    # monitor is connected); a monitor starved of CPU for > ~1 s at ~1 kHz can lose samples
+    # from the writers' 1000-deep history - reported by the demo, bounded here
+    assert summary["missing_steps"] <= 0.05 * 12000, summary["missing_runs"]
     assert summary["switch_s"] >= 60.0
     assert summary["after"]["teaching_error"] is not None  # gamma was raised at run time
     assert (out / "demo.png").stat().st_size > 10_000

@@ -117,12 +117,24 @@ def main(argv=None) -> int:
                     effective[0] = now  # before/after split at the change, not the request
                 pending.remove(item)
     launch = _ros2(["launch", "gso_experiments", "spherical_distal.launch.yaml",
-                    "mode:=lockstep", "gamma:=0.0", f"seed:={a.seed}", f"duration:={total}"],
+                    "mode:=lockstep", "gamma:=0.0", f"seed:={a.seed}", f"duration:={total}",
+                    "start_paused:=true"],
                    env, stdout=log, stderr=subprocess.STDOUT)
     try:
         bag = _ros2(["bag", "record", "-o", str(bag_dir), "/sensors", "/motors", "/odom",
                      "/teaching/sensor_target", "/homeokinetic/errors"], env,
                     stdout=log, stderr=subprocess.STDOUT)
+        # paused until this monitor and the recorder are connected: no step unseen
+        end = time.monotonic() + 120
+        while not (node.count_publishers("odom") >= 1 and node.count_subscribers("odom") >= 2
+                   and node.count_publishers("/homeokinetic/errors") >= 1):
+            if time.monotonic() > end or launch.poll() is not None:
+                raise RuntimeError(f"the stack did not come up; see {out / 'launch.log'}")
+            time.sleep(0.1)
+        time.sleep(0.5)
+        print("ros2 service call /sim_bridge/pause std_srvs/srv/SetBool '{data: false}'")
+        subprocess.run(["ros2", "service", "call", "/sim_bridge/pause", "std_srvs/srv/SetBool",
+                        "{data: false}"], env=env, capture_output=True, timeout=60, check=True)
         bar = tqdm(total=round(total), unit="sim s", desc="simulating",
                    mininterval=0.5 if sys.stderr.isatty() else 5.0)
         last_progress = time.monotonic()
@@ -191,7 +203,16 @@ def summarize(rec, switch, gamma, total, wall) -> dict:
                       "postdiction_error": float(ea[:, 2].mean()) if len(ea) else None,
                       "teaching_error": float(ea[ea[:, 4] > 0, 3].mean())
                       if len(ea) and (ea[:, 4] > 0).any() else None},
-            "odometry_messages": len(t)}
+            "odometry_messages": len(t), **_missing(t, total)}
+
+
+def _missing(t: np.ndarray, total: float) -> dict:
+    """Which control steps the demo's monitor did not receive (should be none)."""
+    got = np.unique(np.round(t * 100).astype(np.int64))
+    missing = np.setdiff1d(np.arange(int(round(total * 100))), got)
+    runs = np.split(missing, np.where(np.diff(missing) != 1)[0] + 1) if len(missing) else []
+    return {"missing_steps": int(len(missing)),
+            "missing_runs": [[int(r[0]) / 100, len(r)] for r in runs[:10]]}
 
 
 def print_summary(s: dict) -> None:

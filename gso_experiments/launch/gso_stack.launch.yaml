@@ -7,6 +7,7 @@ launch:
 - arg: {name: duration, default: "0.0", description: "pause the simulation at this sim time, s (0: run on)"}
 - arg: {name: real_time_factor, default: "1.0", description: "realtime mode: sim s per wall s"}
 - arg: {name: state_file, default: "", description: "controller state file ('' : none)"}
+- arg: {name: start_paused, default: "false", description: "start the simulation paused (resume: ros2 service call /sim_bridge/pause std_srvs/srv/SetBool '{data: false}')"}
 - node:
     pkg: gso_sim_bridge
     exec: sim_bridge
@@ -17,6 +18,7 @@ launch:
     - {name: seed, value: $(var seed)}
     - {name: duration, value: $(var duration)}
     - {name: real_time_factor, value: $(var real_time_factor)}
+    - {name: start_paused, value: $(var start_paused)}
 - node:
     pkg: gso_controller
     exec: homeokinetic

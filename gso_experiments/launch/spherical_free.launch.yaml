@@ -7,6 +7,7 @@ launch:
 - arg: {name: duration, default: "0.0", description: "pause the simulation at this sim time, s (0: run on)"}
 - arg: {name: real_time_factor, default: "1.0", description: "realtime mode: sim s per wall s"}
 - arg: {name: state_file, default: "", description: "controller state file ('' : none)"}
+- arg: {name: start_paused, default: "false", description: "start the simulation paused"}
 - arg: {name: params_file, default: "$(find-pkg-share gso_experiments)/params/spherical_free.yaml"}
 - include:
     file: $(find-pkg-share gso_experiments)/launch/gso_stack.launch.yaml
@@ -18,3 +19,4 @@ launch:
     - {name: duration, value: $(var duration)}
     - {name: real_time_factor, value: $(var real_time_factor)}
     - {name: state_file, value: $(var state_file)}
+    - {name: start_paused, value: $(var start_paused)}

@@ -47,10 +47,11 @@ MODES = ("realtime", "lockstep")
 
 NS_PER_S = 1_000_000_000
 
-# lock-step must not lose a message; real time wants the newest one. Depth 100: a
-# slower reliable reader (recorder, monitor) of a lock-step stream running at
-# ~1 kHz must not have unacknowledged samples overwritten in the writer's history.
-RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+# lock-step must not lose a message; real time wants the newest one. Depth 1000: a
+# reliable reader (recorder, monitor) of a lock-step stream at ~1 kHz that stalls for
+# up to a second (a busy 2-core machine) must not have unacknowledged samples
+# overwritten in the writer's history (KEEP_LAST drops them, reliable or not).
+RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 TEACHING_QOS = RELIABLE
