@@ -57,7 +57,8 @@ class CliNode:
         seen = None
         while time.monotonic() - start < maximum:
             self.executor.spin_once(timeout_sec=0.02)
-            now_seen = (tuple(self.node_names()), len(self.node.get_topic_names_and_types()))
+            now_seen = (tuple(self.node_names()), len(self.node.get_topic_names_and_types()),
+                        len(self.node.get_service_names_and_types()))
             if now_seen != seen:
                 seen, last_change = now_seen, time.monotonic()
             elif (time.monotonic() - start >= minimum
@@ -94,6 +95,11 @@ class CliNode:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def hidden(name: str) -> bool:
+    """ros2cli hides names with a component starting with '_' (e.g. our CLI node)."""
+    return any(part.startswith("_") for part in name.split("/"))
 
 
 def absolute_node_name(name: str) -> str:

@@ -7,7 +7,7 @@ import os
 import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
-from .common import CliError, CliNode, absolute_node_name, fill, get_interface
+from .common import CliError, CliNode, absolute_node_name, fill, get_interface, hidden
 
 
 def add_parsers(sub):
@@ -66,6 +66,8 @@ def service_main(args) -> int:
         cli.discover()
         if args.verb == "list":
             for name, types in sorted(cli.node.get_service_names_and_types()):
+                if hidden(name):
+                    continue
                 print(f"{name} [{', '.join(types)}]" if args.show_types else name)
             return 0
         cls = get_interface(args.service_type, "srv")

@@ -13,6 +13,7 @@ from .common import (
     CliNode,
     fill,
     get_interface,
+    hidden,
     qos_for_topic,
     to_csv,
     to_ordered,
@@ -62,6 +63,8 @@ def main(args) -> int:
 
 def _list(cli, args) -> int:
     for name, types in sorted(cli.node.get_topic_names_and_types()):
+        if hidden(name):
+            continue
         print(f"{name} [{', '.join(types)}]" if args.show_types else name)
     return 0
 
