@@ -109,6 +109,16 @@ class Probe:
     def spin_for(self, seconds: float) -> None:
         self.spin_until(lambda: False, seconds)
 
+    def publish_until(self, pub, msg, predicate, timeout: float = 15.0) -> bool:
+        """Publish msg again every 0.5 s until predicate() holds: the first messages
+        after discovery can be lost before the other side has matched (best effort)."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            pub.publish(msg)
+            if self.spin_until(predicate, 0.5):
+                return True
+        return False
+
     def call(self, srv_type, name: str, request, timeout: float = 10.0):
         client = self.node.create_client(srv_type, name)
         if not self.spin_until(client.service_is_ready, timeout):

@@ -86,7 +86,8 @@ def test_lockstep_bad_motor_messages_are_counted_and_do_not_stop_it(ros):
     sensors, diags = [], []
     ros.probe.node.create_subscription(JointState, "sensors", sensors.append, qos)
     ros.probe.node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
-    assert ros.probe.spin_until(lambda: sensors, 20)
+    assert ros.probe.spin_until(lambda: sensors and pub.get_subscription_count() > 0, 20)
+    ros.probe.spin_for(0.5)  # let the bridge's reader match ours too
     stamp = contract.stamp_ns(sensors[-1].header.stamp)
     for bad in ([float("nan"), 0.0, 0.0], [0.0, 0.0], [], [float("inf")] * 3):
         pub.publish(contract.vector_msg(bad, [], stamp))

@@ -254,34 +254,35 @@ def test_motor_teacher_answers_each_sensor_message_with_the_pattern(ros):
         ros, "motor_teacher", {"pattern": "square", "amplitude": 0.5, "period": 1.0,
                                "n_motors": 2}, "sensors", contract.MOTOR_TARGET)
     for stamp in (250_000_000, 750_000_000):
-        pub.publish(contract.vector_msg([0.0, 0.0, 0.0], [], stamp))
-    assert ros.probe.spin_until(lambda: len(got) >= 2, 5)
-    assert [contract.stamp_ns(m.header.stamp) for m in got] == [250_000_000, 750_000_000]
-    assert list(got[0].position) == [0.5, 0.5] and list(got[1].position) == [-0.5, -0.5]
+        assert ros.probe.publish_until(
+            pub, contract.vector_msg([0.0, 0.0, 0.0], [], stamp),
+            lambda stamp=stamp: any(contract.stamp_ns(m.header.stamp) == stamp for m in got))
+    by_stamp = {contract.stamp_ns(m.header.stamp): list(m.position) for m in got}
+    assert by_stamp == {250_000_000: [0.5, 0.5], 750_000_000: [-0.5, -0.5]}
 
 
 def test_cross_motor_teacher_permutes_previous_outputs_for_the_next_step(ros):
     pub, got = teacher_under_test(ros, "cross_motor_teacher", {"signs": [1.0, -1.0]},
                                   "motors", contract.MOTOR_TARGET)
-    pub.publish(contract.vector_msg([0.3, 0.7], [], 40_000_000))
-    pub.publish(contract.vector_msg([float("nan"), 0.7], [], 50_000_000))
+    assert ros.probe.publish_until(pub, contract.vector_msg([0.3, 0.7], [], 40_000_000),
+                                   lambda: got)
+    assert contract.stamp_ns(got[0].header.stamp) == 50_000_000  # for the next step
+    assert list(got[0].position) == [0.7, -0.3]
+    n = len(got)
     diags = []
     ros.probe.node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
-    assert ros.probe.spin_until(lambda: got, 5)
+    pub.publish(contract.vector_msg([float("nan"), 0.7], [], 50_000_000))
     assert ros.probe.spin_until(
         lambda: (diag_values(diags, "cross_motor_teacher") or {}).get("rejected_messages")
         == "1", 5)
-    ros.probe.spin_for(0.3)
-    assert len(got) == 1
-    assert contract.stamp_ns(got[0].header.stamp) == 50_000_000
-    assert list(got[0].position) == [0.7, -0.3]
+    assert len(got) == n  # nothing taught from garbage
 
 
 def test_sensor_teacher_fixes_component_one_and_keeps_the_others(ros):
     pub, got = teacher_under_test(ros, "sensor_teacher", {"rule": ["0", "keep", "keep"]},
                                   "sensors", contract.SENSOR_TARGET)
-    pub.publish(contract.vector_msg([0.3, -0.2, 0.9], [], 70_000_000))
-    assert ros.probe.spin_until(lambda: got, 5)
+    assert ros.probe.publish_until(pub, contract.vector_msg([0.3, -0.2, 0.9], [], 70_000_000),
+                                   lambda: got)
     assert list(got[0].position) == [0.0, -0.2, 0.9]
     assert contract.stamp_ns(got[0].header.stamp) == 70_000_000
 
@@ -293,8 +294,7 @@ def test_reward_teacher_rewards_speed_from_odometry(ros):
     odom = Odometry()
     odom.pose.pose.orientation.w = 1.0
     odom.twist.twist.linear.x, odom.twist.twist.linear.y = 3.0, 4.0
-    pub.publish(odom)
-    assert ros.probe.spin_until(lambda: got, 5)
+    assert ros.probe.publish_until(pub, odom, lambda: got)
     assert list(got[0].position) == [-10.0]
     res = ros.probe.set_parameter("reward_teacher", "kind", "happiness")
     assert not res.successful and "one of" in res.reason

@@ -51,15 +51,17 @@ class CliNode:
     def spin_for(self, seconds: float) -> None:
         self.spin_until(lambda: False, seconds)
 
-    def discover(self, minimum: float = 1.5, maximum: float = 4.0) -> None:
-        """No daemon to ask: spin until the graph has been unchanged for 0.7 s (at least 1.5 s)."""
+    def discover(self, minimum: float = 1.5, maximum: float = 6.0) -> None:
+        """No daemon to ask: spin until the graph has been unchanged for 0.7 s (at least
+        1.5 s). A graph without any other node does not count as settled (a busy machine
+        can take seconds to discover a participant): then it waits up to `maximum`."""
         start = last_change = time.monotonic()
         seen = None
         while time.monotonic() - start < maximum:
             self.executor.spin_once(timeout_sec=0.02)
             now_seen = (tuple(self.node_names()), len(self.node.get_topic_names_and_types()),
                         len(self.node.get_service_names_and_types()))
-            if now_seen != seen:
+            if now_seen != seen or not now_seen[0]:
                 seen, last_change = now_seen, time.monotonic()
             elif (time.monotonic() - start >= minimum
                   and time.monotonic() - last_change >= 0.7):
