@@ -224,9 +224,13 @@ class HomeokineticNode(Node):
             self._try_lockstep()
 
     # ------------------------------------------------------------ stepping
+    def _guided(self, stamp: int) -> bool:
+        """Does guidance apply at the step answering the reading `stamp`?"""
+        return self.cfg["gamma"] > 0 and stamp >= self.cfg["guidance_start"] * contract.NS_PER_S
+
     def _guidance_for(self, stamp: int) -> list[Teaching]:
         """Teaching to apply at the step answering the sensor reading `stamp`."""
-        if self.cfg["gamma"] <= 0 or stamp < self.cfg["guidance_start"] * contract.NS_PER_S:
+        if not self._guided(stamp):
             return []
         now = time.monotonic()
         out = []
@@ -249,8 +253,7 @@ class HomeokineticNode(Node):
             if self._last_answer is not None:
                 self.pub_motors.publish(self._last_answer)
             return
-        if (self.cfg["wait_for_teaching"] and self.cfg["gamma"] > 0 and not self._teacher_absent
-                and stamp >= self.cfg["guidance_start"] * contract.NS_PER_S
+        if (self.cfg["wait_for_teaching"] and not self._teacher_absent and self._guided(stamp)
                 and not any(t.stamp == stamp for t in self._teaching.values())):
             if time.monotonic() - self._pending_since < self.cfg["teaching_wait"]:
                 return  # wait (bounded) for this step's teaching
