@@ -164,3 +164,24 @@ def test_demo_runs_shortened_and_writes_all_outputs(tmp_path):
     assert (out / "robot.mp4").stat().st_size > 1_000
     assert (out / "bag" / "metadata.yaml").exists()
     assert "ros2 param set /homeokinetic gamma" in res.stdout + res.stderr
+
+
+def test_param_load_applies_a_params_file_and_topic_pub_delivers_a_message(ros, tmp_path):
+    ros.start("gso_controller", "homeokinetic", {"mode": "realtime"})
+    assert wait_node(ros, "homeokinetic")
+    f = tmp_path / "p.yaml"
+    f.write_text("/homeokinetic:\n  ros__parameters:\n    gamma: 0.2\n    eps_a: 0.05\n")
+    res = ros2(ros, "param", "load", "/homeokinetic", str(f))
+    assert res.stdout.splitlines() == ["gamma: Set parameter successful",
+                                       "eps_a: Set parameter successful"], res
+    assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.2
+    got = []
+    ros.probe.node.create_subscription(JointState, "/probe_in", got.append, contract.RELIABLE)
+    res = ros2(ros, "topic", "pub", "--once", "/probe_in", "sensor_msgs/msg/JointState",
+               "{name: [a, b], position: [0.5, -0.25]}")
+    assert res.returncode == 0 and "publishing #1" in res.stdout
+    assert ros.probe.spin_until(lambda: got, 10)
+    assert list(got[0].name) == ["a", "b"] and list(got[0].position) == [0.5, -0.25]
+    bad = ros2(ros, "topic", "pub", "--once", "/probe_in", "sensor_msgs/msg/JointState",
+               "{nope: 1}")
+    assert bad.returncode == 1 and "has no field 'nope'" in bad.stderr

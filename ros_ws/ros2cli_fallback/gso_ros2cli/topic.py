@@ -47,6 +47,9 @@ def add_parser(sub):
     v.add_argument("-r", "--rate", type=float, default=1.0)
     v.add_argument("-1", "--once", action="store_true")
     v.add_argument("-t", "--times", type=int, default=0)
+    v.add_argument("-w", "--wait-matching-subscriptions", type=int, default=None,
+                   help="wait for this many matching subscriptions (default 1 with --once "
+                        "or --times, else 0); at most 10 s")
     p.set_defaults(func=main)
 
 
@@ -157,7 +160,11 @@ def _pub(cli, args) -> int:
     times = 1 if args.once else args.times
     print("publisher: beginning loop")
     count = 0
-    cli.spin_until(lambda: pub.get_subscription_count() > 0, 1.0)
+    wait = args.wait_matching_subscriptions
+    if wait is None:
+        wait = 1 if times else 0
+    if wait:
+        cli.spin_until(lambda: pub.get_subscription_count() >= wait, 10.0)
     while True:
         count += 1
         pub.publish(msg)
