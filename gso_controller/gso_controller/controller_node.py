@@ -33,7 +33,6 @@ from .homeokinesis import (
     PARAM_SPECS,
     Homeokinetic,
     HomeokineticParams,
-    validate_param,
     warm_up,
 )
 
@@ -81,8 +80,9 @@ class Teaching:
 class HomeokineticNode(Node):
     def __init__(self, **kwargs):
         super().__init__("homeokinetic", **kwargs)
-        self.cfg = declare(self, CORE_PARAMS + NODE_PARAMS, check=self._check,
-                           on_change=self._on_param_change)
+        # ranges and finiteness come from the Param table (built from PARAM_SPECS);
+        # update_params validates again through the core on every change
+        self.cfg = declare(self, CORE_PARAMS + NODE_PARAMS, on_change=self._on_param_change)
         self.mode = self.cfg["mode"]
         qos = contract.stream_qos(self.mode)
         self.ctl: Homeokinetic | None = None
@@ -124,12 +124,6 @@ class HomeokineticNode(Node):
         self._load_state()
 
     # ------------------------------------------------------------ parameters
-    def _check(self, name: str, value) -> None:
-        if name == "causeaware" and value == -1.0:
-            return
-        if any(s.name == name for s in PARAM_SPECS):
-            validate_param(name, value)
-
     def _core_params(self, cfg: dict | None = None) -> HomeokineticParams:
         return HomeokineticParams.from_dict(self.cfg if cfg is None else cfg)
 
