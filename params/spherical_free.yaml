@@ -12,6 +12,8 @@
     physics_substeps: 4
 /**/homeokinetic:
   ros__parameters:
+    n_sensors: 3  # the robot's; the controller's size never comes from a message
+    n_motors: 3
     eps_c: 0.1
     eps_a: 0.1
     gamma: 0.0

@@ -6,6 +6,10 @@ from pathlib import Path
 
 import pytest
 
+from gso_msgs_py.dds import use_loopback_profile
+
+use_loopback_profile()  # before the first DDS participant of the test process
+
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("GSO_SHARED", REPO.parent / "shared"))
 REFERENCE = SHARED / "reference" / "sox"

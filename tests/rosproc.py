@@ -18,6 +18,8 @@ from pathlib import Path
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
+from gso_msgs_py.dds import use_loopback_profile
+
 _counter = itertools.count()
 
 
@@ -29,8 +31,8 @@ def fresh_domain() -> int:
 def ros_env(domain: int) -> dict:
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(domain)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.pop("ROS_LOCALHOST_ONLY", None)
+    use_loopback_profile(env)  # loopback only, as every entry point of the stack
     env["PYTHONUNBUFFERED"] = "1"
     return env
 

@@ -30,7 +30,7 @@ def wait_node(ros, name, timeout=30):
 
 
 def test_param_set_get_describe_through_ros2_like_ros2cli(ros):
-    ros.start("gso_controller", "homeokinetic", {"mode": "realtime"})
+    ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "n_sensors": 3})
     assert wait_node(ros, "homeokinetic")
     ok = ros2(ros, "param", "set", "/homeokinetic", "gamma", "0.05")
     assert ok.returncode == 0 and ok.stdout.strip() == "Set parameter successful"
@@ -66,7 +66,8 @@ def test_topic_echo_once_prints_a_sensor_message_as_yaml(ros):
 
 def test_topic_hz_reports_about_100_hz_for_the_motor_command_in_realtime(ros):
     ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled"})
-    ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "use_sim_time": True})
+    ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "use_sim_time": True,
+                                                 "n_sensors": 2})
     assert wait_node(ros, "homeokinetic") and wait_node(ros, "sim_bridge")
     time.sleep(1.0)
     res = ros2(ros, "topic", "hz", "/motors", "--duration", "4", check=True)
@@ -77,7 +78,7 @@ def test_topic_hz_reports_about_100_hz_for_the_motor_command_in_realtime(ros):
 
 
 def test_node_list_info_topic_list_service_list_and_interface_show(ros):
-    ros.start("gso_controller", "homeokinetic", {"mode": "realtime"})
+    ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "n_sensors": 3})
     assert wait_node(ros, "homeokinetic")
     assert "/homeokinetic" in ros2(ros, "node", "list").stdout.split()
     info = ros2(ros, "node", "info", "/homeokinetic").stdout
@@ -167,7 +168,7 @@ def test_demo_runs_shortened_and_writes_all_outputs(tmp_path):
 
 
 def test_param_load_applies_a_params_file_and_topic_pub_delivers_a_message(ros, tmp_path):
-    ros.start("gso_controller", "homeokinetic", {"mode": "realtime"})
+    ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "n_sensors": 3})
     assert wait_node(ros, "homeokinetic")
     f = tmp_path / "p.yaml"
     f.write_text("/homeokinetic:\n  ros__parameters:\n    gamma: 0.2\n    eps_a: 0.05\n")

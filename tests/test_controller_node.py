@@ -77,7 +77,7 @@ class ToyPlant:
 
 
 def start_controller(ros, **params):
-    base = {"mode": "lockstep", "use_sim_time": False}
+    base = {"mode": "lockstep", "use_sim_time": False, "n_sensors": 2}
     return ros.start("gso_controller", "homeokinetic", {**base, **params})
 
 
@@ -145,6 +145,8 @@ def test_bad_sensor_and_teaching_messages_are_dropped_counted_and_state_kept(ros
     stamp = plant.k * PERIOD
     for bad in ([float("nan"), 0.0], [0.0, 0.0, 0.0], [], [float("inf"), 1.0]):
         plant.pub.publish(contract.vector_msg(bad, [], stamp))
+    # (an empty teaching message is not garbage: it says "nothing to teach at this step")
+    for bad in ([float("nan"), 0.0], [0.0, 0.0, 0.0], [1.0], [float("inf"), 1.0]):
         plant.pub_teach.publish(contract.vector_msg(bad, [], stamp))
     ros.probe.spin_for(1.0)
     assert len(c_msgs) == n_before  # no step was taken on garbage
@@ -228,13 +230,18 @@ def test_killed_controller_restarts_from_its_state_file(ros):
     assert np.array_equal(load_state(state), saved)
 
 
-def test_corrupt_state_file_is_set_aside_and_the_controller_starts_fresh(ros):
+def test_damaged_state_file_of_ours_is_kept_as_corrupt_1_and_the_controller_starts_fresh(ros):
     state = ros.tmp / "learned.npz"
-    state.write_bytes(b"garbage")
-    proc = start_controller(ros, state_file=str(state))
-    assert ros.probe.spin_until(lambda: "unreadable" in proc.output(), 30), proc.output()
-    assert (ros.tmp / "learned.npz.corrupt").read_bytes() == b"garbage"
-    assert len(ToyPlant(ros).run(30)) >= 30
+    ctl = start_controller(ros, state_file=str(state), save_period=0.0)
+    ToyPlant(ros).run(50)
+    assert ros.probe.call(Trigger, "/homeokinetic/save", Trigger.Request()).success
+    ctl.kill()
+    whole = state.read_bytes()
+    state.write_bytes(whole[: len(whole) // 2])  # truncated (BadZipFile)
+    proc = start_controller(ros, state_file=str(state), save_period=0.0)
+    assert ros.probe.spin_until(lambda: "kept as" in proc.output(), 30), proc.output()
+    assert (ros.tmp / "learned.npz.corrupt.1").read_bytes() == whole[: len(whole) // 2]
+    assert len(ToyPlant(ros).run(30)) >= 30  # running, fresh
 
 
 def teacher_under_test(ros, exe, params, in_topic, out_topic, in_type=JointState):

@@ -23,6 +23,10 @@ def diag(msgs, name="homeokinetic"):
     return {}
 
 
+def controller(ros, n_sensors: int, params: dict):
+    return ros.start("gso_controller", "homeokinetic", {"n_sensors": n_sensors, **params})
+
+
 def watch(ros):
     node = ros.probe.node
     got = {"C": [], "diag": [], "sensors": [], "motors": []}
@@ -36,7 +40,7 @@ def watch(ros):
 
 
 def test_bridge_restart_controller_goes_stale_keeps_its_state_and_resumes(ros):
-    ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "use_sim_time": True,
+    controller(ros, 3, {"mode": "realtime", "use_sim_time": True,
                                                  "sensor_timeout": 0.3})
     bridge = ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
     got = watch(ros)
@@ -60,7 +64,7 @@ def test_bridge_restart_controller_goes_stale_keeps_its_state_and_resumes(ros):
 
 def test_sigkilled_controller_continues_from_its_periodic_save(ros):
     state = ros.tmp / "state.npz"
-    ctl = ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "use_sim_time": True,
+    ctl = controller(ros, 2, {"mode": "realtime", "use_sim_time": True,
                                                        "state_file": str(state),
                                                        "save_period": 1.0})
     ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled"})
@@ -79,7 +83,7 @@ def test_sigkilled_controller_continues_from_its_periodic_save(ros):
 
 def test_lockstep_teacher_death_costs_one_bounded_wait_and_guidance_resumes(ros):
     params = {"mode": "lockstep"}
-    ros.start("gso_controller", "homeokinetic", {**params, "gamma": 0.05,
+    controller(ros, 3, {**params, "gamma": 0.05,
                                                  "wait_for_teaching": True,
                                                  "teaching_wait": 0.5})
     teacher = ros.start("gso_controller", "motor_teacher", {**params, "n_motors": 3})
@@ -99,7 +103,7 @@ def test_lockstep_teacher_death_costs_one_bounded_wait_and_guidance_resumes(ros)
 
 
 def test_garbage_flood_is_counted_and_the_loop_keeps_its_rate(ros):
-    ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "use_sim_time": True})
+    controller(ros, 3, {"mode": "realtime", "use_sim_time": True})
     ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
     got = watch(ros)
     assert ros.probe.spin_until(lambda: len(got["C"]) > 100, 60)
@@ -124,7 +128,7 @@ def test_garbage_flood_is_counted_and_the_loop_keeps_its_rate(ros):
 
 
 def test_burst_of_parameter_changes_leaves_the_controller_consistent(ros):
-    ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "use_sim_time": True})
+    controller(ros, 2, {"mode": "realtime", "use_sim_time": True})
     ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled"})
     got = watch(ros)
     assert ros.probe.spin_until(lambda: len(got["C"]) > 50, 60)
@@ -143,7 +147,7 @@ def test_controller_started_after_the_lockstep_bridge_is_picked_up(ros):
     ros.start("gso_sim_bridge", "sim_bridge", {"mode": "lockstep", "robot": "spherical"})
     got = watch(ros)
     ros.probe.spin_for(2.0)  # the bridge waits, re-publishing x_0
-    ros.start("gso_controller", "homeokinetic", {"mode": "lockstep"})
+    controller(ros, 3, {"mode": "lockstep"})
     assert ros.probe.spin_until(lambda: len(got["C"]) > 200, 60)
 
 
@@ -175,7 +179,7 @@ def test_sigterm_of_a_launch_leaves_no_orphan_and_a_final_state_save(ros):
 
 
 def test_lockstep_bridge_restart_the_controller_waits_and_resumes_with_its_state(ros):
-    ros.start("gso_controller", "homeokinetic", {"mode": "lockstep", "sensor_timeout": 0.3})
+    controller(ros, 3, {"mode": "lockstep", "sensor_timeout": 0.3})
     bridge = ros.start("gso_sim_bridge", "sim_bridge", {"mode": "lockstep", "robot": "spherical"})
     got = watch(ros)
     lockstep_motors = []

@@ -1,21 +1,31 @@
 """`ros2 run gso_controller homeokinetic`: the homeokinetic controller node.
 
 A thin shell around `homeokinesis.Homeokinetic`:
+- its size comes from the parameters `n_sensors`, `n_motors` (or from a state
+  file that matches them), never from a message: a reading of another size is
+  rejected and counted;
 - realtime: a `rate_hz` timer on the node clock (follows /clock with
-  use_sim_time) steps the core on the newest sensor reading;
+  use_sim_time) takes the waiting sensor messages itself (a flood costs the loop
+  only the reader's bounded history) and steps the core on the newest valid one;
 - lockstep: each new sensor message is answered at once (optionally after
-  waiting for the teaching stamped for it), with the same stamp.
+  waiting, bounded from the first time that step was seen, for the teaching
+  stamped for it), with the same stamp.
+Stamps: in realtime a reading older than the last one used (or more than
+`stamp_tolerance` ahead of the node clock) is rejected, unless the clock itself
+jumped back (a bridge reset, with use_sim_time); in lock-step a lower stamp is
+the bridge's reset. Either is a documented reset: one step without learning.
 Teaching arrives on `teaching/*`; gamma and the learning rates are runtime
-parameters. Sensors stale for `sensor_timeout` (wall time): no learning, zero
-motors, reported; resumes when they return. The learned state is saved to
-`state_file` on shutdown, every `save_period` s and on `~/save`.
+parameters. Sensors stale (or all rejected) for
+`sensor_timeout` (wall time): no learning, zero motors, reported; resumes when
+they return. The learned state is saved to `state_file` on shutdown, every
+`save_period` s and on `~/save`; see state_file.py for what happens to a file
+that is damaged or not ours.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import time
-from pathlib import Path
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -27,8 +37,9 @@ from std_srvs.srv import Trigger
 
 import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
-from gso_msgs_py.node_params import Param, declare
+from gso_msgs_py.node_params import Param, StartupError, declare
 
+from . import state_file
 from .homeokinesis import (
     PARAM_SPECS,
     Homeokinetic,
@@ -46,24 +57,29 @@ NODE_PARAMS = (
           choices=contract.MODES, read_only=True),
     Param("rate_hz", 100.0, "realtime: control rate on the node clock, Hz", 1.0, 10000.0,
           read_only=True),
-    Param("n_motors", 0, "number of motors; 0: as many as sensors", 0, 1000, read_only=True),
+    Param("n_sensors", 0, "number of sensors (the robot's); 0: from state_file", 0,
+          state_file.MAX_SIZE, read_only=True),
+    Param("n_motors", 0, "number of motors; 0: as many as sensors", 0, state_file.MAX_SIZE,
+          read_only=True),
     Param("motor_names", [""], "names in the motor message ([''] : y0, y1, ...)",
           read_only=True),
-    Param("sensor_timeout", 0.5, "wall s without sensors before learning stops and the "
-          "motors are zeroed", 0.01, 3600.0),
+    Param("sensor_timeout", 0.5, "wall s without usable sensors before learning stops and "
+          "the motors are zeroed", 0.01, 3600.0),
+    Param("stamp_tolerance", 1.0, "a reading stamped further ahead of the node clock "
+          "than this (s) is rejected", 0.0, 1e6),
     Param("teaching_timeout", 0.5, "realtime: teaching older than this (wall s) is not "
           "applied", 0.01, 3600.0),
     Param("wait_for_teaching", False, "lockstep: wait for the teaching stamped for each "
           "step (deterministic guided runs)", read_only=True),
-    Param("teaching_wait", 1.0, "lockstep: longest wait for a step's teaching, wall s; "
-          "after one expired wait the teacher counts as absent (no more waiting) until "
-          "it publishes again", 0.0, 60.0),
+    Param("teaching_wait", 1.0, "lockstep: longest wait for a step's teaching, wall s from "
+          "the first time that step was seen; after one expired wait the teacher counts as "
+          "absent (no more waiting) until it publishes again", 0.0, 60.0),
     Param("guidance_start", 0.0, "sim time (s) from which gamma applies; before: gamma "
           "counts as 0", 0.0, 1e9),
     Param("state_file", "", "learned state: loaded at start if it exists, saved on "
           "shutdown, every save_period and on ~/save ('' : none)", read_only=True),
-    Param("save_period", 30.0, "seconds (wall) between automatic saves; 0: only on "
-          "shutdown and ~/save", 0.0, 1e6),
+    Param("save_period", 30.0, "seconds (wall) between automatic saves (a failed save is "
+          "retried at the next period); 0: only on shutdown and ~/save", 0.0, 1e6),
 )
 TEACHING_TOPICS = {"motor": contract.MOTOR_TARGET, "sensor": contract.SENSOR_TARGET,
                    "reward": contract.REWARD}
@@ -72,147 +88,257 @@ TEACHING_TOPICS = {"motor": contract.MOTOR_TARGET, "sensor": contract.SENSOR_TAR
 @dataclasses.dataclass
 class Teaching:
     kind: str
-    value: object  # np.ndarray or float
+    value: object  # np.ndarray or float; None: "nothing to teach at this step"
     stamp: int  # ns, the step it is meant for
     wall: float  # monotonic time of receipt
+
+
+def core_params(cfg: dict) -> HomeokineticParams:
+    """The core's parameters from the node's (ValueError with the reason)."""
+    return HomeokineticParams.from_dict(cfg)
 
 
 class HomeokineticNode(Node):
     def __init__(self, **kwargs):
         super().__init__("homeokinetic", **kwargs)
-        # ranges and finiteness come from the Param table (built from PARAM_SPECS);
-        # update_params validates again through the core on every change
-        self.cfg = declare(self, CORE_PARAMS + NODE_PARAMS, on_change=self._on_param_change)
+        # every change (and the start configuration) is validated through the core's
+        # parameter class, whether or not a step has been taken yet
+        self.cfg = declare(self, CORE_PARAMS + NODE_PARAMS,
+                           validate=lambda cfg, changes: core_params(cfg),
+                           apply=self._apply_params)
         self.mode = self.cfg["mode"]
-        qos = contract.stream_qos(self.mode)
-        self.ctl: Homeokinetic | None = None
-        self.counters = {"steps": 0, "rejected_sensor_messages": 0,
-                         "rejected_teaching_messages": 0, "saves": 0, "stale_events": 0,
+        self.counters = {"steps": 0, "rejected_sensor_messages": 0, "old_stamps": 0,
+                         "clock_resets": 0, "rejected_teaching_messages": 0, "saves": 0,
+                         "save_failures": 0, "stale_events": 0,
                          "duplicate_sensor_messages": 0, "teaching_timeouts": 0}
-        self._sensor: tuple[np.ndarray, int] | None = None  # newest (x, stamp)
-        self._sensor_wall = time.monotonic()
+        self._sensor: tuple[np.ndarray, int] | None = None  # newest usable (x, stamp)
+        self._sensor_wall = time.monotonic()  # newest usable reading
+        self._arrival_wall = -1e9  # newest sensor message of any kind
+        self._last_rejection = ""
         self._stale = False
         self._last_stamp = -1
+        self._reset_pending = False
         self._last_answer: JointState | None = None
         self._teaching: dict[str, Teaching] = {}
         self._step_walls: list[float] = []
-        self._pending_since: float | None = None
+        self._pending: tuple[int, float] | None = None  # (stamp, first seen) of a waiting step
         self._teacher_absent = False
         self._last_guidance_text: str | None = None
         self._last_save = time.monotonic()
+        self._last_save_error = ""
 
+        qos = contract.stream_qos(self.mode)
         self.pub_motors = self.create_publisher(JointState, contract.MOTORS, qos)
         self.pub_errors = self.create_publisher(JointState, "~/errors", contract.MONITOR_QOS)
         self.pub_c = self.create_publisher(Float64MultiArray, "~/C", contract.MONITOR_QOS)
         self.pub_a = self.create_publisher(Float64MultiArray, "~/A", contract.MONITOR_QOS)
         self.pub_guidance = self.create_publisher(String, "~/guidance", contract.LATCHED_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(JointState, contract.SENSORS, self._on_sensors, qos)
+        if self.mode == "realtime":  # taken in the control timer, never queued in the executor
+            self.sub_sensors = self.create_subscription(
+                JointState, contract.SENSORS, lambda _: None, qos, raw=True,
+                callback_group=contract.TakenByTheNode())
+        else:
+            self.sub_sensors = self.create_subscription(
+                JointState, contract.SENSORS, self._on_sensors, qos, raw=True)
         for kind, topic in TEACHING_TOPICS.items():
             self.create_subscription(JointState, topic,
-                                     lambda msg, k=kind: self._on_teaching(k, msg),
-                                     contract.TEACHING_QOS)
+                                     lambda data, k=kind: self._on_teaching(k, data),
+                                     contract.TEACHING_QOS, raw=True)
         self.create_service(Trigger, "~/save", self._srv_save)
         self.create_service(Trigger, "~/reset", self._srv_reset)
 
         warm_up()  # compile (or load) the kernels now, not inside the first step
+        # last: the callbacks above run only once spinning starts. Refuses to start on a
+        # state file that is not ours or does not fit
+        self.ctl = self._create_controller()
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.mode == "realtime":
             self.create_timer(1.0 / self.cfg["rate_hz"], self._realtime_tick)
         self.create_timer(0.02, self._watchdog, clock=self.steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
-        self._load_state()
 
     # ------------------------------------------------------------ parameters
-    def _core_params(self, cfg: dict | None = None) -> HomeokineticParams:
-        return HomeokineticParams.from_dict(self.cfg if cfg is None else cfg)
-
-    def _on_param_change(self, changes: dict) -> None:
-        new = {**self.cfg, **changes}
-        if self.ctl is not None and any(s.name in changes for s in PARAM_SPECS):
-            # raises ValueError -> the change is refused, nothing changed
-            self.ctl.update_params(**self._core_params(new).runtime_values())
-        self.cfg.update(changes)
+    def _apply_params(self, changes: dict) -> None:
+        if any(s.name in changes for s in PARAM_SPECS):
+            self.ctl.update_params(**core_params(self.cfg).runtime_values())
 
     # ------------------------------------------------------------ state file
-    def _load_state(self) -> None:
+    def _create_controller(self) -> Homeokinetic:
+        """The controller from the parameters, with the learned state of
+        `state_file` when there is a usable one. StartupError (the node does not
+        start, the file is left as it is) for a file that is not ours or a size
+        that does not fit; a damaged file of ours is moved aside (.corrupt.N)."""
+        params = core_params(self.cfg)
+        n, m = self.cfg["n_sensors"], self.cfg["n_motors"]
         path = self.cfg["state_file"]
-        if not path or not Path(path).exists():
-            return
+        saved = self._read_state_file(path) if path else None
+        if n == 0:
+            if saved is None:
+                raise StartupError("n_sensors is not set: give the robot's number of sensors "
+                                   "(e.g. -p n_sensors:=3) or a state_file to continue from")
+            n, m = saved.n, m or saved.m
+        m = m or n
+        if saved is not None and (saved.n, saved.m) != (n, m):
+            raise StartupError(
+                f"state file {path} is for {saved.n} sensors x {saved.m} motors, the node is "
+                f"set to {n} x {m} (n_sensors, n_motors): another robot's state? Choose "
+                "another state_file or fix the sizes")
+        ctl = Homeokinetic(n, m, params)
+        if saved is not None:
+            self._restore(ctl, saved, path)
+        self.get_logger().info(f"controller: {n} sensors, {m} motors")
+        return ctl
+
+    def _read_state_file(self, path: str) -> state_file.Saved | None:
+        log = self.get_logger()
+        for tmp in state_file.clean_temps(path):
+            log.warning(f"removed {tmp}, left by an interrupted save")
         try:
-            ctl = Homeokinetic.from_file(path)
-            ctl.update_params(**self._core_params().runtime_values())
-        except (ValueError, KeyError, OSError) as exc:
-            broken = Path(path).with_suffix(Path(path).suffix + ".corrupt")
-            Path(path).replace(broken)
-            self.get_logger().error(f"state file {path} unreadable ({exc}); moved to "
-                                    f"{broken}, starting fresh")
+            return state_file.read(path)
+        except FileNotFoundError:
+            return None
+        except state_file.NotOurs as exc:
+            raise StartupError(f"state_file: {exc}; it is left untouched. Point state_file "
+                               "at a new path or at a file this controller wrote") from None
+        except PermissionError as exc:
+            raise StartupError(f"state_file {path} cannot be read ({exc.strerror}); it is "
+                               "left untouched") from None
+        except state_file.Damaged as exc:
+            kept = state_file.quarantine(path)
+            log.error(f"state file damaged ({exc}): kept as {kept}, starting fresh")
+            return None
+
+    def _restore(self, ctl: Homeokinetic, saved: state_file.Saved, path: str) -> None:
+        """Learned state from the file, parameters from the node (reported where the
+        file's start-only parameters differ)."""
+        mine = core_params(self.cfg)
+        try:
+            ctl.restore({"n": saved.n, "m": saved.m, "state": saved.state,
+                         "params": saved.params, "counters": saved.counters}, params=mine)
+        except ValueError as exc:
+            kept = state_file.quarantine(path)
+            self.get_logger().error(f"state file damaged ({exc}): kept as {kept}, "
+                                    "starting fresh")
             return
-        self.ctl = ctl
+        differ = [f"{name}: file {saved.params.get(name)}, node {getattr(mine, name)}"
+                  for name in ("extended_model", "init_feedback_strength")
+                  if saved.params.get(name) != getattr(mine, name)]
+        if differ:
+            self.get_logger().warning(
+                "state file start-only parameters differ from the node's; the node's are "
+                "used: " + "; ".join(differ))
         self.get_logger().info(f"loaded learned state from {path} (t = {ctl.t} steps)")
 
     def save_state(self) -> str:
         path = self.cfg["state_file"]
         if not path:
             return "no state_file set"
-        if self.ctl is None:
-            return "nothing learned yet"
-        self.ctl.save(path)
-        self.counters["saves"] += 1
         self._last_save = time.monotonic()
-        return f"saved to {path}"
+        try:
+            written = self.ctl.save(path)
+        except OSError as exc:
+            self.counters["save_failures"] += 1
+            self._last_save_error = f"{exc.strerror or exc} ({path})"
+            self.get_logger().error(f"save failed: {self._last_save_error}; retried in "
+                                    f"{self.cfg['save_period']:g} s",
+                                    throttle_duration_sec=10.0)
+            raise
+        self.counters["saves"] += 1
+        self._last_save_error = ""
+        return f"saved to {written}"
 
     def destroy_node(self):
         try:
-            msg = self.save_state()
-            self.get_logger().info(f"shutdown: {msg}")
+            self.get_logger().info(f"shutdown: {self.save_state()}")
         except OSError as exc:
             self.get_logger().error(f"shutdown save failed: {exc}")
         return super().destroy_node()
 
     # ------------------------------------------------------------ inputs
-    def _ensure_controller(self, n: int) -> None:
-        if self.ctl is None:
-            m = self.cfg["n_motors"] or n
-            self.ctl = Homeokinetic(n, m, self._core_params())
-            self.get_logger().info(f"controller created: {n} sensors, {m} motors")
-
-    def _on_sensors(self, msg: JointState) -> None:
-        n = self.ctl.n if self.ctl is not None else len(msg.position)
+    def _reading(self, data: bytes) -> tuple[np.ndarray, int] | None:
+        """A serialized sensor message checked for size, values and stamp; None
+        (counted, reason kept for /diagnostics) when it must not be used."""
+        self._arrival_wall = time.monotonic()
         try:
-            if n == 0:
-                raise contract.BadMessage("sensor message: no values")
-            x = contract.vector_from_msg(msg, n, "sensor message")
+            x, stamp = contract.vector_from_raw(data, self.ctl.n, "sensor message")
+            now = self.get_clock().now().nanoseconds
+            lead = round(self.cfg["stamp_tolerance"] * contract.NS_PER_S)
+            if now > 0 and stamp > now + lead:
+                raise contract.BadMessage(f"sensor message stamped {stamp / 1e9:.3f} s, "
+                                          f"ahead of the clock ({now / 1e9:.3f} s)")
         except contract.BadMessage as exc:
-            self.counters["rejected_sensor_messages"] += 1
-            self.get_logger().warning(f"dropped: {exc}", throttle_duration_sec=2.0)
-            return
-        self._ensure_controller(n)
-        self._sensor = (x, contract.stamp_ns(msg.header.stamp))
+            return self._reject(str(exc))
+        if stamp < self._last_stamp:
+            # realtime: an old reading unless the clock went back too. Lock-step: the bridge
+            # is the only source of readings and a lower stamp is its reset or restart
+            if self.mode == "realtime" and self.get_clock().now().nanoseconds >= self._last_stamp:
+                self.counters["old_stamps"] += 1
+                return self._reject(f"sensor message stamped {stamp / 1e9:.3f} s, older "
+                                    f"than the last one used ({self._last_stamp / 1e9:.3f} s)",
+                                    counter=None)
+            # a new episode (bridge reset), not a transition to learn from
+            self.counters["clock_resets"] += 1
+            self.get_logger().info(f"time went back to {stamp / 1e9:.3f} s: reset, the next "
+                                   "step does not learn")
+            self._last_stamp = -1
+            self._reset_pending = True
+            self._teaching.clear()
+        return x, stamp
+
+    def _reject(self, reason: str, counter: str | None = "rejected_sensor_messages") -> None:
+        if counter:
+            self.counters[counter] += 1
+        self._last_rejection = reason
+        self.get_logger().warning(f"dropped: {reason}", throttle_duration_sec=2.0)
+        return None
+
+    def _use(self, reading: tuple[np.ndarray, int]) -> None:
+        self._sensor = reading
         self._sensor_wall = time.monotonic()
         if self._stale:
             self._stale = False
             self.get_logger().info("sensors are back: learning resumes")
-        if self.mode == "lockstep":
-            self._pending_since = time.monotonic()
-            self._try_lockstep()
 
-    def _on_teaching(self, kind: str, msg: JointState) -> None:
+    def _take_sensors(self) -> bool:
+        """realtime: take every waiting sensor message, keep the newest usable one.
+        True if there is a reading not yet stepped on."""
+        while (data := contract.take_raw(self.sub_sensors)) is not None:
+            reading = self._reading(data)
+            if reading is None:
+                continue
+            if reading[1] == self._last_stamp:
+                self.counters["duplicate_sensor_messages"] += 1
+                continue  # the reading already used (a duplicate): never learned twice
+            if self._sensor is None or reading[1] >= self._sensor[1] or self._reset_pending:
+                self._use(reading)
+        return self._sensor is not None and self._sensor[1] != self._last_stamp
+
+    def _on_sensors(self, data: bytes) -> None:  # lockstep
+        reading = self._reading(data)
+        if reading is None:
+            return
+        self._use(reading)
+        stamp = reading[1]
+        if self._pending is None or self._pending[0] != stamp:
+            self._pending = (stamp, time.monotonic())  # a re-publication keeps the first time
+        self._try_lockstep()
+
+    def _on_teaching(self, kind: str, data: bytes) -> None:
         try:
             if kind == "reward":
-                value = contract.scalar_from_msg(msg, "reward")
+                value, stamp = contract.vector_from_raw(data, 1, "reward", allow_empty=True)
+                value = float(value[0]) if len(value) else None
             else:
-                size = None if self.ctl is None else (self.ctl.m if kind == "motor"
-                                                      else self.ctl.n)
-                if size is None:
-                    return  # no controller yet: nothing to teach
-                value = contract.vector_from_msg(msg, size, f"{kind} target")
+                size = self.ctl.m if kind == "motor" else self.ctl.n
+                value, stamp = contract.vector_from_raw(data, size, f"{kind} target",
+                                                        allow_empty=True)
+                value = value if len(value) else None
         except contract.BadMessage as exc:
             self.counters["rejected_teaching_messages"] += 1
             self.get_logger().warning(f"dropped: {exc}", throttle_duration_sec=2.0)
             return
-        self._teaching[kind] = Teaching(kind, value, contract.stamp_ns(msg.header.stamp),
-                                        time.monotonic())
+        self._teaching[kind] = Teaching(kind, value, stamp, time.monotonic())
         self._teacher_absent = False
         if self.mode == "lockstep":
             self._try_lockstep()
@@ -229,6 +355,8 @@ class HomeokineticNode(Node):
         now = time.monotonic()
         out = []
         for t in self._teaching.values():
+            if t.value is None:
+                continue  # "nothing to teach at this step"
             if self.mode == "lockstep" and self.cfg["wait_for_teaching"]:
                 if t.stamp == stamp:
                     out.append(t)
@@ -237,35 +365,31 @@ class HomeokineticNode(Node):
         return out
 
     def _try_lockstep(self) -> None:
-        if self._sensor is None or self._pending_since is None:
+        if self._sensor is None or self._pending is None:
             return
         x, stamp = self._sensor
         if stamp == self._last_stamp:
             # the bridge asks again (our answer was lost): answer again, learn once
             self.counters["duplicate_sensor_messages"] += 1
-            self._pending_since = None
+            self._pending = None
             if self._last_answer is not None:
                 self.pub_motors.publish(self._last_answer)
             return
         if (self.cfg["wait_for_teaching"] and not self._teacher_absent and self._guided(stamp)
                 and not any(t.stamp == stamp for t in self._teaching.values())):
-            if time.monotonic() - self._pending_since < self.cfg["teaching_wait"]:
-                return  # wait (bounded) for this step's teaching
+            if time.monotonic() - self._pending[1] < self.cfg["teaching_wait"]:
+                return  # wait (bounded from the first time this step was seen)
             self._teacher_absent = True
             self.counters["teaching_timeouts"] += 1
             self.get_logger().warning(
                 f"no teaching for step {stamp / 1e9:.2f} s within {self.cfg['teaching_wait']} s: "
                 "stepping without it, and not waiting again until the teacher is back")
-        self._pending_since = None
+        self._pending = None
         self._step(x, stamp)
 
     def _realtime_tick(self) -> None:
-        if self._sensor is None or self._stale:
-            return
-        x, stamp = self._sensor
-        if stamp == self._last_stamp:
-            return  # no new reading since the last tick: do not learn twice from it
-        self._step(x, stamp)
+        if self._take_sensors() and not self._stale:
+            self._step(*self._sensor)
 
     def _step(self, x: np.ndarray, stamp: int) -> None:
         ctl = self.ctl
@@ -282,7 +406,11 @@ class HomeokineticNode(Node):
                 self.counters["rejected_teaching_messages"] += 1
                 self.get_logger().warning(f"teaching not applied: {exc}",
                                           throttle_duration_sec=2.0)
-        y = ctl.step(x)
+        if self._reset_pending:  # first reading after a clock reset: act, do not learn
+            self._reset_pending = False
+            y = ctl.step_no_learning(x)
+        else:
+            y = ctl.step(x)
         self._last_stamp = stamp
         self.counters["steps"] += 1
         self._step_walls.append(time.monotonic())
@@ -290,35 +418,47 @@ class HomeokineticNode(Node):
         self._last_answer = answer
         self.pub_motors.publish(answer)
         self._publish_monitoring(stamp, teaching)
+        self._periodic_save()
+
+    def _periodic_save(self) -> None:
         if (self.cfg["save_period"] > 0 and self.cfg["state_file"]
                 and time.monotonic() - self._last_save > self.cfg["save_period"]):
-            self.save_state()
+            try:
+                self.save_state()
+            except OSError:
+                pass  # counted, logged and reported; retried at the next period
 
     def _motor_names(self) -> list[str]:
         names = [n for n in self.cfg["motor_names"] if n]
         m = self.ctl.m
         return names if len(names) == m else [f"y{i}" for i in range(m)]
 
+    def _sensors_rejected(self) -> bool:
+        """Messages arrive but none is usable (wrong size, NaN, old stamps, ...)."""
+        return time.monotonic() - self._arrival_wall <= self.cfg["sensor_timeout"]
+
     def _watchdog(self) -> None:
         if self.mode == "lockstep":
             self._try_lockstep()  # teaching wait may have expired
-        if self.ctl is None or self._stale:
+        else:
+            self._take_sensors()  # keeps arrival and rejection current if the clock stops
+        if self._stale or time.monotonic() - self._sensor_wall <= self.cfg["sensor_timeout"]:
             return
-        if time.monotonic() - self._sensor_wall > self.cfg["sensor_timeout"]:
-            self._stale = True
-            self.counters["stale_events"] += 1
-            if self.mode == "lockstep":
-                # the bridge holds the physics until it gets an answer; a zero command
-                # stamped like the last reading would be taken as that answer
-                self.get_logger().warning(
-                    f"no sensors for {self.cfg['sensor_timeout']} s: waiting for the bridge")
-                return
+        self._stale = True
+        self.counters["stale_events"] += 1
+        why = (f"sensor messages rejected ({self._last_rejection})" if self._sensors_rejected()
+               else "no sensor messages")
+        if self.mode == "lockstep":
+            # the bridge holds the physics until it gets an answer; a zero command
+            # stamped like the last reading would be taken as that answer
             self.get_logger().warning(
-                f"no sensors for {self.cfg['sensor_timeout']} s: learning stopped, "
-                "motors zeroed")
-            stamp = self._sensor[1] if self._sensor else 0
-            self.pub_motors.publish(contract.vector_msg(np.zeros(self.ctl.m),
-                                                        self._motor_names(), stamp))
+                f"{why} for {self.cfg['sensor_timeout']} s: waiting for the bridge")
+            return
+        self.get_logger().warning(
+            f"{why} for {self.cfg['sensor_timeout']} s: learning stopped, motors zeroed")
+        stamp = self._sensor[1] if self._sensor else 0
+        self.pub_motors.publish(contract.vector_msg(np.zeros(self.ctl.m),
+                                                    self._motor_names(), stamp))
 
     # ------------------------------------------------------------ monitoring
     def _publish_monitoring(self, stamp: int, teaching: list[Teaching]) -> None:
@@ -344,19 +484,30 @@ class HomeokineticNode(Node):
         self._step_walls = [t for t in self._step_walls if now - t <= 2.0]
         rate = len(self._step_walls) / 2.0
         status = DiagnosticStatus(name="homeokinetic", hardware_id=self.get_namespace())
-        rejected = (self.counters["rejected_sensor_messages"]
+        rejected = (self.counters["rejected_sensor_messages"] + self.counters["old_stamps"]
                     + self.counters["rejected_teaching_messages"])
-        core = self.ctl.counters if self.ctl is not None else None
-        if self._stale:
+        core = self.ctl.counters
+        rejecting = self._stale and self._sensors_rejected()
+        if rejecting:
+            status.level = DiagnosticStatus.ERROR
+            status.message = f"sensor messages rejected: {self._last_rejection}"
+        elif self._stale:
             status.level, status.message = DiagnosticStatus.ERROR, "sensors stale"
-        elif rejected or (core and core.rejected_steps):
+        elif self._last_save_error:
+            status.level = DiagnosticStatus.WARN
+            status.message = f"state file save failing: {self._last_save_error}"
+        elif rejected or core.rejected_steps:
             status.level, status.message = DiagnosticStatus.WARN, "rejected inputs or steps"
         else:
             status.level, status.message = DiagnosticStatus.OK, "running"
         values = {**self.counters, "loop_rate_hz": f"{rate:.1f}",
-                  "sensor_age_s": f"{now - self._sensor_wall:.3f}", "stale": self._stale,
-                  "rejected_steps": core.rejected_steps if core else 0,
-                  "gamma": self.cfg["gamma"], "learning_steps": self.ctl.t if self.ctl else 0}
+                  "sensor_age_s": f"{now - self._sensor_wall:.3f}",
+                  "stale": self._stale and not rejecting, "sensors_rejected": rejecting,
+                  "last_rejection": self._last_rejection,
+                  "last_save_error": self._last_save_error,
+                  "rejected_steps": core.rejected_steps, "gamma": self.cfg["gamma"],
+                  "learning_steps": self.ctl.t, "n_sensors": self.ctl.n,
+                  "n_motors": self.ctl.m}
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -372,8 +523,7 @@ class HomeokineticNode(Node):
         return response
 
     def _srv_reset(self, request, response):
-        if self.ctl is not None:
-            self.ctl.reset()
+        self.ctl.reset()
         self._teaching.clear()
         response.success, response.message = True, "controller reset to its initial state"
         return response

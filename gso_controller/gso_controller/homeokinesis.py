@@ -11,16 +11,15 @@ LpzRobots `Sox` update) through the compiled kernel in `_kernel.py`.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import _kernel as K
+from . import state_file
 
 
 @dataclass(frozen=True)
@@ -256,9 +255,6 @@ class Homeokinetic:
             raise ValueError(f"reward must be finite, got {r}")
         self._g[K.G_HAS_REWARD], self._g[K.G_REWARD] = 1.0, r
 
-    def clear_guidance(self) -> None:
-        self._g[:] = 0.0
-
     @property
     def motor_teaching(self) -> np.ndarray | None:
         """The pending motor target, if any (copy)."""
@@ -294,61 +290,58 @@ class Homeokinetic:
                 "params": dataclasses.asdict(self._params),
                 "counters": dataclasses.asdict(self.counters)}
 
-    def restore(self, snap: dict) -> None:
-        """Restore a snapshot; raises ValueError (nothing changed) if it does not fit."""
+    def restore(self, snap: dict, params: HomeokineticParams | None = None) -> None:
+        """Restore a snapshot; raises ValueError (nothing changed) if it does not fit.
+        params: use these instead of the snapshot's (which must still be valid)."""
         if (int(snap["n"]), int(snap["m"])) != (self.n, self.m):
             raise ValueError(f"snapshot is for {snap['n']}x{snap['m']} sensors x motors, "
                              f"controller is {self.n}x{self.m}")
         state = np.asarray(snap["state"], dtype=np.float64)
         if state.shape != self._s.shape or not np.all(np.isfinite(state)):
             raise ValueError("snapshot state has the wrong size or non-finite values")
-        params = HomeokineticParams(**snap["params"])
+        saved = params_from_saved(snap["params"])
+        counters = snap.get("counters") or {}
+        if set(counters) - {f.name for f in dataclasses.fields(Counters)}:
+            raise ValueError(f"snapshot counters {sorted(counters)} are not the controller's")
+        params = saved if params is None else params
         self._s[:] = state
         self._params, self._p = params, params.as_vector()
-        self.counters = Counters(**snap.get("counters", {}))
+        self.counters = Counters(**counters)
         self._g[:] = 0.0
 
-    def save(self, path: str | os.PathLike) -> None:
-        """Atomic save: written to a temporary file, fsynced, then renamed."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
+    def save(self, path: str | os.PathLike) -> Path:
+        """Atomic save (see state_file.write); returns the file written."""
         snap = self.snapshot()
-        meta = json.dumps({k: snap[k] for k in ("n", "m", "params", "counters")})
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez(f, state=snap["state"], meta=np.array(meta))
-                f.flush()
-                os.fsync(f.fileno())
-            os.chmod(tmp, 0o644)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        return state_file.write(path, self.n, self.m, snap["params"], snap["counters"],
+                                snap["state"])
 
-    def load(self, path: str | os.PathLike, keep_params: bool = False) -> None:
-        """Load a file written by `save`; raises ValueError for a broken file
-        and FileNotFoundError for a missing one (state unchanged in both).
-        keep_params: restore the learned state but keep the current parameters."""
-        try:
-            with np.load(Path(path), allow_pickle=False) as d:
-                meta = json.loads(str(d["meta"]))
-                state = d["state"]
-        except FileNotFoundError:
-            raise
-        except Exception as exc:  # zip, key or JSON damage
-            raise ValueError(f"cannot read controller state {path}: {exc}") from exc
-        if keep_params:
-            meta["params"] = dataclasses.asdict(self._params)
-        self.restore({**meta, "state": state})
+    def load(self, path: str | os.PathLike) -> None:
+        """Load a file written by `save`. Raises state_file.NotOurs / Damaged (both
+        ValueError) or FileNotFoundError; the state is unchanged then."""
+        saved = state_file.read(path)
+        self.restore({"n": saved.n, "m": saved.m, "state": saved.state,
+                      "params": saved.params, "counters": saved.counters})
 
     @classmethod
     def from_file(cls, path: str | os.PathLike) -> Homeokinetic:
-        with np.load(Path(path), allow_pickle=False) as d:
-            meta = json.loads(str(d["meta"]))
-        ctl = cls(meta["n"], meta["m"], HomeokineticParams(**meta["params"]))
-        ctl.load(path)
+        saved = state_file.read(path)
+        ctl = cls(saved.n, saved.m, params_from_saved(saved.params))
+        ctl.restore({"n": saved.n, "m": saved.m, "state": saved.state,
+                     "params": saved.params, "counters": saved.counters})
         return ctl
+
+
+def params_from_saved(params: dict) -> HomeokineticParams:
+    """HomeokineticParams from a state file's params; state_file.Damaged if they
+    are not ours (unknown keys, wrong types or ranges)."""
+    names = {f.name for f in dataclasses.fields(HomeokineticParams)}
+    if not isinstance(params, dict) or set(params) - names:
+        raise state_file.Damaged(f"state file params {sorted(params)} are not the "
+                                 f"controller's {sorted(names)}")
+    try:
+        return HomeokineticParams(**params)
+    except (TypeError, ValueError) as exc:
+        raise state_file.Damaged(f"state file params: {exc}") from None
 
 
 def warm_up() -> None:

@@ -34,8 +34,11 @@ class TeacherNode(Node):
 
     def __init__(self, name: str, **kwargs):
         super().__init__(name, **kwargs)
-        self.cfg = declare(self, (MODE, *self.params), on_change=self._on_change)
-        self.piece = self.build(self.cfg)  # an invalid start configuration raises here
+        # a change is validated by building the piece from it, applied by keeping that piece
+        self.cfg = declare(self, (MODE, *self.params),
+                           validate=lambda cfg, changes: self.build(cfg),
+                           apply=lambda changes: setattr(self, "piece", self.build(self.cfg)))
+        self.piece = self.build(self.cfg)
         self.qos = contract.stream_qos(self.cfg["mode"])
         self.pub = self.create_publisher(JointState, self.topic, contract.TEACHING_QOS)
         self.rejected = 0
@@ -43,13 +46,6 @@ class TeacherNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_timer(1.0, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
-
-    def _on_change(self, changes: dict) -> None:
-        """Build the piece from the changed parameters first: if that raises
-        ValueError the change is refused with its reason and nothing changes."""
-        cfg = {**self.cfg, **changes}
-        piece = self.build(cfg)
-        self.cfg, self.piece = cfg, piece
 
     def build(self, cfg: dict):
         """The core piece from the parameters."""
@@ -126,7 +122,12 @@ class SensorTeacher(TeacherNode):
 
 
 class CrossMotorTeacher(TeacherNode):
-    """Cross-motor teaching: the controller's previous outputs, permuted."""
+    """Cross-motor teaching: the controller's previous outputs, permuted.
+
+    The teaching of step t comes from y(t-1). At the first step (a reading stamped
+    within the first control period: a fresh or reset bridge) there is no y(t-1):
+    the teacher says so with an empty teaching message, and a lock-step controller
+    does not wait for it."""
 
     kind = "cross_motor_teacher"
     topic = contract.MOTOR_TARGET
@@ -142,6 +143,12 @@ class CrossMotorTeacher(TeacherNode):
     def __init__(self, **kwargs):
         super().__init__(self.kind, **kwargs)
         self.create_subscription(JointState, contract.MOTORS, self._on_motors, self.qos)
+        self.create_subscription(JointState, contract.SENSORS, self._on_sensors, self.qos)
+
+    def _on_sensors(self, msg: JointState) -> None:
+        stamp = contract.stamp_ns(msg.header.stamp)
+        if stamp < round(self.cfg["control_period"] * contract.NS_PER_S):
+            self.publish([], [], stamp)  # nothing to teach at the first step
 
     def _on_motors(self, msg: JointState) -> None:
         try:
@@ -176,6 +183,9 @@ class RewardTeacher(TeacherNode):
         except ValueError as exc:
             return self.reject(exc)
         self.publish([r], ["reward"], contract.stamp_ns(msg.header.stamp))
+
+
+TEACHER_NODES = (MotorTeacher, SensorTeacher, CrossMotorTeacher, RewardTeacher)
 
 
 def motor_teacher_main(args=None):

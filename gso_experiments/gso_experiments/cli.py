@@ -15,7 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-from .scenario import load_scenario, scenario_names
+from .scenario import check_overrides, load_scenario, scenario_names
 
 DEFAULT_OUT = Path("out")
 
@@ -33,8 +33,6 @@ def experiment_main(argv=None) -> int:
     p.add_argument("--minutes", type=float, help="simulated minutes (default: the protocol)")
     p.add_argument("--out", type=Path, default=DEFAULT_OUT / "runs")
     a = p.parse_args(argv)
-    if a.gamma is not None and a.gamma < 0:
-        p.error(f"--gamma must be >= 0, got {a.gamma}")
     from .runner import run
     from .sweep import run_id, write_json
     try:
@@ -63,11 +61,13 @@ def sweep_main(argv=None) -> int:
     p.add_argument("--workers", type=int, help="worker processes (default: all cores)")
     p.add_argument("--out", type=Path, help="default: out/sweeps/<scenario>")
     a = p.parse_args(argv)
-    if any(g < 0 for g in a.gammas):
-        p.error("gammas must be >= 0")
     from .figures import plot_sweep
     from .sweep import sweep
     try:
+        if a.seeds < 1 or (a.workers is not None and a.workers < 1):
+            raise ValueError(f"--seeds and --workers must be >= 1, got {a.seeds}, {a.workers}")
+        for g in a.gammas:
+            check_overrides(gamma=g)
         sc = load_scenario(a.scenario).with_overrides(minutes=a.minutes)
     except (FileNotFoundError, ValueError) as exc:
         print(f"sweep: {exc}", file=sys.stderr)
@@ -101,8 +101,13 @@ def figures_main(argv=None) -> int:
     p.add_argument("sweep_dir", type=Path)
     a = p.parse_args(argv)
     from .figures import plot_sweep
-    doc = json.loads((a.sweep_dir / "sweep.json").read_text())
-    print(plot_sweep(a.sweep_dir, load_scenario(doc["scenario"])))
+    try:
+        doc = json.loads((a.sweep_dir / "sweep.json").read_text())
+        scenario = load_scenario(doc["scenario"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        print(f"figures: {a.sweep_dir} holds no readable sweep.json ({exc})", file=sys.stderr)
+        return 2
+    print(plot_sweep(a.sweep_dir, scenario))
     return 0
 
 

@@ -56,6 +56,7 @@ def main(argv=None) -> int:
     from tqdm import tqdm
 
     import gso_msgs_py as contract
+    from gso_msgs_py.dds import use_loopback_profile
 
     out = a.out
     out.mkdir(parents=True, exist_ok=True)
@@ -64,14 +65,15 @@ def main(argv=None) -> int:
         import shutil
         shutil.rmtree(bag_dir)
     domain = 1 + (os.getpid() % 100)
-    env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE":
-           "LOCALHOST", "PYTHONUNBUFFERED": "1"}
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "PYTHONUNBUFFERED": "1"}
+    use_loopback_profile(env)
     total = 60.0 * a.minutes
     switch = total / 2
     log = open(out / "launch.log", "w")  # noqa: SIM115 - closed in finally
     print(f"demo: SPHERICAL, distal teaching, lock-step, {a.minutes:g} simulated min "
           f"(gamma 0, then {a.gamma:g} from {switch:g} s); ROS_DOMAIN_ID={domain}")
     bag = None
+    use_loopback_profile()
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)
     node = rclpy.create_node("_gso_demo", context=ctx, start_parameter_services=False)

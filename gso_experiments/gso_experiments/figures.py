@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .scenario import Scenario  # noqa: E402
+from .sweep import gamma_key, run_id  # noqa: E402
 
 
 def coloured_noise_level(sigma: float = 0.05, tau: float = 0.1, m: int = 2) -> float:
@@ -35,8 +36,8 @@ def _gamma_axis(ax, gammas):
 
 def _series(per_gamma, key):
     gammas = sorted(float(g) for g in per_gamma)
-    mean = [per_gamma[f"{g:g}"].get(key, {}).get("mean", np.nan) for g in gammas]
-    std = [per_gamma[f"{g:g}"].get(key, {}).get("std", np.nan) for g in gammas]
+    mean = [per_gamma[gamma_key(g)].get(key, {}).get("mean", np.nan) for g in gammas]
+    std = [per_gamma[gamma_key(g)].get(key, {}).get("std", np.nan) for g in gammas]
     return gammas, np.array(mean, dtype=float), np.array(std, dtype=float)
 
 
@@ -89,7 +90,7 @@ def plot_sweep(out: Path, scenario: Scenario) -> Path:
             ax.errorbar(_gamma_axis(ax, g), mean, std, marker="o", capsize=3, color="k")
             ax.set_ylabel(label)
         for g in sorted(float(k) for k in per):
-            f = out / "runs" / f"g{g:g}_s0.npz"
+            f = out / "runs" / f"{run_id(g, 0)}.npz"
             if f.exists():
                 with np.load(f) as d:
                     axes[3].plot(d["position"][:, 0], d["position"][:, 1], lw=0.6,

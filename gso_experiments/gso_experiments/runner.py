@@ -90,6 +90,11 @@ def run(scenario: Scenario, record: bool = True, progress=None,
     dtype of the record: float32 keeps sweeps light, float64 keeps every bit."""
     wall0 = time.perf_counter()
     robot = robot_from_params(scenario.bridge)
+    sizes = (scenario.controller.get("n_sensors") or robot.n,
+             scenario.controller.get("n_motors") or robot.m)
+    if sizes != (robot.n, robot.m):
+        raise ValueError(f"{scenario.name}: the controller is set to {sizes[0]} sensors x "
+                         f"{sizes[1]} motors, the robot has {robot.n} x {robot.m}")
     x = robot.reset()  # as the bridge does after building the robot
     ctl = Homeokinetic(robot.n, robot.m, HomeokineticParams.from_dict(scenario.controller))
     period = robot.control_period

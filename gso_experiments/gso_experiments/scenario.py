@@ -4,6 +4,9 @@ source of truth for ROS runs and in-process runs)."""
 from __future__ import annotations
 
 import copy
+import hashlib
+import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,11 +46,25 @@ class Scenario:
     def robot(self) -> str:
         return self.bridge.get("robot", "spherical")
 
+    def fingerprint(self) -> str:
+        """Hash of everything that defines a run except gamma and seed (which a run
+        file records by itself): two runs with the same fingerprint, gamma and seed
+        are the same run."""
+        doc = {"name": self.name, "bridge": {k: v for k, v in self.bridge.items() if k != "seed"},
+               "controller": {k: v for k, v in self.controller.items() if k != "gamma"},
+               "teacher": self.teacher, "teacher_params": self.teacher_params,
+               "duration": self.duration, "measure_from": self.measure_from}
+        text = json.dumps(doc, sort_keys=True, default=repr)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
     def with_overrides(self, gamma: float | None = None, minutes: float | None = None,
                        seed: int | None = None) -> Scenario:
+        """A copy with gamma, length or seed changed; ValueError for values a run
+        cannot have (gamma outside [0, 100] or not finite, minutes not > 0, seed < 0)."""
+        check_overrides(gamma, minutes, seed)
         s = copy.deepcopy(self)
         if gamma is not None:
-            s.controller["gamma"] = float(gamma)
+            s.controller["gamma"] = float(gamma) + 0.0
         if minutes is not None:
             scale = 60.0 * minutes / s.duration
             s.duration = 60.0 * minutes
@@ -60,6 +77,105 @@ class Scenario:
         return s
 
 
+MAX_SEED = 2**31 - 1
+
+
+def check_overrides(gamma=None, minutes=None, seed=None) -> None:
+    """ValueError with the reason for a gamma, length or seed no run can have."""
+    from gso_controller.homeokinesis import validate_param
+    if gamma is not None:
+        validate_param("gamma", gamma)
+    if minutes is not None and not (isinstance(minutes, (int, float)) and math.isfinite(minutes)
+                                    and minutes > 0):
+        raise ValueError(f"minutes must be a finite number > 0, got {minutes}")
+    if seed is not None and not (isinstance(seed, int) and 0 <= seed <= MAX_SEED):
+        raise ValueError(f"seed must be an integer in 0..{MAX_SEED}, got {seed}")
+
+
+def node_parameters() -> dict[str, dict]:
+    """The parameter table (name -> Param) of each node a params file may configure."""
+    from gso_controller.controller_node import CORE_PARAMS, NODE_PARAMS
+    from gso_controller.teacher_nodes import MODE, TEACHER_NODES
+    from gso_sim_bridge.bridge_node import PARAMS as BRIDGE
+    tables = {"homeokinetic": CORE_PARAMS + NODE_PARAMS, "sim_bridge": BRIDGE}
+    tables.update({cls.kind: (MODE, *cls.params) for cls in TEACHER_NODES})
+    return {node: {p.name: p for p in table} for node, table in tables.items()}
+
+
+SCENARIO_KEYS = {"teacher": str, "duration": float, "measure_from": float}
+ROS_OWN = {"use_sim_time"}  # declared by rclpy itself on every node
+
+
+def _check_value(where: str, spec, value) -> None:
+    from gso_msgs_py.node_params import check_value
+    default = spec.default
+    if isinstance(default, bool):
+        ok = isinstance(value, bool)
+    elif isinstance(default, int):
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif isinstance(default, float):  # an integer stands for a double, as for the nodes
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    elif isinstance(default, str):
+        ok = isinstance(value, str)
+    else:
+        ok = isinstance(value, list)
+    if not ok:
+        raise ValueError(f"{where}: {spec.name} must be of the type of {default!r}, "
+                         f"got {value!r}")
+    try:
+        check_value(spec, float(value) if isinstance(default, float) else value)
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def _sections(doc, path: Path) -> dict[str, dict]:
+    """{node: parameters} of a ROS params file, every key and value checked against
+    the nodes' parameter tables (a misspelled key is an error, not a default)."""
+    if not isinstance(doc, dict) or not doc:
+        raise ValueError(f"{path}: not a ROS parameter file (expected a mapping "
+                         "'<node>: {ros__parameters: ...}')")
+    tables = node_parameters()
+    out = {}
+    for key, body in doc.items():
+        node = str(key).removeprefix("/**/").lstrip("/")
+        if node != "scenario" and node not in tables:
+            raise ValueError(f"{path}: unknown node '{key}' (known: scenario, "
+                             f"{', '.join(sorted(tables))})")
+        if not (isinstance(body, dict) and set(body) == {"ros__parameters"}
+                and isinstance(body["ros__parameters"], dict)):
+            raise ValueError(f"{path}: '{key}' must hold exactly 'ros__parameters: {{...}}'")
+        if node in out:
+            raise ValueError(f"{path}: node '{node}' appears twice")
+        params = dict(body["ros__parameters"])
+        for name, value in params.items():
+            where = f"{path}: {node}"
+            if node == "scenario":
+                if name not in SCENARIO_KEYS:
+                    raise ValueError(f"{where}: unknown parameter '{name}' (known: "
+                                     f"{', '.join(SCENARIO_KEYS)})")
+                kind = SCENARIO_KEYS[name]
+                if kind is float and not (isinstance(value, (int, float))
+                                          and not isinstance(value, bool)
+                                          and math.isfinite(value) and value >= 0):
+                    raise ValueError(f"{where}: {name} must be a finite number >= 0, "
+                                     f"got {value!r}")
+                if kind is str and not isinstance(value, str):
+                    raise ValueError(f"{where}: {name} must be a string, got {value!r}")
+            elif name in tables[node]:
+                _check_value(where, tables[node][name], value)
+            elif name not in ROS_OWN:
+                close = [k for k in tables[node] if _similar(k, name)]
+                hint = f" (did you mean '{close[0]}'?)" if close else ""
+                raise ValueError(f"{where}: unknown parameter '{name}'{hint}")
+        out[node] = params
+    return out
+
+
+def _similar(a: str, b: str) -> bool:
+    import difflib
+    return difflib.SequenceMatcher(None, a, b).ratio() >= 0.75
+
+
 def load_scenario(name_or_path: str) -> Scenario:
     path = Path(name_or_path)
     if not path.suffix:
@@ -67,19 +183,24 @@ def load_scenario(name_or_path: str) -> Scenario:
     if not path.is_file():
         raise FileNotFoundError(f"no scenario {name_or_path!r}: {path} does not exist "
                                 f"(known: {', '.join(scenario_names())})")
-    doc = yaml.safe_load(path.read_text()) or {}
-
-    def section(key):  # node keys as rcl accepts them: `name`, `/name` or `/**/name`
-        for k in (f"/**/{key}", key, f"/{key}"):
-            if k in doc:
-                return dict((doc[k] or {}).get("ros__parameters") or {})
-        return {}
-    meta = section("scenario")
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ValueError(f"{path}: cannot read it as YAML: {' '.join(str(exc).split())}") \
+            from None
+    sections = _sections(doc, path)
+    meta = sections.get("scenario", {})
     teacher = meta.get("teacher", "none")
     if teacher not in TEACHERS:
         raise ValueError(f"{path}: teacher must be one of {TEACHERS}, got {teacher!r}")
-    return Scenario(name=path.stem, bridge=section("sim_bridge"),
-                    controller=section("homeokinetic"), teacher=teacher,
-                    teacher_params=section(teacher) if teacher != "none" else {},
-                    duration=float(meta.get("duration", 600.0)),
-                    measure_from=float(meta.get("measure_from", 0.0)))
+    if "sim_bridge" not in sections:
+        raise ValueError(f"{path}: no sim_bridge section: which robot?")
+    duration = float(meta.get("duration", 600.0))
+    measure_from = float(meta.get("measure_from", 0.0))
+    if duration <= 0 or measure_from >= duration:
+        raise ValueError(f"{path}: need duration > 0 and measure_from < duration, got "
+                         f"{duration:g} and {measure_from:g}")
+    return Scenario(name=path.stem, bridge=sections["sim_bridge"],
+                    controller=sections.get("homeokinetic", {}), teacher=teacher,
+                    teacher_params=sections.get(teacher, {}) if teacher != "none" else {},
+                    duration=duration, measure_from=measure_from)

@@ -1,12 +1,18 @@
 """gamma sweeps that lose nothing.
 
 Layout of a sweep folder (default `out/sweeps/<scenario>/`):
-    runs/g<gamma>_s<seed>.json        one finished run: scenario, gamma, seed, summary
+    runs/g<gamma>_s<seed>.json        one finished run: scenario, its fingerprint, gamma,
+                                      seed, summary (<gamma>: repr of the float, so two
+                                      different gammas never share a file)
     runs/g<gamma>_s<seed>.error.json  a failed run: seed, error, traceback
     runs/g<gamma>_s<seed>.npz         example trajectories (seed 0 only, every 10th step)
     runs.csv                          tidy table: one row per run
     sweep.json                        per gamma: mean and std of every measure, + meta
 Each run is written atomically the moment it ends; a rerun skips finished runs.
+Only runs of this sweep count (for skipping and for the tables): same scenario
+fingerprint (every parameter but gamma and seed), a gamma of the sweep, a seed
+of the sweep, and a file name that matches its content. Anything else in the
+folder (other sweeps' runs, forged or broken files) is left alone and reported.
 """
 
 from __future__ import annotations
@@ -28,8 +34,14 @@ from .scenario import Scenario
 EXAMPLE_SEED = 0
 
 
+def gamma_key(gamma: float) -> str:
+    """The text of a gamma in file names and tables: repr, so 0.1 and 0.1000001 differ;
+    -0.0 is 0."""
+    return repr(float(gamma) + 0.0)
+
+
 def run_id(gamma: float, seed: int) -> str:
-    return f"g{gamma:g}_s{seed}"
+    return f"g{gamma_key(gamma)}_s{int(seed)}"
 
 
 def write_json(path: Path, doc: dict) -> None:
@@ -52,7 +64,8 @@ def _one(job) -> tuple[str, bool, str]:
             np.savez_compressed(runs_dir / f"{rid}.npz", position=tr.position[::10],
                                 y=tr.y[::10], dt=tr.dt * 10)
         write_json(runs_dir / f"{rid}.json", {
-            "scenario": sc.name, "gamma": gamma, "seed": seed, "minutes": res.minutes,
+            "scenario": sc.name, "fingerprint": scenario.fingerprint(),
+            "gamma": gamma, "seed": seed, "minutes": res.minutes,
             "wall_seconds": res.wall_seconds, "summary": res.summary,
             "counters": res.counters})
         (runs_dir / f"{rid}.error.json").unlink(missing_ok=True)
@@ -66,17 +79,13 @@ def _one(job) -> tuple[str, bool, str]:
 
 def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
           workers: int | None = None, show_progress: bool = True) -> dict:
-    """Run every (gamma, seed) not yet done; then aggregate everything there is."""
+    """Run every (gamma, seed) of this sweep not yet done; then aggregate its runs."""
+    gammas = sorted({float(g) + 0.0 for g in gammas})  # each gamma once; -0.0 is 0
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
-    minutes = scenario.duration / 60.0
-    for r in load_runs(out):
-        if abs(r["minutes"] - minutes) > 1e-9 or r["scenario"] != scenario.name:
-            raise ValueError(f"{out} holds runs of {r['scenario']} with {r['minutes']:g} min; "
-                             f"this sweep is {scenario.name} with {minutes:g} min: use "
-                             "another --out")
-    todo = [(scenario, float(g), s, runs_dir) for g in gammas for s in range(seeds)
-            if not (runs_dir / f"{run_id(float(g), s)}.json").exists()]
+    done, ignored = runs_of(out, scenario, gammas, seeds)
+    todo = [(scenario, g, s, runs_dir) for g in gammas for s in range(seeds)
+            if (g, s) not in done]
     workers = workers or os.cpu_count() or 1
     failures = []
     t0 = time.perf_counter()
@@ -92,16 +101,58 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
                     failures.append((rid, err))
                     bar.write(f"run {rid} failed: {err}")
         bar.close()
-    doc = aggregate(out, scenario)
+    doc = aggregate(out, scenario, gammas, seeds)
     doc["wall_seconds_this_call"] = time.perf_counter() - t0
     doc["failed"] = [{"run": r, "error": e} for r, e in failures]
+    doc["ignored_files"] = ignored
     write_json(out / "sweep.json", doc)
     return doc
 
 
-def load_runs(out: Path) -> list[dict]:
-    return [json.loads(p.read_text()) for p in sorted((out / "runs").glob("g*_s*.json"))
-            if not p.name.endswith(".error.json")]
+RUN_KEYS = {"scenario": str, "fingerprint": str, "gamma": float, "seed": int,
+            "minutes": float, "wall_seconds": float, "summary": dict}
+
+
+def _valid_run(doc) -> bool:
+    if not isinstance(doc, dict):
+        return False
+    for key, kind in RUN_KEYS.items():
+        value = doc.get(key)
+        if kind is float:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        else:
+            ok = isinstance(value, kind) and not (kind is int and isinstance(value, bool))
+        if not ok:
+            return False
+    return True
+
+
+def runs_of(out: Path, scenario: Scenario, gammas: list[float],
+            seeds: int) -> tuple[dict[tuple[float, int], dict], list[str]]:
+    """The finished runs of this sweep by (gamma, seed), and the run files in the
+    folder that are not (with the reason)."""
+    wanted = {gamma_key(g): float(g) + 0.0 for g in gammas}
+    fingerprint = scenario.fingerprint()
+    done, ignored = {}, []
+    for p in sorted((out / "runs").glob("g*_s*.json")):
+        if p.name.endswith(".error.json"):
+            continue
+        try:
+            doc = json.loads(p.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            ignored.append(f"{p.name}: unreadable ({type(exc).__name__})")
+            continue
+        if not _valid_run(doc):
+            ignored.append(f"{p.name}: not a run file of this program")
+        elif p.name != f"{run_id(doc['gamma'], doc['seed'])}.json":
+            ignored.append(f"{p.name}: its content is run {run_id(doc['gamma'], doc['seed'])}")
+        elif doc["scenario"] != scenario.name or doc["fingerprint"] != fingerprint:
+            ignored.append(f"{p.name}: a run of another scenario or parameter set")
+        elif gamma_key(doc["gamma"]) not in wanted or not 0 <= doc["seed"] < seeds:
+            ignored.append(f"{p.name}: gamma or seed not in this sweep")
+        else:
+            done[(wanted[gamma_key(doc["gamma"])], doc["seed"])] = doc
+    return done, ignored
 
 
 def flat(summary: dict) -> dict:
@@ -116,8 +167,10 @@ def flat(summary: dict) -> dict:
     return row
 
 
-def aggregate(out: Path, scenario: Scenario | None = None) -> dict:
-    runs = load_runs(out)
+def aggregate(out: Path, scenario: Scenario, gammas: list[float], seeds: int) -> dict:
+    """runs.csv and the per-gamma statistics of this sweep's runs (see runs_of)."""
+    done, _ = runs_of(out, scenario, gammas, seeds)
+    runs = [done[k] for k in sorted(done)]
     rows = [{"gamma": r["gamma"], "seed": r["seed"], "minutes": r["minutes"],
              "wall_seconds": r["wall_seconds"], **flat(r["summary"])} for r in runs]
     if rows:
@@ -144,9 +197,10 @@ def aggregate(out: Path, scenario: Scenario | None = None) -> dict:
             if base[key] and all(key in r for r in group):
                 rel = [r[key] / np.mean(base[key]) for r in group]
                 stats[name] = {"mean": float(np.mean(rel)), "std": float(np.std(rel))}
-        per_gamma[f"{g:g}"] = stats
-    return {"scenario": scenario.name if scenario else None,
-            "duration_s": scenario.duration if scenario else None,
+        per_gamma[gamma_key(g)] = stats
+    return {"scenario": scenario.name, "fingerprint": scenario.fingerprint(),
+            "duration_s": scenario.duration, "gammas": [float(g) for g in gammas],
+            "seeds": seeds,
             "total_runs": len(rows),
             "simulated_hours": float(sum(r["minutes"] for r in rows) / 60.0),
             "run_wall_seconds": float(sum(r["wall_seconds"] for r in rows)),

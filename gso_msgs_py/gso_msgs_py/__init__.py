@@ -18,6 +18,9 @@ Stamp rules: `sensors` and `odom` carry the sim time of the state. A `motors`
 message carries the stamp of the `sensors` message it answers. A teaching
 message carries the stamp of the sensor reading it is meant for (the step at
 which the controller consumes it); in lock-step the controller waits for it.
+A teaching message with no values says "nothing to teach at this step" (e.g.
+the cross-motor teacher at the first step, where no previous output exists):
+the controller stops waiting for that step and learns without teaching.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from rclpy.callback_groups import CallbackGroup
 from rclpy.qos import (
     DurabilityPolicy,
     HistoryPolicy,
@@ -34,6 +38,7 @@ from rclpy.qos import (
     ReliabilityPolicy,
     qos_profile_sensor_data,
 )
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 SENSORS = "sensors"
@@ -54,7 +59,11 @@ NS_PER_S = 1_000_000_000
 RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
-TEACHING_QOS = RELIABLE
+# teaching is answered per step and consumed at once: a shallow reliable queue, so a
+# flood of (large) teaching messages cannot pile up in the reader's history
+TEACHING_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
 MONITOR_QOS = RELIABLE
 # state that changes rarely (e.g. which guidance is active): late joiners get the last value
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
@@ -108,6 +117,52 @@ def scalar_from_msg(msg: JointState, what: str) -> float:
     if len(msg.position) != 1 or not math.isfinite(msg.position[0]):
         raise BadMessage(f"{what}: expected one finite value, got {list(msg.position)}")
     return float(msg.position[0])
+
+
+def max_vector_bytes(size: int) -> int:
+    """Largest serialized JointState accepted for a vector of `size` values (header,
+    names of up to ~200 characters each, values): larger ones are rejected before
+    they are converted."""
+    return 1024 + 256 * max(size, 1)
+
+
+def vector_from_raw(data: bytes, size: int | None, what: str,
+                    allow_empty: bool = False) -> tuple[np.ndarray, int]:
+    """(values, stamp ns) of a serialized JointState, the size bounded before it is
+    deserialized. size None: any size up to 1000 values."""
+    limit = max_vector_bytes(1000 if size is None else size)
+    if len(data) > limit:
+        raise BadMessage(f"{what}: {len(data)} bytes, more than {limit} for "
+                         f"{size if size is not None else 'up to 1000'} values")
+    try:
+        msg = deserialize_message(data, JointState)
+    except Exception as exc:  # malformed CDR from a foreign writer
+        raise BadMessage(f"{what}: cannot deserialize ({exc})") from None
+    stamp = stamp_ns(msg.header.stamp)
+    if allow_empty and len(msg.position) == 0:
+        return np.zeros(0), stamp
+    return vector_from_msg(msg, len(msg.position) if size is None else size, what), stamp
+
+
+class TakenByTheNode(CallbackGroup):
+    """Subscriptions the executor never waits on: the node takes their messages
+    itself (`take_raw`) when it wants them, e.g. in its control timer. A flood on
+    such a topic then costs the node nothing but the reader's (bounded) history."""
+
+    def can_execute(self, entity) -> bool:
+        return False
+
+    def beginning_execution(self, entity) -> bool:
+        return False
+
+    def ending_execution(self, entity) -> None:
+        pass
+
+
+def take_raw(sub) -> bytes | None:
+    """The next waiting serialized message of a raw subscription, or None."""
+    taken = sub.handle.take_message(sub.msg_type, True)
+    return None if taken is None else taken[0]
 
 
 def drain(subscriptions, handle) -> int:

@@ -1,5 +1,6 @@
-"""The one `main()` of every node: init, spin, clean shutdown on Ctrl-C or
-SIGTERM, and an invalid start configuration reported in one line (exit 2)."""
+"""The one `main()` of every node: init, spin, clean shutdown on Ctrl-C,
+SIGTERM or SIGHUP (a closed terminal), and an invalid start configuration
+reported in one line (exit 2)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,11 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from .dds import use_loopback_profile
+from .node_params import StartupError
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
 
 def _interrupt(signum, frame):
     raise KeyboardInterrupt
@@ -19,14 +25,19 @@ def _interrupt(signum, frame):
 def run(factory: Callable[[], object], args=None) -> None:
     # our own handlers instead of rclpy's: rclpy's would shut the context down
     # first, and destroy_node() (where the controller saves its state and says
-    # so) must still have a working context. SIGTERM (launchers, kill) = Ctrl-C.
+    # so) must still have a working context. SIGTERM (launchers, kill) and SIGHUP
+    # (the terminal closed) = Ctrl-C.
+    use_loopback_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, _interrupt)
-    signal.signal(signal.SIGTERM, _interrupt)
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, _interrupt)
     node = None
-    code = 0
     try:
-        node = factory()
+        try:
+            node = factory()
+        except StartupError as exc:  # only the construction: one clear line, exit 2
+            print(f"[ERROR] {exc}", file=sys.stderr)
+            sys.exit(2)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok():
@@ -35,12 +46,7 @@ def run(factory: Callable[[], object], args=None) -> None:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except ValueError as exc:  # invalid parameters at start
-        print(f"[ERROR] {exc}", file=sys.stderr)
-        code = 2
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    if code:
-        sys.exit(code)

@@ -1,11 +1,17 @@
 """Declaring ROS parameters from one table, with descriptors and readable
-refusals. Used by every node of the stack, so all of them validate alike:
+refusals. Used by every node of the stack, so all of them validate alike.
+
+rclpy's split is followed: a change is *validated* in the on-set callback
+(refused with SetParametersResult(successful=False, reason=...)) and
+*applied* in the post-set callback, after rclpy has stored it.
 
 - rclpy itself refuses a wrong type, a read-only change and a value outside
   `floating_point_range` / `integer_range`;
+- an integer given for a double (`-p gamma:=1`, `ros2 param set ... gamma 1`) is
+  taken as that double, at start and at run time;
 - the callback installed here refuses NaN/inf, values outside `choices`, and
-  whatever the node's own `check(name, value)` refuses (it raises ValueError
-  with the reason), answering SetParametersResult(successful=False, reason=...).
+  whatever the node's own `validate(new_cfg, changes)` refuses (ValueError);
+- an invalid start value raises StartupError: one line, exit code 2 (node_main).
 """
 
 from __future__ import annotations
@@ -20,6 +26,12 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.exceptions import ParameterException
+from rclpy.parameter import Parameter
+
+
+class StartupError(ValueError):
+    """The node cannot start with this configuration (reported in one line, exit 2)."""
 
 
 @dataclass(frozen=True)
@@ -37,18 +49,21 @@ class Param:
                                 read_only=self.read_only)
         if self.choices:
             d.additional_constraints = "one of: " + ", ".join(self.choices)
-        if self.low is not None or self.high is not None:
-            low = self.low if self.low is not None else -1e300
-            high = self.high if self.high is not None else 1e300
-            if isinstance(self.default, bool):
-                pass
-            elif isinstance(self.default, int):
-                d.integer_range = [IntegerRange(from_value=int(max(low, -2**62)),
-                                                to_value=int(min(high, 2**62)), step=0)]
-            elif isinstance(self.default, float):
-                d.floating_point_range = [FloatingPointRange(from_value=float(low),
-                                                             to_value=float(high), step=0.0)]
+        if self.low is None and self.high is None or isinstance(self.default, bool):
+            return d
+        low = self.low if self.low is not None else -1e300
+        high = self.high if self.high is not None else 1e300
+        if isinstance(self.default, int):
+            d.integer_range = [IntegerRange(from_value=int(max(low, -2**62)),
+                                            to_value=int(min(high, 2**62)), step=0)]
+        elif isinstance(self.default, float):
+            d.floating_point_range = [FloatingPointRange(from_value=float(low),
+                                                         to_value=float(high), step=0.0)]
         return d
+
+    @property
+    def is_double(self) -> bool:
+        return isinstance(self.default, float)
 
 
 def check_value(spec: Param, value) -> None:
@@ -64,40 +79,76 @@ def check_value(spec: Param, value) -> None:
             raise ValueError(f"{spec.name} must be <= {spec.high}, got {value}")
 
 
+def _as_double(param: Parameter) -> Parameter:
+    """An integer parameter as the double it stands for (other types unchanged)."""
+    if param.type_ == Parameter.Type.INTEGER:
+        return Parameter(param.name, Parameter.Type.DOUBLE, float(param.value))
+    if param.type_ == Parameter.Type.INTEGER_ARRAY:
+        return Parameter(param.name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in param.value])
+    return param
+
+
 def declare(node, specs: Sequence[Param],
-            check: Callable[[str, object], None] | None = None,
-            on_change: Callable[[dict], None] | None = None) -> dict:
-    """Declare all `specs` on `node` and install validation; returns the
-    start values by name. Values from a params file or the command line are
-    checked too: an invalid start value raises ValueError."""
+            validate: Callable[[dict, dict], None] | None = None,
+            apply: Callable[[dict], None] | None = None) -> dict:
+    """Declare all `specs` on `node` and install validation; returns the start
+    values by name. validate(new_cfg, changes) raises ValueError to refuse a
+    change (it is also called once with the whole start configuration);
+    apply(changes) runs after rclpy has stored an accepted change."""
     by_name = {s.name: s for s in specs}
+    doubles = {s.name for s in specs if s.is_double
+               or (isinstance(s.default, list) and s.default
+                   and all(isinstance(v, float) for v in s.default))}
+    # integers for doubles at start (-p gamma:=1): rclpy would refuse the type
+    overrides = getattr(node, "_parameter_overrides", {})
+    for name in doubles & set(overrides):
+        overrides[name] = _as_double(overrides[name])
     values = {}
     for spec in specs:
-        param = node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        try:
+            param = node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        except ParameterException as exc:
+            raise StartupError(f"parameter {spec.name}: {_first_line(exc)}") from None
+        try:
+            check_value(spec, param.value)
+        except ValueError as exc:
+            raise StartupError(f"parameter {exc}") from None
         values[spec.name] = param.value
-        check_value(spec, param.value)
-        if check is not None:
-            check(spec.name, param.value)
+    if validate is not None:
+        try:
+            validate(dict(values), dict(values))
+        except ValueError as exc:
+            raise StartupError(str(exc)) from None
 
-    def callback(params) -> SetParametersResult:
-        changes = {}
-        for p in params:
-            spec = by_name.get(p.name)
-            if spec is None:
-                continue  # e.g. use_sim_time: rclpy's own
-            try:
-                check_value(spec, p.value)
-                if check is not None:
-                    check(p.name, p.value)
-            except ValueError as exc:
-                return SetParametersResult(successful=False, reason=str(exc))
-            changes[p.name] = p.value
-        if changes and on_change is not None:
-            try:
-                on_change(changes)
-            except ValueError as exc:
-                return SetParametersResult(successful=False, reason=str(exc))
+    def pre_set(params: list[Parameter]) -> list[Parameter]:
+        return [_as_double(p) if p.name in doubles else p for p in params]
+
+    def on_set(params) -> SetParametersResult:
+        changes = {p.name: p.value for p in params if p.name in by_name}
+        try:
+            for name, value in changes.items():
+                check_value(by_name[name], value)
+            if changes and validate is not None:
+                validate({**values, **changes}, changes)
+        except ValueError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
-    node.add_on_set_parameters_callback(callback)
+    def post_set(params) -> None:
+        changes = {p.name: p.value for p in params if p.name in by_name}
+        values.update(changes)
+        if changes and apply is not None:
+            apply(changes)
+
+    node.add_pre_set_parameters_callback(pre_set)
+    node.add_on_set_parameters_callback(on_set)
+    node.add_post_set_parameters_callback(post_set)
     return values
+
+
+def _first_line(exc: Exception) -> str:
+    text = " ".join(str(exc).split())
+    return text if len(text) < 300 else text[:297] + "..."
+
+
+__all__ = ["Param", "StartupError", "check_value", "declare"]

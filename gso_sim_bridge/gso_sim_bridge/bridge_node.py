@@ -60,7 +60,7 @@ PARAMS = (
 class SimBridge(Node):
     def __init__(self, **kwargs):
         super().__init__("sim_bridge", **kwargs)
-        cfg = declare(self, PARAMS, on_change=self._on_param_change)
+        cfg = declare(self, PARAMS, apply=self._on_param_change)
         self.cfg = cfg
         self.robot = robot_from_params(cfg)
         self.period_ns = round(cfg["control_period"] * contract.NS_PER_S)
@@ -173,7 +173,7 @@ class SimBridge(Node):
         self._advance(y)
 
     def _on_param_change(self, changes: dict) -> None:
-        self.cfg.update(changes)
+        """Applied after rclpy has stored the change (self.cfg is already updated)."""
         if "real_time_factor" in changes and self.mode == "realtime":
             self._timer.cancel()
             self.destroy_timer(self._timer)

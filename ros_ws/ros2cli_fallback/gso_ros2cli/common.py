@@ -18,6 +18,9 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from gso_msgs_py.dds import use_loopback_profile
+from gso_msgs_py.node_main import STOP_SIGNALS
+
 
 def _interrupt(signum, frame):
     raise KeyboardInterrupt
@@ -32,9 +35,10 @@ class CliNode:
 
     def __init__(self, name: str = "ros2cli"):
         # Ctrl-C and SIGTERM end a command cleanly (KeyboardInterrupt -> exit 0)
+        use_loopback_profile()
         rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
-        signal.signal(signal.SIGINT, _interrupt)
-        signal.signal(signal.SIGTERM, _interrupt)
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, _interrupt)
         self.node = rclpy.create_node(f"_{name}_fallback_{os.getpid()}",
                                       start_parameter_services=False)
         self.executor = SingleThreadedExecutor()

@@ -4,9 +4,10 @@ The ROS 2 YAML launch format, the subset our launch files use: `launch`,
 `arg` (name, default, description), `node` (pkg, exec, name, namespace,
 param (inline name/value and `from:` files), remap, args, output),
 `include` (file, arg), and the substitutions $(var x), $(find-pkg-share p),
-$(env X [default]). Each process's output is prefixed with its name; SIGINT
-or SIGTERM stops every process (SIGINT, then SIGTERM, then SIGKILL) and
-leaves no orphan.
+$(env X [default]). Each process's output is prefixed with its name; SIGINT,
+SIGTERM or SIGHUP stops every process (SIGINT, then SIGTERM, then SIGKILL) and
+leaves no orphan; a launcher killed outright (SIGKILL) takes its nodes with it
+(each gets SIGTERM through the parent-death signal and saves its state).
 """
 
 from __future__ import annotations
@@ -178,20 +179,32 @@ def main(args) -> int:
     return supervise(entities)
 
 
+def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM when the launcher dies, even by SIGKILL
+    (Linux prctl PR_SET_PDEATHSIG), so no node is left running under PID 1."""
+    import ctypes
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+    if os.getppid() == 1:  # the launcher died before prctl took effect
+        os._exit(1)
+
+
 def supervise(entities: list[dict]) -> int:
     stop = threading.Event()
 
     def on_signal(signum, frame):
         stop.set()
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    # Ctrl-C, a service manager's SIGTERM and a closed terminal's SIGHUP all stop the launch
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, on_signal)
     procs = []
     counts: dict[str, int] = {}
     for ent in entities:
         counts[ent["name"]] = counts.get(ent["name"], 0) + 1
         label = f"{ent['name']}-{len(procs) + 1}"
         p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                             start_new_session=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                             start_new_session=True, preexec_fn=_die_with_parent,
+                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
         print(f"[INFO] [launch]: process started with pid [{p.pid}] ({label})", flush=True)
         threading.Thread(target=_pump, args=(p.stdout, label), daemon=True).start()
         procs.append((label, p))

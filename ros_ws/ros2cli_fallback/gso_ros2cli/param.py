@@ -130,13 +130,21 @@ def _set(cli, node, pairs) -> int:
 def _load(cli, node, path) -> int:
     try:
         with open(path) as f:
-            doc = yaml.safe_load(f) or {}
-    except OSError as exc:
+            doc = yaml.safe_load(f)
+    except (OSError, UnicodeDecodeError) as exc:
         raise CliError(f"cannot read {path}: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise CliError(f"{path} is not valid YAML: {' '.join(str(exc).split())}") from None
+    if not isinstance(doc, dict):
+        raise CliError(f"{path} is not a parameter file (expected a mapping "
+                       "'<node>: {ros__parameters: ...}')")
     params = {}
     for key, section in doc.items():
-        if key in (node, node.lstrip("/"), "/**") and isinstance(section, dict):
-            params.update(section.get("ros__parameters", {}))
+        if key in (node, node.lstrip("/"), "/**"):
+            inner = section.get("ros__parameters") if isinstance(section, dict) else None
+            if not isinstance(inner, dict):
+                raise CliError(f"{path}: '{key}' must hold 'ros__parameters: {{...}}'")
+            params.update(inner)
     if not params:
         raise CliError(f"Param file does not contain parameters for {node}")
     pairs = [(k, yaml.safe_dump(v, default_flow_style=True).strip().removesuffix("...").strip())

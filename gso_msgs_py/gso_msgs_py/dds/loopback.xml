@@ -1,0 +1,43 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- Fast DDS profile of the GSO stack: every participant talks over loopback only.
+     UDP bound to 127.0.0.1, shared memory between processes, discovery to 127.0.0.1,
+     no multicast (stricter than ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, where rmw adds a
+     UDP transport of its own bound to every interface). Used by every entry point unless FASTDDS_DEFAULT_PROFILES_FILE is
+     already set or GSO_DDS_NETWORK=1 (see docs/reliability.md, "Network"). -->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>gso_udp_loopback</transport_id>
+      <type>UDPv4</type>
+      <interfaceWhiteList>
+        <address>127.0.0.1</address>
+      </interfaceWhiteList>
+      <!-- participants per host found through the initial peer (rmw's LOCALHOST uses 32) -->
+      <maxInitialPeersRange>32</maxInitialPeersRange>
+    </transport_descriptor>
+    <transport_descriptor>
+      <transport_id>gso_shm</transport_id>
+      <type>SHM</type>
+    </transport_descriptor>
+  </transport_descriptors>
+  <participant profile_name="gso_loopback" is_default_profile="true">
+    <rtps>
+      <useBuiltinTransports>false</useBuiltinTransports>
+      <userTransports>
+        <transport_id>gso_shm</transport_id>
+        <transport_id>gso_udp_loopback</transport_id>
+      </userTransports>
+      <builtin>
+        <metatrafficUnicastLocatorList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </metatrafficUnicastLocatorList>
+        <initialPeersList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </initialPeersList>
+      </builtin>
+      <defaultUnicastLocatorList>
+        <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+      </defaultUnicastLocatorList>
+    </rtps>
+  </participant>
+</profiles>
