@@ -1,7 +1,6 @@
 """Shared test helpers: paths, per-test ROS domains, process handling."""
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
@@ -11,14 +10,13 @@ from gso_msgs_py.dds import use_loopback_profile
 use_loopback_profile()  # before the first DDS participant of the test process
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = Path(os.environ.get("GSO_SHARED", REPO.parent / "shared"))
-REFERENCE = SHARED / "reference" / "sox"
+REFERENCE = REPO / "tests" / "data" / "sox"  # the Sox reference traces (see its README)
 
 
 @pytest.fixture
 def reference_dir() -> Path:
     if not REFERENCE.is_dir():
-        pytest.fail(f"reference traces not found at {REFERENCE} (set GSO_SHARED)")
+        pytest.fail(f"reference traces not found at {REFERENCE}")
     return REFERENCE
 
 

@@ -53,6 +53,8 @@ def test_sweep_writes_each_run_resumes_and_reports_a_failed_run(tmp_path, monkey
     sc = load_scenario("twowheeled_cross_motor").with_overrides(minutes=0.1)
     doc = sweep_mod.sweep(sc, [0.0, 0.1], 2, tmp_path, workers=2, show_progress=False)
     assert doc["total_runs"] == 4 and not doc["failed"]
+    assert sorted(p.name for p in (tmp_path / "runs").glob("*.json")) == [
+        "g0.0_s0.json", "g0.0_s1.json", "g0.1_s0.json", "g0.1_s1.json"]
     first = (tmp_path / "runs" / "g0.1_s1.json").read_text()
     assert json.loads(first)["summary"]["coverage_cells"] > 0
     assert (tmp_path / "runs.csv").read_text().count("\n") == 5
@@ -75,8 +77,85 @@ def test_sweep_writes_each_run_resumes_and_reports_a_failed_run(tmp_path, monkey
 
 
 def test_sweep_refuses_a_folder_with_runs_of_another_length(tmp_path):
+    # (another parameter set with the same name: refused, so its tables are not overwritten)
     sc = load_scenario("twowheeled_cross_motor").with_overrides(minutes=0.05)
     sweep_mod.sweep(sc, [0.0], 1, tmp_path, workers=1, show_progress=False)
     with pytest.raises(ValueError, match="another --out"):
         sweep_mod.sweep(sc.with_overrides(minutes=0.1), [0.0], 1, tmp_path, workers=1,
                         show_progress=False)
+
+
+def test_sweep_run_ids_never_collide_and_each_gamma_runs_once(tmp_path):
+    sc = load_scenario("twowheeled_cross_motor").with_overrides(minutes=0.02)
+    doc = sweep_mod.sweep(sc, [0.1, 0.1000001, 0.0, -0.0, 0.1], 1, tmp_path, workers=2,
+                          show_progress=False)
+    assert doc["total_runs"] == 3 and doc["gammas"] == [0.0, 0.1, 0.1000001]
+    assert sorted(doc["per_gamma"]) == ["0.0", "0.1", "0.1000001"]
+    names = sorted(p.name for p in (tmp_path / "runs").glob("*.json"))
+    assert names == ["g0.0_s0.json", "g0.1000001_s0.json", "g0.1_s0.json"]
+
+
+def test_forged_foreign_and_broken_run_files_are_never_aggregated(tmp_path):
+    sc = load_scenario("twowheeled_cross_motor").with_overrides(minutes=0.02)
+    sweep_mod.sweep(sc, [0.0], 1, tmp_path, workers=1, show_progress=False)
+    runs = tmp_path / "runs"
+    real = json.loads((runs / "g0.0_s0.json").read_text())
+    forged = {**real, "summary": {**real["summary"], "mean_abs_v": 1e9}}
+    (runs / "g0.0_s7.json").write_text(json.dumps({**forged, "seed": 7}))  # not in the sweep
+    (runs / "g0.5_s0.json").write_text(json.dumps({**forged, "gamma": 0.5}))  # gamma not swept
+    (runs / "g0.0_s2.json").write_text(json.dumps(forged))  # name does not match content
+    (runs / "g0.0_s3.json").write_text("{not json")
+    (runs / "g0.0_s4.json").write_text(json.dumps({"gamma": "zero", "seed": 4}))
+    doc = sweep_mod.sweep(sc, [0.0], 1, tmp_path, workers=1, show_progress=False)
+    assert doc["total_runs"] == 1 and len(doc["ignored_files"]) == 5, doc["ignored_files"]
+    assert doc["per_gamma"]["0.0"]["mean_abs_v"]["mean"] == real["summary"]["mean_abs_v"]
+    assert (tmp_path / "runs.csv").read_text().count("\n") == 2
+
+
+@pytest.mark.parametrize("argv, word", [
+    (["experiment", "spherical_free", "--gamma", "nan"], "gamma"),
+    (["experiment", "spherical_free", "--gamma", "inf"], "gamma"),
+    (["experiment", "spherical_free", "--gamma", "101"], "gamma"),
+    (["experiment", "spherical_free", "--minutes", "-1"], "minutes"),
+    (["experiment", "spherical_free", "--minutes", "nan"], "minutes"),
+    (["experiment", "spherical_free", "--minutes", "inf"], "minutes"),
+    (["experiment", "spherical_free", "--minutes", "0"], "minutes"),
+    (["experiment", "spherical_free", "--seed", "-1"], "seed"),
+    (["sweep", "spherical_free", "--gammas", "0", "nan"], "gamma"),
+    (["sweep", "spherical_free", "--gammas", "0", "--seeds", "0"], "seeds"),
+    (["sweep", "spherical_free", "--gammas", "0", "--minutes", "-2"], "minutes"),
+])
+def test_bad_runner_and_sweep_input_is_one_clear_error_never_a_run(argv, word, capsys, tmp_path):
+    from gso_experiments.cli import main
+    assert main([*argv, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and word in err[0] and "Traceback" not in err[0], err
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("text, word", [
+    ("", "not a ROS parameter file"),
+    ("- 1\n- 2\n", "not a ROS parameter file"),
+    ("a: [unclosed\n", "cannot read it as YAML"),
+    ("/**/sim_bridge:\n  ros__parameters: {robot: spherical}\n"
+     "/**/homeokinetic:\n  ros__parameters: {gama: 0.5}\n", "did you mean 'gamma'"),
+    ("/**/sim_bridge:\n  ros__parameters: {robot: spherical}\n"
+     "/**/homeokinetic:\n  ros__parameters: {gamma: fast}\n", "gamma"),
+    ("/**/sim_bridge:\n  ros__parameters: {robot: spherical, arena_size: 1.0}\n",
+     "arena_size"),
+    ("/**/sim_bridge:\n  ros__parameters: {robot: spherical}\n"
+     "/**/scenario:\n  ros__parameters: {teacher: none, durration: 60}\n", "durration"),
+    ("/**/homeokinetc:\n  ros__parameters: {gamma: 0.5}\n", "unknown node"),
+])
+def test_a_bad_params_file_is_one_clear_error_not_a_run_with_defaults(tmp_path, text, word):
+    path = tmp_path / "mine.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=word):
+        load_scenario(str(path))
+
+
+def test_a_controller_size_that_is_not_the_robots_is_refused_by_the_runner(tmp_path):
+    sc = load_scenario("spherical_free").with_overrides(minutes=0.01)
+    sc.controller["n_sensors"] = 2
+    with pytest.raises(ValueError, match="2 sensors"):
+        run(sc)

@@ -138,3 +138,11 @@ def test_a_save_that_cannot_be_written_raises_oserror_and_leaves_no_temp(tmp_pat
     with pytest.raises(OSError):
         Homeokinetic(2, 2).save(blocker / "state.npz")  # parent path is a file
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_a_state_path_below_a_file_reads_as_missing_not_a_crash(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    assert state_file.classify(blocker / "state.npz") == "missing"
+    with pytest.raises(FileNotFoundError):
+        state_file.read(blocker / "state.npz")

@@ -69,7 +69,7 @@ def classify(path: str | os.PathLike) -> str:
     p = Path(path)
     try:
         st = p.stat()
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # (a parent that is a file: no file)
         return "missing"
     if not stat.S_ISREG(st.st_mode):
         kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"

@@ -84,6 +84,10 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
     done, ignored = runs_of(out, scenario, gammas, seeds)
+    other = [i for i in ignored if i.endswith(OTHER_SET)]
+    if other:
+        raise ValueError(f"{out} holds runs of another scenario or parameter set "
+                         f"({other[0].split(':')[0]}, ...): use another --out")
     todo = [(scenario, g, s, runs_dir) for g in gammas for s in range(seeds)
             if (g, s) not in done]
     workers = workers or os.cpu_count() or 1
@@ -109,6 +113,7 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
     return doc
 
 
+OTHER_SET = "a run of another scenario or parameter set"
 RUN_KEYS = {"scenario": str, "fingerprint": str, "gamma": float, "seed": int,
             "minutes": float, "wall_seconds": float, "summary": dict}
 
@@ -147,7 +152,7 @@ def runs_of(out: Path, scenario: Scenario, gammas: list[float],
         elif p.name != f"{run_id(doc['gamma'], doc['seed'])}.json":
             ignored.append(f"{p.name}: its content is run {run_id(doc['gamma'], doc['seed'])}")
         elif doc["scenario"] != scenario.name or doc["fingerprint"] != fingerprint:
-            ignored.append(f"{p.name}: a run of another scenario or parameter set")
+            ignored.append(f"{p.name}: {OTHER_SET}")
         elif gamma_key(doc["gamma"]) not in wanted or not 0 <= doc["seed"] < seeds:
             ignored.append(f"{p.name}: gamma or seed not in this sweep")
         else:

@@ -18,8 +18,20 @@ from .node_params import StartupError
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
+class _Stop:
+    """Ctrl-C and friends. While the node is being built: KeyboardInterrupt at once.
+    Once spinning: a flag the loop checks every 0.1 s - an exception raised in the
+    middle of the executor's own code leaves rclpy objects half-made ("Exception
+    ignored in Future.__del__ ... no attribute '_exception'")."""
+
+    def __init__(self):
+        self.spinning = False
+        self.requested = False
+
+    def __call__(self, signum, frame):
+        self.requested = True
+        if not self.spinning:
+            raise KeyboardInterrupt
 
 
 def run(factory: Callable[[], object], args=None) -> None:
@@ -29,8 +41,9 @@ def run(factory: Callable[[], object], args=None) -> None:
     # (the terminal closed) = Ctrl-C.
     use_loopback_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = _Stop()
     for sig in STOP_SIGNALS:
-        signal.signal(sig, _interrupt)
+        signal.signal(sig, stop)
     node = None
     try:
         try:
@@ -40,7 +53,8 @@ def run(factory: Callable[[], object], args=None) -> None:
             sys.exit(2)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok():
+        stop.spinning = True
+        while rclpy.ok() and not stop.requested:
             # bounded waits: a node without timers would otherwise sit in the C wait
             # and never run the Python signal handler
             executor.spin_once(timeout_sec=0.1)
