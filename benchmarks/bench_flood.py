@@ -11,6 +11,7 @@ Run: make bench   (or: source ros_ws/activate && python benchmarks/bench_flood.p
 """
 from __future__ import annotations
 
+import subprocess
 import sys
 import tempfile
 import time
@@ -19,12 +20,37 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rosproc import NodeProcess, Probe, fresh_domain  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from rosproc import NodeProcess, Probe, fresh_domain, ros_env  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 import gso_msgs_py as contract  # noqa: E402
 from gso_msgs_py.dds import use_loopback_profile  # noqa: E402
+
+FLOOD_RATES = (2_000, 10_000)
+FLOODER = """
+import sys, time
+import rclpy
+from gso_msgs_py.dds import use_loopback_profile
+import gso_msgs_py as contract
+from sensor_msgs.msg import JointState
+use_loopback_profile()
+rate, seconds = float(sys.argv[1]), float(sys.argv[2])
+rclpy.init()
+node = rclpy.create_node("flooder")
+pub = node.create_publisher(JointState, "sensors", contract.stream_qos("realtime"))
+time.sleep(1.0)  # discovery
+msg = contract.vector_msg([float("nan")] * 3, [], 0)
+sent, t0 = 0, time.monotonic()
+while time.monotonic() - t0 < seconds:
+    due = int((time.monotonic() - t0) * rate)
+    while sent < due:
+        pub.publish(msg)
+        sent += 1
+    time.sleep(0.0005)
+print(sent / (time.monotonic() - t0))
+"""
 
 
 def rss_mb(pid: int) -> float:
@@ -50,14 +76,38 @@ def main() -> None:
     bridge = NodeProcess(domain, log_dir, "gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
     probe = Probe(domain, "flooder")
     diags: list = []
-    probe.node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 50)
+    steps: list = []
+    probe.node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: on_diag(m), 50)
+    clock: list = []
+    probe.node.create_subscription(Clock, "/clock", lambda m: clock.append(
+        (time.monotonic(), contract.stamp_ns(m.clock) / 1e9)), 10)
 
-    def loop_rate() -> float:
+    def sim_rate(since: float) -> float:
+        """Simulated seconds per wall second from /clock since `since` (monotonic)."""
+        pts = [p for p in clock if p[0] >= since]
+        return (pts[-1][1] - pts[0][1]) / (pts[-1][0] - pts[0][0]) if len(pts) > 2 else 0.0
+
+    def diag(key: str) -> float:
         for msg in reversed(diags):
             for st in msg.status:
                 if st.name == "homeokinetic":
-                    return float({kv.key: kv.value for kv in st.values}["loop_rate_hz"])
+                    return float({kv.key: kv.value for kv in st.values}[key])
         return float("nan")
+
+    def loop_rate() -> float:
+        return diag("loop_rate_hz")
+
+    def steps_per_s(since: float) -> float:
+        """Controller steps per wall second from its `steps` counter since `since`."""
+        pts = [p for p in steps if p[0] >= since]
+        return (pts[-1][1] - pts[0][1]) / (pts[-1][0] - pts[0][0]) if len(pts) > 1 else 0.0
+
+    def on_diag(msg):
+        diags.append(msg)
+        for st in msg.status:
+            if st.name == "homeokinetic":
+                steps.append((time.monotonic(),
+                              int({kv.key: kv.value for kv in st.values}["steps"])))
 
     try:
         if not probe.spin_until(lambda: loop_rate() > 50, 90):
@@ -65,25 +115,20 @@ def main() -> None:
             return
         probe.spin_for(3.0)
         pid = controller_pid(ctl)
-        pub = probe.node.create_publisher(JointState, "sensors", contract.stream_qos("realtime"))
-        nan = contract.vector_msg([float("nan")] * 3, [], 0)
         print("phase                       flood msg/s   loop Hz   controller RSS MB")
         print(f"  baseline                  {0:>10}   {loop_rate():7.1f}   {rss_mb(pid):8.1f}")
         base_rss = rss_mb(pid)
-        for target in (2_000, 10_000):
-            sent, t0 = 0, time.monotonic()
-            rates = []
-            while time.monotonic() - t0 < 6.0:
-                due = int((time.monotonic() - t0) * target)
-                while sent < due:
-                    pub.publish(nan)
-                    sent += 1
-                probe.executor.spin_once(timeout_sec=0)
-                if time.monotonic() - t0 > 3.0 and diags:
-                    rates.append(loop_rate())
-            achieved = sent / (time.monotonic() - t0)
+        for target in FLOOD_RATES:  # the flood comes from its own process
+            t0 = time.monotonic()
+            flood = subprocess.Popen([sys.executable, "-c", FLOODER, str(target), "6.0"],
+                                     env=ros_env(domain), stdout=subprocess.PIPE, text=True)
+            probe.spin_until(lambda f=flood: f.poll() is not None, 60)  # observing meanwhile
+            out = flood.communicate()[0].split()
+            achieved = float(out[-1]) if out else 0.0
             print(f"  NaN sensors at {target:>6}/s  {achieved:>10.0f}   "
-                  f"{np.median(rates) if rates else float('nan'):7.1f}   {rss_mb(pid):8.1f}")
+                  f"{steps_per_s(t0 + 2.0):7.1f}   {rss_mb(pid):8.1f}"
+                  f"  (sim/wall {sim_rate(t0 + 2.0):.2f}; ticks without a new reading so far: "
+                  f"{diag('ticks_without_reading'):.0f})")
             probe.spin_for(2.0)
         big = probe.node.create_publisher(JointState, contract.REWARD, contract.TEACHING_QOS)
         msg = contract.vector_msg(np.zeros(1_000_000), [], 0)
@@ -95,9 +140,10 @@ def main() -> None:
             rates.append(loop_rate())
         print(f"  50 x 10^6 doubles reward  {50 / (time.monotonic() - t0):>10.0f}   "
               f"{min(rates):7.1f}   {rss_mb(pid):8.1f}  (lowest loop rate while sending)")
-        probe.spin_for(10.0)
-        print(f"  10 s after                {0:>10}   {loop_rate():7.1f}   {rss_mb(pid):8.1f}"
-              f"  (baseline {base_rss:.1f} MB)")
+        for after in (10, 30):
+            probe.spin_for(10.0 if after == 10 else 20.0)
+            print(f"  {after} s after                {0:>10}   {loop_rate():7.1f}   "
+                  f"{rss_mb(pid):8.1f}  (baseline {base_rss:.1f} MB)")
     finally:
         probe.close()
         bridge.stop()

@@ -176,6 +176,13 @@ def test_param_load_applies_a_params_file_and_topic_pub_delivers_a_message(ros, 
     assert res.stdout.splitlines() == ["gamma: Set parameter successful",
                                        "eps_a: Set parameter successful"], res
     assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.2
+    for text in ("/homeokinetic:\n  ros__parameters: {gamma: [unclosed\n", "- a list\n",
+                 "/homeokinetic: 3\n"):
+        f.write_text(text)
+        res = ros2(ros, "param", "load", "/homeokinetic", str(f))
+        assert res.returncode == 1 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+        assert "Traceback" not in res.stderr
+    assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.2
     got = []
     ros.probe.node.create_subscription(JointState, "/probe_in", got.append, contract.RELIABLE)
     res = ros2(ros, "topic", "pub", "--once", "/probe_in", "sensor_msgs/msg/JointState",

@@ -81,6 +81,7 @@ NODE_PARAMS = (
     Param("save_period", 30.0, "seconds (wall) between automatic saves (a failed save is "
           "retried at the next period); 0: only on shutdown and ~/save", 0.0, 1e6),
 )
+MAX_TAKE = 5000  # sensor messages taken per realtime tick at most (the reader keeps 200)
 TEACHING_TOPICS = {"motor": contract.MOTOR_TARGET, "sensor": contract.SENSOR_TARGET,
                    "reward": contract.REWARD}
 
@@ -107,10 +108,12 @@ class HomeokineticNode(Node):
                            validate=lambda cfg, changes: core_params(cfg),
                            apply=self._apply_params)
         self.mode = self.cfg["mode"]
+        self.throttled = contract.Throttled(self.get_logger())
         self.counters = {"steps": 0, "rejected_sensor_messages": 0, "old_stamps": 0,
                          "clock_resets": 0, "rejected_teaching_messages": 0, "saves": 0,
                          "save_failures": 0, "stale_events": 0,
-                         "duplicate_sensor_messages": 0, "teaching_timeouts": 0}
+                         "duplicate_sensor_messages": 0, "teaching_timeouts": 0,
+                         "ticks_without_reading": 0, "superseded_sensor_messages": 0}
         self._sensor: tuple[np.ndarray, int] | None = None  # newest usable (x, stamp)
         self._sensor_wall = time.monotonic()  # newest usable reading
         self._arrival_wall = -1e9  # newest sensor message of any kind
@@ -136,8 +139,8 @@ class HomeokineticNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         if self.mode == "realtime":  # taken in the control timer, never queued in the executor
             self.sub_sensors = self.create_subscription(
-                JointState, contract.SENSORS, lambda _: None, qos, raw=True,
-                callback_group=contract.TakenByTheNode())
+                JointState, contract.SENSORS, lambda _: None, contract.SENSOR_READER_QOS,
+                raw=True, callback_group=contract.TakenByTheNode())
         else:
             self.sub_sensors = self.create_subscription(
                 JointState, contract.SENSORS, self._on_sensors, qos, raw=True)
@@ -290,7 +293,7 @@ class HomeokineticNode(Node):
         if counter:
             self.counters[counter] += 1
         self._last_rejection = reason
-        self.get_logger().warning(f"dropped: {reason}", throttle_duration_sec=2.0)
+        self.throttled.warning("sensor", f"dropped: {reason}")
         return None
 
     def _use(self, reading: tuple[np.ndarray, int]) -> None:
@@ -301,10 +304,15 @@ class HomeokineticNode(Node):
             self.get_logger().info("sensors are back: learning resumes")
 
     def _take_sensors(self) -> bool:
-        """realtime: take every waiting sensor message, keep the newest usable one.
-        True if there is a reading not yet stepped on."""
-        while (data := contract.take_raw(self.sub_sensors)) is not None:
-            reading = self._reading(data)
+        """realtime: take the waiting sensor messages (cheap, raw), then check them from
+        the newest back until a usable reading is found; the older ones are superseded
+        and never parsed. A flood therefore costs about (messages since the robot's
+        last reading) checks per tick. True if there is a reading not yet stepped on."""
+        waiting = []
+        while len(waiting) < MAX_TAKE and (data := contract.take_raw(self.sub_sensors)):
+            waiting.append(data)
+        for i in range(len(waiting) - 1, -1, -1):
+            reading = self._reading(waiting[i])
             if reading is None:
                 continue
             if reading[1] == self._last_stamp:
@@ -312,6 +320,8 @@ class HomeokineticNode(Node):
                 continue  # the reading already used (a duplicate): never learned twice
             if self._sensor is None or reading[1] >= self._sensor[1] or self._reset_pending:
                 self._use(reading)
+                self.counters["superseded_sensor_messages"] += i
+                break
         return self._sensor is not None and self._sensor[1] != self._last_stamp
 
     def _on_sensors(self, data: bytes) -> None:  # lockstep
@@ -336,7 +346,7 @@ class HomeokineticNode(Node):
                 value = value if len(value) else None
         except contract.BadMessage as exc:
             self.counters["rejected_teaching_messages"] += 1
-            self.get_logger().warning(f"dropped: {exc}", throttle_duration_sec=2.0)
+            self.throttled.warning("teaching", f"dropped: {exc}")
             return
         self._teaching[kind] = Teaching(kind, value, stamp, time.monotonic())
         self._teacher_absent = False
@@ -390,6 +400,8 @@ class HomeokineticNode(Node):
     def _realtime_tick(self) -> None:
         if self._take_sensors() and not self._stale:
             self._step(*self._sensor)
+        else:
+            self.counters["ticks_without_reading"] += 1
 
     def _step(self, x: np.ndarray, stamp: int) -> None:
         ctl = self.ctl
@@ -404,8 +416,7 @@ class HomeokineticNode(Node):
                     ctl.set_reward(t.value)
             except ValueError as exc:
                 self.counters["rejected_teaching_messages"] += 1
-                self.get_logger().warning(f"teaching not applied: {exc}",
-                                          throttle_duration_sec=2.0)
+                self.throttled.warning("teaching", f"teaching not applied: {exc}")
         if self._reset_pending:  # first reading after a clock reset: act, do not learn
             self._reset_pending = False
             y = ctl.step_no_learning(x)

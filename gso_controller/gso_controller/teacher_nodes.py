@@ -43,6 +43,7 @@ class TeacherNode(Node):
         self.pub = self.create_publisher(JointState, self.topic, contract.TEACHING_QOS)
         self.rejected = 0
         self.published = 0
+        self.throttled = contract.Throttled(self.get_logger())
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_timer(1.0, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -63,7 +64,7 @@ class TeacherNode(Node):
 
     def reject(self, exc: Exception) -> None:
         self.rejected += 1
-        self.get_logger().warning(f"dropped: {exc}", throttle_duration_sec=2.0)
+        self.throttled.warning("input", f"dropped: {exc}")
 
     def publish(self, values, names, stamp_ns: int) -> None:
         self.pub.publish(contract.vector_msg(values, names, stamp_ns))

@@ -26,6 +26,7 @@ the controller stops waiting for that step and learns without teaching.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -69,6 +70,14 @@ MONITOR_QOS = RELIABLE
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+# the controller's own reader of `sensors` in real time: best effort like the stream, but
+# deep enough that a flood of other messages between two control ticks (10 000/s: ~100
+# per tick) cannot push the robot's newest reading out before the tick takes it
+SENSOR_READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
+                               reliability=ReliabilityPolicy.BEST_EFFORT,
+                               durability=DurabilityPolicy.VOLATILE)
 
 
 def stream_qos(mode: str) -> QoSProfile:
@@ -163,6 +172,23 @@ def take_raw(sub) -> bytes | None:
     """The next waiting serialized message of a raw subscription, or None."""
     taken = sub.handle.take_message(sub.msg_type, True)
     return None if taken is None else taken[0]
+
+
+class Throttled:
+    """A logger call at most every `period` s per key, decided before rclpy is asked:
+    rclpy's own throttling inspects the caller's frame and source file on every call
+    (~80 % of a flooded controller's time went there)."""
+
+    def __init__(self, logger, period: float = 2.0):
+        self.logger, self.period = logger, period
+        self._last: dict[str, float] = {}
+
+    def warning(self, key: str, text) -> None:
+        """text: a string, or a callable giving it (not built when throttled)."""
+        now = time.monotonic()
+        if now - self._last.get(key, -1e9) >= self.period:
+            self._last[key] = now
+            self.logger.warning(text() if callable(text) else text)
 
 
 def drain(subscriptions, handle) -> int:

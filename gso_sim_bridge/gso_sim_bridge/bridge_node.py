@@ -77,6 +77,7 @@ class SimBridge(Node):
         self.create_service(Trigger, "~/step", self._srv_step)
 
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.throttled = contract.Throttled(self.get_logger())
         self.paused = bool(cfg["start_paused"])
         self.counters = {"steps": 0, "rejected_motor_messages": 0, "republished": 0,
                          "stale_motor_periods": 0}
@@ -162,7 +163,7 @@ class SimBridge(Node):
             y = contract.vector_from_msg(msg, self.robot.m, "motor command")
         except contract.BadMessage as exc:
             self.counters["rejected_motor_messages"] += 1
-            self.get_logger().warning(f"dropped: {exc}", throttle_duration_sec=2.0)
+            self.throttled.warning("motor", f"dropped: {exc}")
             return
         if self.mode == "realtime":
             self._motor = y

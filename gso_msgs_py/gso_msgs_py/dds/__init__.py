@@ -33,4 +33,5 @@ def use_loopback_profile(env: dict | None = None) -> str | None:
         return None  # opted into the real network
     env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(LOOPBACK_PROFILE)  # Fast DDS 2.x (Jazzy)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"
+    env["RMW_FASTRTPS_USE_QOS_FROM_XML"] = "1"  # the profile's memory policy (see the XML)
     return str(LOOPBACK_PROFILE)

@@ -40,4 +40,17 @@
       </defaultUnicastLocatorList>
     </rtps>
   </participant>
+  <!-- Endpoints allocate sample memory per sample and free it (DYNAMIC): a burst of huge
+       messages must not leave the process larger for good. Needs
+       RMW_FASTRTPS_USE_QOS_FROM_XML=1 (set with this profile), or rmw imposes
+       PREALLOCATED_WITH_REALLOC and data sharing; the QoS set in code (reliability,
+       durability, depth) still applies. -->
+  <data_writer profile_name="gso_writer" is_default_profile="true">
+    <qos><data_sharing><kind>OFF</kind></data_sharing></qos>
+    <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
+  </data_writer>
+  <data_reader profile_name="gso_reader" is_default_profile="true">
+    <qos><data_sharing><kind>OFF</kind></data_sharing></qos>
+    <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
+  </data_reader>
 </profiles>
