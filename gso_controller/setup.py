@@ -23,6 +23,7 @@ setup(
     entry_points={
         "console_scripts": [
             "homeokinetic = gso_controller.controller_node:main",
+            "teacher = gso_controller.teacher_nodes:teacher_main",
             "motor_teacher = gso_controller.teacher_nodes:motor_teacher_main",
             "sensor_teacher = gso_controller.teacher_nodes:sensor_teacher_main",
             "cross_motor_teacher = gso_controller.teacher_nodes:cross_motor_teacher_main",

@@ -1,22 +1,32 @@
 """The architecture's promise: a lock-step run through the ROS node stack and an
-in-process run with the same seed give the same trajectory, bit for bit."""
+in-process run with the same seed give the same trajectory, bit for bit - for
+every kind of teacher (motor, sensor, cross-motor, reward)."""
 from __future__ import annotations
 
 import time
 
 import numpy as np
+import pytest
 from conftest import REPO
 from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
 
 import gso_msgs_py as contract
 from gso_experiments.runner import run
 from gso_experiments.scenario import load_scenario
 
 STEPS = 600
+PERIOD = 10_000_000
 
 
-def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros):
-    params = str(REPO / "params" / "spherical_distal.yaml")
+@pytest.mark.parametrize("scenario, teacher", [
+    ("spherical_distal", "sensor_teacher"),
+    ("twowheeled_motor_teaching", "motor_teacher"),
+    ("twowheeled_cross_motor", "cross_motor_teacher"),
+    ("spherical_reward", "reward_teacher"),
+])
+def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario, teacher):
+    params = str(REPO / "params" / f"{scenario}.yaml")
     common = ["--params-file", params]
     node = ros.probe.node
     received: dict[int, list[float]] = {}
@@ -28,25 +38,36 @@ def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros):
     # controller and teacher first, so that no early sensor reading is missed
     ros.start("gso_controller", "homeokinetic",
               {"mode": "lockstep", "gamma": 0.05, "guidance_start": 0.0}, extra=common)
-    ros.start("gso_controller", "sensor_teacher", {"mode": "lockstep"}, extra=common)
-    assert ros.probe.spin_until(lambda: node.count_subscribers("sensors") >= 3, 30)
+    ros.start("gso_controller", teacher, {"mode": "lockstep"}, extra=common)
+    listeners = 2 if teacher == "reward_teacher" else 3  # the reward teacher reads odom
+    assert ros.probe.spin_until(lambda: node.count_subscribers("sensors") >= listeners, 30)
+    if teacher == "cross_motor_teacher":  # it must hear y_0, or the teaching of step 1 is lost
+        assert ros.probe.spin_until(lambda: node.count_subscribers("motors") >= 1, 30)
     ros.probe.spin_for(0.5)
-    ros.start("gso_sim_bridge", "sim_bridge", {"mode": "lockstep", "seed": 3}, extra=common)
+    # paused until the probe hears the bridge too, so that it sees every step
+    ros.start("gso_sim_bridge", "sim_bridge", {"mode": "lockstep", "seed": 3,
+                                               "start_paused": True}, extra=common)
+    assert ros.probe.spin_until(lambda: node.count_publishers("sensors") >= 1, 30)
+    ros.probe.spin_for(0.5)
+    assert ros.probe.call(SetBool, "/sim_bridge/pause", SetBool.Request(data=False)).success
     end = time.monotonic() + 120  # drain, not spin: the executor would eat the messages
     while len(received) < STEPS and time.monotonic() < end:
         if not contract.drain([sub], keep):
             time.sleep(0.002)
-    # the probe may miss the first readings (published before it was discovered);
-    # the stack itself does not: every step the probe saw is compared
-    steps = sorted(stamp // 10_000_000 for stamp in received if stamp < STEPS * 10_000_000)
-    assert len(steps) > 0.9 * STEPS
-    ros_x = np.array([received[k * 10_000_000] for k in steps])
+    # every step the probe saw is compared (a reading published before the probe
+    # matched could be missed; the stack itself misses none)
+    steps = sorted(stamp // PERIOD for stamp in received if stamp < STEPS * PERIOD)
+    assert len(steps) > 0.95 * STEPS
+    ros_x = np.array([received[k * PERIOD] for k in steps])
 
-    sc = load_scenario("spherical_distal").with_overrides(gamma=0.05, seed=3)
+    sc = load_scenario(scenario).with_overrides(gamma=0.05, seed=3)
     sc.controller["guidance_start"] = 0.0
     sc.duration = STEPS * 0.01
-    local = run(sc, dtype=np.float64).trajectory.x[steps]
+    res = run(sc, dtype=np.float64)
+    local = res.trajectory.x[steps]
     assert local.shape == ros_x.shape
     diff = [k for k, a, b in zip(steps, local, ros_x, strict=True) if not np.array_equal(a, b)]
     assert not diff, (diff[0], local[steps.index(diff[0])], ros_x[steps.index(diff[0])])
     assert np.ptp(ros_x, axis=0).max() > 0.01  # the run is not trivially still
+    if teacher != "reward_teacher":  # teaching was applied in the run compared
+        assert np.isfinite(res.trajectory.target[STEPS // 2:]).all()

@@ -46,10 +46,9 @@ from .homeokinesis import (
     HomeokineticParams,
     warm_up,
 )
+from .teachers import apply_teaching
 
-CORE_PARAMS = tuple(
-    Param(s.name, s.default, s.description, s.low, s.high, read_only=not s.runtime)
-    for s in PARAM_SPECS if s.name != "causeaware") + (
+CORE_PARAMS = tuple(Param.from_spec(s) for s in PARAM_SPECS if s.name != "causeaware") + (
     Param("causeaware", -1.0, "model update uses y + causeaware*pinv(A) xi; -1: the "
           "default (0.01 with extended model, else 0)", -1.0, 1.0),)
 NODE_PARAMS = (
@@ -82,13 +81,13 @@ NODE_PARAMS = (
           "retried at the next period); 0: only on shutdown and ~/save", 0.0, 1e6),
 )
 MAX_TAKE = 5000  # sensor messages taken per realtime tick at most (the reader keeps 200)
-TEACHING_TOPICS = {"motor": contract.MOTOR_TARGET, "sensor": contract.SENSOR_TARGET,
-                   "reward": contract.REWARD}
+TEACHING_TOPICS = {"motor_target": contract.MOTOR_TARGET,
+                   "sensor_target": contract.SENSOR_TARGET, "reward": contract.REWARD}
 
 
 @dataclasses.dataclass
 class Teaching:
-    kind: str
+    kind: str  # what the teacher produces: teachers.PRODUCES
     value: object  # np.ndarray or float; None: "nothing to teach at this step"
     stamp: int  # ns, the step it is meant for
     wall: float  # monotonic time of receipt
@@ -340,7 +339,7 @@ class HomeokineticNode(Node):
                 value, stamp = contract.vector_from_raw(data, 1, "reward", allow_empty=True)
                 value = float(value[0]) if len(value) else None
             else:
-                size = self.ctl.m if kind == "motor" else self.ctl.n
+                size = self.ctl.m if kind == "motor_target" else self.ctl.n
                 value, stamp = contract.vector_from_raw(data, size, f"{kind} target",
                                                         allow_empty=True)
                 value = value if len(value) else None
@@ -408,12 +407,7 @@ class HomeokineticNode(Node):
         teaching = self._guidance_for(stamp)
         for t in teaching:
             try:
-                if t.kind == "motor":
-                    ctl.set_motor_teaching(t.value)
-                elif t.kind == "sensor":
-                    ctl.set_sensor_teaching(t.value)
-                else:
-                    ctl.set_reward(t.value)
+                apply_teaching(ctl, t.kind, t.value)  # as the in-process runner does
             except ValueError as exc:
                 self.counters["rejected_teaching_messages"] += 1
                 self.throttled.warning("teaching", f"teaching not applied: {exc}")

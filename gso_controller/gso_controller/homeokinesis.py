@@ -24,15 +24,45 @@ from . import state_file
 
 @dataclass(frozen=True)
 class ParamSpec:
-    """One tunable: the single source of its default, range and meaning
-    (the ROS node builds its ParameterDescriptors from this table)."""
+    """One tunable: the single source of its default, range and meaning (the ROS
+    nodes build their ParameterDescriptors from these tables). Used for the
+    controller's parameters and the teachers'."""
 
     name: str
-    default: float | bool
+    default: object
     low: float | None
     high: float | None
     description: str
     runtime: bool = True  # may change while running
+    choices: tuple[str, ...] | None = None
+
+    def check(self, value) -> None:
+        """ValueError with a reason if `value` does not fit this parameter (its type is
+        the default's; an integer stands for a float)."""
+        d = self.default
+        if isinstance(d, bool):
+            ok = isinstance(value, (bool, np.bool_))
+        elif isinstance(d, int):
+            ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+        elif isinstance(d, float):
+            ok = isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
+        elif isinstance(d, str):
+            ok = isinstance(value, str)
+        else:
+            ok = isinstance(value, (list, tuple))
+        if not ok:
+            raise ValueError(f"{self.name} must be of the type of {d!r}, got "
+                             f"{type(value).__name__} {value!r}")
+        if isinstance(d, float) and not math.isfinite(float(value)):
+            raise ValueError(f"{self.name} must be finite, got {value}")
+        if isinstance(d, (int, float)) and not isinstance(d, bool):
+            if self.low is not None and value < self.low:
+                raise ValueError(f"{self.name} must be >= {self.low}, got {value}")
+            if self.high is not None and value > self.high:
+                raise ValueError(f"{self.name} must be <= {self.high}, got {value}")
+        if self.choices is not None and value not in self.choices:
+            raise ValueError(f"{self.name} must be one of {', '.join(self.choices)}, "
+                             f"got {value!r}")
 
 
 PARAM_SPECS: tuple[ParamSpec, ...] = (
@@ -59,20 +89,8 @@ def validate_param(name: str, value) -> float | bool:
     spec = SPEC_BY_NAME.get(name)
     if spec is None:
         raise ValueError(f"unknown parameter {name!r}")
-    if isinstance(spec.default, bool):
-        if not isinstance(value, (bool, np.bool_)):
-            raise ValueError(f"{name} must be a bool, got {type(value).__name__} {value!r}")
-        return bool(value)
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
-        raise ValueError(f"{name} must be a number, got {type(value).__name__} {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value}")
-    if spec.low is not None and value < spec.low:
-        raise ValueError(f"{name} must be >= {spec.low}, got {value}")
-    if spec.high is not None and value > spec.high:
-        raise ValueError(f"{name} must be <= {spec.high}, got {value}")
-    return value
+    spec.check(value)
+    return bool(value) if isinstance(spec.default, bool) else float(value)
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,15 @@
-"""Teacher nodes: each publishes one kind of teaching that the controller
-blends in with gamma. Thin shells over the pieces in `guidance.py`.
+"""Teacher nodes: one generic shell around any teacher of `teachers.TEACHERS`.
 
-Every teaching message is stamped for the step that consumes it (the
-contract's stamp rule): the motor, sensor and reward teachers answer the
-sensor / odometry message of step t with stamp t; the cross-motor teacher
-answers the motor command of step t-1 with stamp (t-1) + control_period.
+`ros2 run gso_controller teacher --ros-args -p kind:=<kind>` runs any registered
+teacher; `motor_teacher`, `sensor_teacher`, `cross_motor_teacher` and
+`reward_teacher` are the same shell with the kind fixed. The shell subscribes to
+what the teacher listens to, builds the step's input exactly as the in-process
+runner does (`teachers.StepInput`), and publishes what it produces, stamped for
+the step that consumes it (the contract's stamp rule):
+- sensors / odom listeners answer the message of step t with stamp t;
+- motors listeners (cross-motor) answer y(t-1) with stamp (t-1) + control_period,
+  and say "nothing to teach" (an empty message) for a first step, where there is
+  no y(t-1).
 """
 
 from __future__ import annotations
@@ -17,40 +22,109 @@ from sensor_msgs.msg import JointState
 
 import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
-from gso_msgs_py.node_params import Param, declare
+from gso_msgs_py.node_params import Param, StartupError, declare
 
-from .guidance import PATTERNS, REWARDS, teacher_piece
+from . import teachers
+from .teachers import StepInput
 
 MODE = Param("mode", "realtime", "QoS of the sensor/motor streams: realtime | lockstep",
              choices=contract.MODES, read_only=True)
+KIND = Param("kind", "", "the teacher: " + ", ".join(teachers.TEACHERS), read_only=True,
+             choices=tuple(teachers.TEACHERS))
+TOPICS = {"motor_target": contract.MOTOR_TARGET, "sensor_target": contract.SENSOR_TARGET,
+          "reward": contract.REWARD}
+NAMES = {"motor_target": "y", "sensor_target": "x", "reward": "reward"}
+
+
+def node_params(cls: type[teachers.Teacher]) -> tuple[Param, ...]:
+    """The node's parameters: the mode, then the teacher's own (from its specs)."""
+    return (MODE, *(Param.from_spec(p) for p in cls.params))
 
 
 class TeacherNode(Node):
-    """Shared shell: parameters, the teaching publisher, bad-input counting."""
+    """The shell: parameters, subscriptions by what the teacher listens to, the
+    teaching publisher, bad-input counting, /diagnostics."""
 
-    kind = ""  # the teacher's name in guidance.TEACHERS (and its default node name)
-    topic = ""
-    params: tuple[Param, ...] = ()
-
-    def __init__(self, name: str, **kwargs):
-        super().__init__(name, **kwargs)
-        # a change is validated by building the piece from it, applied by keeping that piece
-        self.cfg = declare(self, (MODE, *self.params),
-                           validate=lambda cfg, changes: self.build(cfg),
-                           apply=lambda changes: setattr(self, "piece", self.build(self.cfg)))
-        self.piece = self.build(self.cfg)
-        self.qos = contract.stream_qos(self.cfg["mode"])
-        self.pub = self.create_publisher(JointState, self.topic, contract.TEACHING_QOS)
+    def __init__(self, kind: str | None = None, **kwargs):
+        super().__init__(kind or "teacher", **kwargs)
+        if kind is None:  # the generic executable: the kind is a parameter
+            kind = declare(self, (KIND,))["kind"]
+            if kind not in teachers.TEACHERS:
+                raise StartupError(f"parameter kind must be one of "
+                                   f"{', '.join(teachers.TEACHERS)}, got {kind!r}")
+        cls = teachers.TEACHERS[kind]
+        self.kind = kind
+        # a change is validated by building the teacher from it, applied by keeping it
+        self.cfg = declare(self, node_params(cls), validate=lambda cfg, changes: cls(cfg),
+                           apply=lambda changes: setattr(self, "teacher", cls(self.cfg)))
+        self.teacher = cls(self.cfg)
+        qos = contract.stream_qos(self.cfg["mode"])
+        self.pub = self.create_publisher(JointState, TOPICS[cls.produces],
+                                         contract.TEACHING_QOS)
         self.rejected = 0
         self.published = 0
         self.throttled = contract.Throttled(self.get_logger())
+        if cls.listens == "odom":
+            self.create_subscription(Odometry, contract.ODOM, self._on_odom, qos)
+        else:
+            self.create_subscription(JointState, contract.SENSORS, self._on_sensors, qos)
+        if cls.listens == "motors":
+            self.create_subscription(JointState, contract.MOTORS, self._on_motors, qos)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_timer(1.0, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    def build(self, cfg: dict):
-        """The core piece from the parameters."""
-        return teacher_piece(self.kind, cfg)
+    # ------------------------------------------------------------ inputs
+    def _vector(self, msg: JointState, what: str):
+        return contract.vector_from_msg(msg, len(msg.position), what)
+
+    def _on_sensors(self, msg: JointState) -> None:
+        stamp = contract.stamp_ns(msg.header.stamp)
+        if self.teacher.listens == "motors":
+            if stamp < self.teacher.period_ns:  # a first step: no y(t-1) will come
+                self._publish(None, stamp)
+            return
+        try:
+            x = self._vector(msg, "sensor message")
+        except contract.BadMessage as exc:
+            return self._reject(exc)
+        self._answer(StepInput(stamp_ns=stamp, sensors=x))
+
+    def _on_motors(self, msg: JointState) -> None:
+        try:
+            y = self._vector(msg, "motor message")
+        except contract.BadMessage as exc:
+            return self._reject(exc)
+        stamp = contract.stamp_ns(msg.header.stamp) + self.teacher.period_ns
+        self._answer(StepInput(stamp_ns=stamp, previous_motors=y))
+
+    def _on_odom(self, msg: Odometry) -> None:
+        q, tw = msg.pose.pose.orientation, msg.twist.twist  # twist: body frame (nav_msgs)
+        odom = teachers.Odometry((q.w, q.x, q.y, q.z),
+                                 (tw.linear.x, tw.linear.y, tw.linear.z),
+                                 (tw.angular.x, tw.angular.y, tw.angular.z))
+        self._answer(StepInput(stamp_ns=contract.stamp_ns(msg.header.stamp), odometry=odom))
+
+    def _answer(self, inp: StepInput) -> None:
+        try:
+            value = self.teacher.teach(inp)
+        except ValueError as exc:
+            return self._reject(exc)
+        self._publish(value, inp.stamp_ns)
+
+    # ------------------------------------------------------------ outputs
+    def _publish(self, value, stamp_ns: int) -> None:
+        """value: array, float (a reward) or None (an empty message: nothing to teach)."""
+        values = [] if value is None else [value] if isinstance(value, float) else value
+        prefix = NAMES[self.teacher.produces]
+        names = ["reward"] if prefix == "reward" and values else [
+            f"{prefix}{i}" for i in range(len(values))]
+        self.pub.publish(contract.vector_msg(values, names, stamp_ns))
+        self.published += 1
+
+    def _reject(self, exc: Exception) -> None:
+        self.rejected += 1
+        self.throttled.warning("input", f"dropped: {exc}")
 
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus(name=self.get_name(), hardware_id=self.kind)
@@ -62,144 +136,18 @@ class TeacherNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         self.pub_diag.publish(msg)
 
-    def reject(self, exc: Exception) -> None:
-        self.rejected += 1
-        self.throttled.warning("input", f"dropped: {exc}")
 
-    def publish(self, values, names, stamp_ns: int) -> None:
-        self.pub.publish(contract.vector_msg(values, names, stamp_ns))
-        self.published += 1
+def teacher_main(args=None):
+    run(TeacherNode, args)
 
 
-class MotorTeacher(TeacherNode):
-    """Motor target pattern over (sim) time, answered to each sensor message."""
-
-    kind = "motor_teacher"
-    topic = contract.MOTOR_TARGET
-    params = (
-        Param("pattern", "sine", "constant | sine | square | schedule (sine, then square "
-              "from switch_time)", choices=PATTERNS),
-        Param("amplitude", 0.8, "amplitude of the target, in motor units", 0.0, 1.0),
-        Param("period", 4.0, "period of sine / square, s", 1e-3, 1e6),
-        Param("phases", [0.0], "per-motor phase, rad (missing motors: 0)"),
-        Param("switch_time", 300.0, "schedule: sine before, square from this time, s",
-              0.0, 1e9),
-        Param("n_motors", 0, "motors to teach; 0: as many as sensors", 0, 1000),
-    )
-
-    def __init__(self, **kwargs):
-        super().__init__(self.kind, **kwargs)
-        self.create_subscription(JointState, contract.SENSORS, self._on_sensors, self.qos)
-
-    def _on_sensors(self, msg: JointState) -> None:
-        stamp = contract.stamp_ns(msg.header.stamp)
-        m = self.cfg["n_motors"] or len(msg.position)
-        if m == 0:
-            return self.reject(ValueError("sensor message without values"))
-        target = self.piece.target(stamp / contract.NS_PER_S, m)
-        self.publish(target, [f"y{i}" for i in range(m)], stamp)
+def _fixed(kind: str):
+    def main(args=None):
+        run(lambda: TeacherNode(kind), args)
+    return main
 
 
-class SensorTeacher(TeacherNode):
-    """Distal teaching: a sensor target from the current sensors by a rule per
-    component (a number fixes it, 'keep' keeps the current value)."""
-
-    kind = "sensor_teacher"
-    topic = contract.SENSOR_TARGET
-    params = (Param("rule", ["0", "keep", "keep"], "per sensor: a number, or 'keep' "
-                    "(paper, SPHERICAL: ['0', 'keep', 'keep'])"),)
-
-    def __init__(self, **kwargs):
-        super().__init__(self.kind, **kwargs)
-        self.create_subscription(JointState, contract.SENSORS, self._on_sensors, self.qos)
-
-    def _on_sensors(self, msg: JointState) -> None:
-        try:
-            x = contract.vector_from_msg(msg, len(self.piece.components), "sensor message")
-        except contract.BadMessage as exc:
-            return self.reject(exc)
-        self.publish(self.piece.target(x), list(msg.name),
-                     contract.stamp_ns(msg.header.stamp))
-
-
-class CrossMotorTeacher(TeacherNode):
-    """Cross-motor teaching: the controller's previous outputs, permuted.
-
-    The teaching of step t comes from y(t-1). At the first step (a reading stamped
-    within the first control period: a fresh or reset bridge) there is no y(t-1):
-    the teacher says so with an empty teaching message, and a lock-step controller
-    does not wait for it."""
-
-    kind = "cross_motor_teacher"
-    topic = contract.MOTOR_TARGET
-    params = (
-        Param("permutation", [1, 0], "source motor of each motor, 0-based (paper: [1, 0])"),
-        Param("signs", [1.0, 1.0], "sign per motor: 1 symmetry, -1 anti-symmetry"),
-        Param("threshold", 0.0, "a source weaker than this teaches the motor its own value",
-              0.0, 1.0),
-        Param("control_period", 0.01, "s; the target of y(t-1) is stamped t-1 + this",
-              1e-4, 1.0),
-    )
-
-    def __init__(self, **kwargs):
-        super().__init__(self.kind, **kwargs)
-        self.create_subscription(JointState, contract.MOTORS, self._on_motors, self.qos)
-        self.create_subscription(JointState, contract.SENSORS, self._on_sensors, self.qos)
-
-    def _on_sensors(self, msg: JointState) -> None:
-        stamp = contract.stamp_ns(msg.header.stamp)
-        if stamp < round(self.cfg["control_period"] * contract.NS_PER_S):
-            self.publish([], [], stamp)  # nothing to teach at the first step
-
-    def _on_motors(self, msg: JointState) -> None:
-        try:
-            y = contract.vector_from_msg(msg, len(self.piece.permutation), "motor message")
-        except contract.BadMessage as exc:
-            return self.reject(exc)
-        stamp = contract.stamp_ns(msg.header.stamp) + round(
-            self.cfg["control_period"] * contract.NS_PER_S)
-        self.publish(self.piece.target(y), list(msg.name), stamp)
-
-
-class RewardTeacher(TeacherNode):
-    """Reward from the odometry: speed or rotation about the vertical axis."""
-
-    kind = "reward_teacher"
-    topic = contract.REWARD
-    params = (
-        Param("kind", "speed", "speed | rotation | neg_speed | neg_rotation", choices=REWARDS),
-        Param("scale", 1.0, "reward = scale * measure", -1e3, 1e3),
-    )
-
-    def __init__(self, **kwargs):
-        super().__init__(self.kind, **kwargs)
-        self.create_subscription(Odometry, contract.ODOM, self._on_odom, self.qos)
-
-    def _on_odom(self, msg: Odometry) -> None:
-        q, tw = msg.pose.pose.orientation, msg.twist.twist  # twist: body frame (nav_msgs)
-        try:
-            r = self.piece.reward_from_odometry(
-                (q.w, q.x, q.y, q.z), (tw.linear.x, tw.linear.y, tw.linear.z),
-                (tw.angular.x, tw.angular.y, tw.angular.z))
-        except ValueError as exc:
-            return self.reject(exc)
-        self.publish([r], ["reward"], contract.stamp_ns(msg.header.stamp))
-
-
-TEACHER_NODES = (MotorTeacher, SensorTeacher, CrossMotorTeacher, RewardTeacher)
-
-
-def motor_teacher_main(args=None):
-    run(MotorTeacher, args)
-
-
-def sensor_teacher_main(args=None):
-    run(SensorTeacher, args)
-
-
-def cross_motor_teacher_main(args=None):
-    run(CrossMotorTeacher, args)
-
-
-def reward_teacher_main(args=None):
-    run(RewardTeacher, args)
+motor_teacher_main = _fixed("motor_teacher")
+sensor_teacher_main = _fixed("sensor_teacher")
+cross_motor_teacher_main = _fixed("cross_motor_teacher")
+reward_teacher_main = _fixed("reward_teacher")

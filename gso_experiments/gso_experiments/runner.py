@@ -1,10 +1,12 @@
 """The in-process runner: a scenario without ROS, far faster than real time.
 
-It calls the same core objects in the same order as the nodes do in
-lock-step: the bridge publishes x_k (and odometry) at stamp k; the teacher
-answers with the teaching stamped k (cross-motor: from y_{k-1}); the
-controller applies it if gamma > 0 and t_k >= guidance_start, steps, and
-answers y_k; the bridge applies y_k and steps the physics to x_{k+1}.
+It calls the same core objects in the same order, with the same inputs, as
+the nodes do in lock-step: the bridge publishes x_k (and odometry) at stamp
+k; the teacher (the same `teachers.Teacher` object the teacher node wraps)
+turns the step's input - stamp k, x_k, y_(k-1), odometry - into the teaching
+stamped k; the controller applies it (`teachers.apply_teaching`) if gamma > 0
+and t_k >= guidance_start, steps, and answers y_k; the bridge applies y_k and
+steps the physics to x_(k+1).
 """
 
 from __future__ import annotations
@@ -15,9 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gso_controller.guidance import teacher_piece
 from gso_controller.homeokinesis import Homeokinetic, HomeokineticParams
-from gso_sim_bridge.robots import Robot, robot_from_params
+from gso_controller.teachers import Odometry, StepInput, apply_teaching, make_teacher
+from gso_sim_bridge.robots import robot_from_params
 
 from . import metrics
 from .scenario import Scenario
@@ -53,37 +55,6 @@ class RunResult:
     counters: dict = field(default_factory=dict)
 
 
-class TeachingSource:
-    """Turns the scenario's teacher piece into the controller's guidance for one step."""
-
-    def __init__(self, teacher: str, params: dict, period: float):
-        self.kind = teacher
-        self.piece = None if teacher == "none" else teacher_piece(teacher, params)
-        self.n_motors = int(params.get("n_motors", 0))
-        self.period = period
-
-    def apply(self, ctl: Homeokinetic, k: int, x: np.ndarray, y_prev: np.ndarray | None,
-              robot: Robot) -> np.ndarray | None:
-        """Give the controller this step's teaching; returns the motor target
-        (after the controller's clip) when there is one, for E_G."""
-        if self.kind == "motor_teacher":
-            ctl.set_motor_teaching(self.piece.target(k * self.period, self.n_motors or len(x)))
-        elif self.kind == "sensor_teacher":
-            ctl.set_sensor_teaching(self.piece.target(x))
-        elif self.kind == "cross_motor_teacher":
-            if y_prev is None:
-                return None  # no previous output yet (the node has no motor message yet)
-            ctl.set_motor_teaching(self.piece.target(y_prev))
-        elif self.kind == "reward_teacher":
-            gt = robot.ground_truth()
-            ctl.set_reward(self.piece.reward_from_odometry(
-                gt.quaternion, gt.linear_velocity_body, gt.angular_velocity_body))
-            return None
-        else:
-            return None
-        return ctl.motor_teaching
-
-
 def run(scenario: Scenario, record: bool = True, progress=None,
         dtype=np.float32) -> RunResult:
     """Run a scenario in-process. progress(k, total) is called every 1000 steps;
@@ -98,10 +69,11 @@ def run(scenario: Scenario, record: bool = True, progress=None,
     x = robot.reset()  # as the bridge does after building the robot
     ctl = Homeokinetic(robot.n, robot.m, HomeokineticParams.from_dict(scenario.controller))
     period = robot.control_period
-    teacher = TeachingSource(scenario.teacher, scenario.teacher_params, period)
+    teacher = None if scenario.teacher == "none" else make_teacher(scenario.teacher,
+                                                                    scenario.teacher_params)
     gamma = ctl.params.gamma
     guidance_start_ns = round(scenario.controller.get("guidance_start", 0.0) * 1e9)
-    period_ns = round(period * 1e9)
+    period_ns = round(period * 1e9)  # as the bridge stamps: steps * period_ns
     steps = int(round(scenario.duration / period))
     n, m = robot.n, robot.m
     rec = Trajectory(period, *(np.full((steps, d), np.nan, dtype=dtype)
@@ -112,10 +84,16 @@ def run(scenario: Scenario, record: bool = True, progress=None,
         rec.position[k], rec.linear_velocity[k] = gt.position, gt.linear_velocity
         rec.angular_velocity[k] = gt.angular_velocity
         rec.angular_velocity_body[k] = gt.angular_velocity_body
-        if gamma > 0 and k * period_ns >= guidance_start_ns:
-            target = teacher.apply(ctl, k, x, y_prev, robot)
-            if target is not None:
-                rec.target[k] = target
+        stamp = k * period_ns
+        if teacher is not None and gamma > 0 and stamp >= guidance_start_ns:
+            value = teacher.teach(StepInput(
+                stamp_ns=stamp, sensors=x, previous_motors=y_prev,
+                odometry=Odometry(tuple(gt.quaternion), tuple(gt.linear_velocity_body),
+                                  tuple(gt.angular_velocity_body))))
+            if value is not None:
+                target = apply_teaching(ctl, teacher.produces, value)
+                if target is not None:
+                    rec.target[k] = target
         y = ctl.step(x)
         rec.x[k], rec.y[k] = x, y
         x = robot.step(y)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import yaml
 
-from gso_controller.guidance import TEACHERS
+from gso_controller.teachers import TEACHERS as REGISTRY
 
 
 def params_dir() -> Path:
@@ -37,7 +37,7 @@ class Scenario:
     name: str
     bridge: dict
     controller: dict
-    teacher: str  # one of guidance.TEACHERS
+    teacher: str  # "none" or a kind of teachers.TEACHERS
     teacher_params: dict = field(default_factory=dict)
     duration: float = 600.0  # s
     measure_from: float = 0.0  # s
@@ -95,10 +95,11 @@ def check_overrides(gamma=None, minutes=None, seed=None) -> None:
 def node_parameters() -> dict[str, dict]:
     """The parameter table (name -> Param) of each node a params file may configure."""
     from gso_controller.controller_node import CORE_PARAMS, NODE_PARAMS
-    from gso_controller.teacher_nodes import MODE, TEACHER_NODES
+    from gso_controller.teacher_nodes import node_params as teacher_params
+    from gso_controller.teachers import TEACHERS as REGISTRY
     from gso_sim_bridge.bridge_node import PARAMS as BRIDGE
     tables = {"homeokinetic": CORE_PARAMS + NODE_PARAMS, "sim_bridge": BRIDGE}
-    tables.update({cls.kind: (MODE, *cls.params) for cls in TEACHER_NODES})
+    tables.update({kind: teacher_params(cls) for kind, cls in REGISTRY.items()})
     return {node: {p.name: p for p in table} for node, table in tables.items()}
 
 
@@ -191,8 +192,9 @@ def load_scenario(name_or_path: str) -> Scenario:
     sections = _sections(doc, path)
     meta = sections.get("scenario", {})
     teacher = meta.get("teacher", "none")
-    if teacher not in TEACHERS:
-        raise ValueError(f"{path}: teacher must be one of {TEACHERS}, got {teacher!r}")
+    if teacher != "none" and teacher not in REGISTRY:
+        raise ValueError(f"{path}: teacher must be none or one of {', '.join(REGISTRY)}, "
+                         f"got {teacher!r}")
     if "sim_bridge" not in sections:
         raise ValueError(f"{path}: no sim_bridge section: which robot?")
     duration = float(meta.get("duration", 600.0))

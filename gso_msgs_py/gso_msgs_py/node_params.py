@@ -61,6 +61,13 @@ class Param:
                                                          to_value=float(high), step=0.0)]
         return d
 
+    @classmethod
+    def from_spec(cls, spec) -> Param:
+        """From a core parameter spec (name, default, low, high, description, runtime,
+        choices): a start-only one is read-only."""
+        return cls(spec.name, spec.default, spec.description, spec.low, spec.high,
+                   read_only=not spec.runtime, choices=spec.choices)
+
     @property
     def is_double(self) -> bool:
         return isinstance(self.default, float)
