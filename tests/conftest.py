@@ -49,3 +49,11 @@ def ros(tmp_path):
         yield world
     finally:
         world.close()
+
+
+def pytest_collection_modifyitems(items):
+    """Tests with real processes over DDS carry the marker `ros`:
+    `pytest -m "not ros"` runs the rest (unit, physics, runner, sweeps) in seconds."""
+    for item in items:
+        if "ros" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.ros)

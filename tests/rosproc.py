@@ -79,6 +79,19 @@ class NodeProcess:
         return self.log_path.read_text()
 
 
+def diagnostics(msgs, name: str = "homeokinetic") -> dict:
+    """The newest /diagnostics status of `name` as {key: value} (plus "_level",
+    "_message"); {} when none has arrived."""
+    for msg in reversed(msgs):
+        for status in msg.status:
+            if status.name == name:
+                level = status.level
+                level = int.from_bytes(level, "little") if isinstance(level, bytes) else int(level)
+                return {"_level": level, "_message": status.message,
+                        **{kv.key: kv.value for kv in status.values}}
+    return {}
+
+
 def format_value(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"

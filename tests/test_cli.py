@@ -147,6 +147,7 @@ def test_bag_record_writes_mcap_that_reads_back_with_the_same_messages(ros, tmp_
     assert "Topic: /probe_data | Type: sensor_msgs/msg/JointState | Count: 50" in info
 
 
+@pytest.mark.ros  # the whole node stack through `ros2 launch`
 def test_demo_runs_shortened_and_writes_all_outputs(tmp_path):
     out = tmp_path / "demo"
     res = subprocess.run([sys.executable, "-m", "gso_experiments.demo", "--minutes", "2.0",

@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+from rosproc import diagnostics
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
@@ -12,14 +13,6 @@ from std_srvs.srv import Trigger
 import gso_msgs_py as contract
 
 PERIOD = 10_000_000
-
-
-def diag_values(msgs, name="homeokinetic"):
-    for msg in reversed(msgs):
-        for status in msg.status:
-            if status.name == name:
-                return {kv.key: kv.value for kv in status.values}
-    return None
 
 
 class ToyPlant:
@@ -153,60 +146,67 @@ def test_bad_sensor_and_teaching_messages_are_dropped_counted_and_state_kept(ros
     assert list(c_msgs[-1].data) == c_before
 
     def counted():
-        v = diag_values(diags)
+        v = diagnostics(diags)
         return v and v["rejected_sensor_messages"] == "4" and \
             v["rejected_teaching_messages"] == "4"
-    assert ros.probe.spin_until(counted, 5), diag_values(diags)
+    assert ros.probe.spin_until(counted, 5), diagnostics(diags)
     assert len(plant.run(70)) >= 70  # and it goes on
+
+
+class Feed:
+    """Publishes a reading (and optionally a teaching) every 10 ms with increasing
+    stamps until a condition holds, bounded in wall time."""
+
+    def __init__(self, ros):
+        self.ros, self.k = ros, 0
+        qos = contract.stream_qos("realtime")
+        self.sensors = ros.probe.node.create_publisher(JointState, "sensors", qos)
+        self.teach = ros.probe.node.create_publisher(JointState, contract.MOTOR_TARGET,
+                                                     contract.TEACHING_QOS)
+
+    def until(self, condition, x, target=None, timeout=10.0) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if target is not None:
+                self.teach.publish(contract.vector_msg(target, [], self.k * PERIOD))
+            self.sensors.publish(contract.vector_msg(x, [], self.k * PERIOD))
+            self.k += 1
+            if self.ros.probe.spin_until(condition, 0.01):
+                return True
+        return False
 
 
 def test_stale_sensors_stop_learning_zero_the_motors_and_resume(ros):
     start_controller(ros, mode="realtime", sensor_timeout=0.3)
     node = ros.probe.node
-    pub = node.create_publisher(JointState, "sensors", contract.stream_qos("realtime"))
     motors, diags = [], []
     node.create_subscription(JointState, "motors", motors.append, contract.stream_qos("realtime"))
     node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
     assert ros.probe.spin_until(lambda: node.count_subscribers("sensors") > 0, 30)
-    for k in range(150):
-        pub.publish(contract.vector_msg([0.5, -0.5], [], k * PERIOD))
-        ros.probe.spin_for(0.01)
-    assert motors and np.any(np.abs(motors[-1].position) > 0)
-    ros.probe.spin_for(1.5)  # sensors stop
-    assert np.all(np.array(motors[-1].position) == 0.0)
-    assert ros.probe.spin_until(lambda: (diag_values(diags) or {}).get("stale") == "True", 5)
+    feed = Feed(ros)
+    assert feed.until(lambda: motors and np.any(np.abs(motors[-1].position) > 0), [0.5, -0.5])
+    # the sensors stop: zero motors and "stale", within sensor_timeout plus slack
+    assert ros.probe.spin_until(lambda: np.all(np.array(motors[-1].position) == 0.0)
+                                and diagnostics(diags).get("stale") == "True", 10)
     n = len(motors)
-    for k in range(150, 200):
-        pub.publish(contract.vector_msg([0.5, -0.5], [], k * PERIOD))
-        ros.probe.spin_for(0.01)
-    assert len(motors) > n and np.any(np.abs(motors[-1].position) > 0)
-    assert ros.probe.spin_until(lambda: (diag_values(diags) or {}).get("stale") == "False", 5)
+    assert feed.until(lambda: len(motors) > n and np.any(np.abs(motors[-1].position) > 0)
+                      and diagnostics(diags).get("stale") == "False", [0.5, -0.5])
 
 
 def test_teaching_from_a_dead_teacher_stops_being_applied_after_its_timeout(ros):
     start_controller(ros, mode="realtime", teaching_timeout=0.3, gamma=0.1)
     node = ros.probe.node
-    qos = contract.stream_qos("realtime")
-    pub = node.create_publisher(JointState, "sensors", qos)
-    teach = node.create_publisher(JointState, contract.MOTOR_TARGET, contract.TEACHING_QOS)
     guidance = []
     node.create_subscription(String, "/homeokinetic/guidance", guidance.append,
                              contract.LATCHED_QOS)
     assert ros.probe.spin_until(lambda: node.count_subscribers("sensors") > 0, 30)
-    for k in range(100):
-        teach.publish(contract.vector_msg([0.5, 0.5], [], k * PERIOD))
-        pub.publish(contract.vector_msg([0.1, 0.1], [], k * PERIOD))
-        ros.probe.spin_for(0.01)
-    assert ros.probe.spin_until(lambda: guidance and guidance[-1].data.startswith("motor"), 5)
-    for k in range(100, 200):  # the teacher is dead, sensors go on
-        pub.publish(contract.vector_msg([0.1, 0.1], [], k * PERIOD))
-        ros.probe.spin_for(0.01)
-    assert guidance[-1].data.startswith("none"), [g.data for g in guidance]
-    for k in range(200, 260):  # the teacher is back
-        teach.publish(contract.vector_msg([0.5, 0.5], [], k * PERIOD))
-        pub.publish(contract.vector_msg([0.1, 0.1], [], k * PERIOD))
-        ros.probe.spin_for(0.01)
-    assert guidance[-1].data.startswith("motor")
+    feed = Feed(ros)
+    x, target = [0.1, 0.1], [0.5, 0.5]
+    assert feed.until(lambda: guidance and guidance[-1].data.startswith("motor"), x, target)
+    # the teacher is dead, sensors go on: not applied once older than teaching_timeout
+    assert feed.until(lambda: guidance[-1].data.startswith("none"), x), \
+        [g.data for g in guidance]
+    assert feed.until(lambda: guidance[-1].data.startswith("motor"), x, target)  # back
 
 
 def load_state(path):
@@ -280,7 +280,7 @@ def test_cross_motor_teacher_permutes_previous_outputs_for_the_next_step(ros):
     ros.probe.node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
     pub.publish(contract.vector_msg([float("nan"), 0.7], [], 50_000_000))
     assert ros.probe.spin_until(
-        lambda: (diag_values(diags, "cross_motor_teacher") or {}).get("rejected_messages")
+        lambda: (diagnostics(diags, "cross_motor_teacher") or {}).get("rejected_messages")
         == "1", 5)
     assert len(got) == n  # nothing taught from garbage
 
@@ -305,3 +305,34 @@ def test_reward_teacher_rewards_speed_from_odometry(ros):
     assert list(got[0].position) == [-10.0]
     res = ros.probe.set_parameter("reward_teacher", "kind", "happiness")
     assert not res.successful and "one of" in res.reason
+
+
+def test_monitor_every_thins_the_monitoring_topics_not_the_control(ros):
+    start_controller(ros, monitor_every=10)
+    c_msgs = []
+    ros.probe.node.create_subscription(Float64MultiArray, "/homeokinetic/C", c_msgs.append,
+                                       contract.MONITOR_QOS)
+    assert len(ToyPlant(ros).run(200)) >= 200  # every step answered
+    ros.probe.spin_for(1.0)
+    assert 15 <= len(c_msgs) <= 20, len(c_msgs)  # one in ten of the ~200 steps
+
+
+def test_the_generic_teacher_executable_runs_any_registered_teacher(ros):
+    pub, got = teacher_under_test(ros, "teacher", {"kind": "sensor_teacher",
+                                                   "rule": ["0.5", "keep"]},
+                                  "sensors", contract.SENSOR_TARGET)
+    assert ros.probe.publish_until(pub, contract.vector_msg([0.3, -0.2], [], 20_000_000),
+                                   lambda: got)
+    assert list(got[0].position) == [0.5, -0.2]
+    bad = ros.start("gso_controller", "teacher", {"kind": "oracle"})
+    end = time.monotonic() + 30
+    while bad.alive() and time.monotonic() < end:
+        time.sleep(0.1)
+    assert bad.stop() == 2 and "kind must be one of" in bad.output(), bad.output()
+
+
+def test_the_cross_motor_teacher_says_nothing_to_teach_at_the_first_step(ros):
+    pub, got = teacher_under_test(ros, "cross_motor_teacher", {}, "sensors",
+                                  contract.MOTOR_TARGET)
+    assert ros.probe.publish_until(pub, contract.vector_msg([0.1, 0.2], [], 0), lambda: got)
+    assert contract.stamp_ns(got[0].header.stamp) == 0 and list(got[0].position) == []

@@ -62,7 +62,7 @@ def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario
 
     sc = load_scenario(scenario).with_overrides(gamma=0.05, seed=3)
     sc.controller["guidance_start"] = 0.0
-    sc.duration = STEPS * 0.01
+    sc.duration, sc.measure_from = STEPS * 0.01, 0.0
     res = run(sc, dtype=np.float64)
     local = res.trajectory.x[steps]
     assert local.shape == ros_x.shape

@@ -159,3 +159,10 @@ def test_a_controller_size_that_is_not_the_robots_is_refused_by_the_runner(tmp_p
     sc.controller["n_sensors"] = 2
     with pytest.raises(ValueError, match="2 sensors"):
         run(sc)
+
+
+def test_flat_spreads_lists_and_dicts_into_columns_and_drops_nothing():
+    row = sweep_mod.flat({"v": 1.5, "share_per_axis": [0.2, 0.8], "per_window": [3, 4],
+                          "counts": {"dwell_1": 7}, "none": None})
+    assert row == {"v": 1.5, "share_axis1": 0.2, "share_axis2": 0.8, "per_window_1": 3,
+                   "per_window_2": 4, "counts_dwell_1": 7, "none": None}

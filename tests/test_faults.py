@@ -8,19 +8,11 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from rosproc import ros_env
+from rosproc import diagnostics, ros_env
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 import gso_msgs_py as contract
-
-
-def diag(msgs, name="homeokinetic"):
-    for msg in reversed(msgs):
-        for status in msg.status:
-            if status.name == name:
-                return {kv.key: kv.value for kv in status.values}
-    return {}
 
 
 def controller(ros, n_sensors: int, params: dict):
@@ -46,8 +38,7 @@ def test_bridge_restart_controller_goes_stale_keeps_its_state_and_resumes(ros):
     got = watch(ros)
     assert ros.probe.spin_until(lambda: len(got["C"]) > 200, 60)
     bridge.kill()
-    ros.probe.spin_until(lambda: diag(got["diag"]).get("stale") == "True", 10)
-    assert diag(got["diag"])["stale"] == "True"
+    assert ros.probe.spin_until(lambda: diagnostics(got["diag"]).get("stale") == "True", 10)
     ros.probe.spin_for(0.5)
     c_stale = np.array(got["C"][-1].data)
     n = len(got["C"])
@@ -56,8 +47,7 @@ def test_bridge_restart_controller_goes_stale_keeps_its_state_and_resumes(ros):
     assert np.all(np.array(got["motors"][-1].position) == 0.0)  # motors zeroed
     ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
     assert ros.probe.spin_until(lambda: len(got["C"]) > n + 100, 60)
-    assert diag(got["diag"]).get("stale") != "True" or ros.probe.spin_until(
-        lambda: diag(got["diag"]).get("stale") == "False", 5)
+    assert ros.probe.spin_until(lambda: diagnostics(got["diag"]).get("stale") == "False", 10)
     c_after = np.array(got["C"][n].data)  # first step after the restart
     assert np.all(np.isfinite(c_after)) and np.max(np.abs(c_after - c_stale)) < 0.05
 
@@ -93,7 +83,7 @@ def test_lockstep_teacher_death_costs_one_bounded_wait_and_guidance_resumes(ros)
     teacher.kill()
     n = len(got["C"])
     assert ros.probe.spin_until(lambda: len(got["C"]) > n + 500, 30)  # not stalled
-    assert ros.probe.spin_until(lambda: diag(got["diag"]).get("teaching_timeouts") == "1", 5)
+    assert ros.probe.spin_until(lambda: diagnostics(got["diag"]).get("teaching_timeouts") == "1", 5)
     ros.start("gso_controller", "motor_teacher", {**params, "n_motors": 3})
     guidance = []
     from std_msgs.msg import String
@@ -121,7 +111,7 @@ def test_garbage_flood_is_counted_and_the_loop_keeps_its_rate(ros):
         ros.probe.executor.spin_once(timeout_sec=0)
     assert sent > 2000
     ros.probe.spin_for(2.5)
-    d = diag(got["diag"])
+    d = diagnostics(got["diag"])
     assert int(d["rejected_sensor_messages"]) > 100 and int(d["rejected_teaching_messages"]) > 100
     assert float(d["loop_rate_hz"]) > 50, d  # loose: shared machine
     assert np.all(np.isfinite(got["C"][-1].data))
@@ -139,8 +129,7 @@ def test_burst_of_parameter_changes_leaves_the_controller_consistent(ros):
     assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.123
     n = len(got["C"])
     assert ros.probe.spin_until(lambda: len(got["C"]) > n + 50, 20)  # still running
-    assert diag(got["diag"]).get("gamma") in ("0.123", None) or ros.probe.spin_until(
-        lambda: diag(got["diag"]).get("gamma") == "0.123", 5)
+    assert ros.probe.spin_until(lambda: diagnostics(got["diag"]).get("gamma") == "0.123", 10)
 
 
 def test_controller_started_after_the_lockstep_bridge_is_picked_up(ros):
@@ -187,7 +176,7 @@ def test_lockstep_bridge_restart_the_controller_waits_and_resumes_with_its_state
                                        contract.stream_qos("lockstep"))
     assert ros.probe.spin_until(lambda: len(got["C"]) > 300, 60)
     bridge.kill()
-    assert ros.probe.spin_until(lambda: diag(got["diag"]).get("stale") == "True", 10)
+    assert ros.probe.spin_until(lambda: diagnostics(got["diag"]).get("stale") == "True", 10)
     n_c, n_m = len(got["C"]), len(lockstep_motors)
     ros.probe.spin_for(1.0)
     assert len(got["C"]) == n_c  # waiting, not learning

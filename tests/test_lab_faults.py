@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Clock
-from rosproc import ros_env
+from rosproc import diagnostics, ros_env
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -26,17 +26,6 @@ from gso_controller.homeokinesis import Homeokinetic
 LAUNCHES = ["spherical_free", "spherical_distal", "spherical_reward",
             "twowheeled_motor_teaching", "twowheeled_cross_motor"]
 PERIOD = 10_000_000
-
-
-def diag(msgs, name="homeokinetic") -> dict:
-    for msg in reversed(msgs):
-        for status in msg.status:
-            if status.name == name:
-                return {"_level": int.from_bytes(status.level, "little")
-                        if isinstance(status.level, bytes) else int(status.level),
-                        "_message": status.message,
-                        **{kv.key: kv.value for kv in status.values}}
-    return {}
 
 
 class Watch:
@@ -57,7 +46,7 @@ class Watch:
         return self.ros.probe.spin_until(predicate, timeout)
 
     def diag(self, name="homeokinetic") -> dict:
-        return diag(self.diags, name)
+        return diagnostics(self.diags, name)
 
 
 def launch(ros, *args) -> subprocess.Popen:

@@ -20,10 +20,13 @@ import numpy as np
 
 BUFFER_SIZE = 10  # ring buffer length of the reference implementation
 
-# parameter vector layout (HomeokineticParams -> float64 vector)
-P_EPS_C, P_EPS_A, P_GAMMA, P_SENSE, P_CREATIVITY, P_HARMONY = 0, 1, 2, 3, 4, 5
-P_CAUSEAWARE, P_DAMPING, P_LOGARITHMIC, P_EXTENDED = 6, 7, 8, 9
-N_PARAMS = 10
+# parameter vector layout: the controller parameters (homeokinesis.PARAM_SPECS) the
+# kernel reads, in this order (HomeokineticParams.as_vector fills it by name)
+PARAM_NAMES = ("eps_c", "eps_a", "gamma", "sense", "creativity", "harmony", "causeaware",
+               "damping", "logarithmic", "extended_model")
+(P_EPS_C, P_EPS_A, P_GAMMA, P_SENSE, P_CREATIVITY, P_HARMONY, P_CAUSEAWARE, P_DAMPING,
+ P_LOGARITHMIC, P_EXTENDED) = range(len(PARAM_NAMES))
+N_PARAMS = len(PARAM_NAMES)
 
 # guidance vector layout: [kind, has_reward, reward, target (max(n, m))...]
 G_KIND, G_HAS_REWARD, G_REWARD, G_TARGET = 0, 1, 2, 3

@@ -77,6 +77,9 @@ NODE_PARAMS = (
           "counts as 0", 0.0, 1e9),
     Param("state_file", "", "learned state: loaded at start if it exists, saved on "
           "shutdown, every save_period and on ~/save ('' : none)", read_only=True),
+    Param("monitor_every", 1, "publish ~/errors, ~/C and ~/A every this many steps (heavy "
+          "at lock-step speed; LpzRobots samples its inspectables at an interval too)", 1,
+          1_000_000),
     Param("save_period", 30.0, "seconds (wall) between automatic saves (a failed save is "
           "retried at the next period); 0: only on shutdown and ~/save", 0.0, 1e6),
 )
@@ -467,6 +470,12 @@ class HomeokineticNode(Node):
 
     # ------------------------------------------------------------ monitoring
     def _publish_monitoring(self, stamp: int, teaching: list[Teaching]) -> None:
+        text = self._guidance_text(teaching)
+        if text != self._last_guidance_text:
+            self._last_guidance_text = text
+            self.pub_guidance.publish(String(data=text))
+        if self.counters["steps"] % self.cfg["monitor_every"]:
+            return
         e = self.ctl.errors
         self.pub_errors.publish(contract.vector_msg(
             [e.prediction, e.postdiction, e.teaching or 0.0, float(e.teaching is not None)],
@@ -474,10 +483,6 @@ class HomeokineticNode(Node):
             stamp))
         self.pub_c.publish(matrix_msg(self.ctl.C, ("motors", "sensors")))
         self.pub_a.publish(matrix_msg(self.ctl.A, ("sensors", "motors")))
-        text = self._guidance_text(teaching)
-        if text != self._last_guidance_text:
-            self._last_guidance_text = text
-            self.pub_guidance.publish(String(data=text))
 
     def _guidance_text(self, teaching: list[Teaching]) -> str:
         if not teaching:

@@ -93,25 +93,13 @@ def validate_param(name: str, value) -> float | bool:
     return bool(value) if isinstance(spec.default, bool) else float(value)
 
 
-@dataclass(frozen=True)
-class HomeokineticParams:
-    """Controller parameters (defaults of the spec). Validated on creation."""
-
-    eps_c: float = 0.1
-    eps_a: float = 0.1
-    gamma: float = 0.01
-    sense: float = 1.0
-    creativity: float = 0.0
-    harmony: float = 0.0
-    causeaware: float | None = None  # None: 0.01 with extended model, else 0
-    damping: float = 1e-5
-    logarithmic: bool = False
-    extended_model: bool = True
-    init_feedback_strength: float = 1.0
+class _ParamsBehaviour:
+    """Methods of HomeokineticParams, whose fields come from PARAM_SPECS."""
 
     def __post_init__(self):
-        if self.causeaware is None:
-            object.__setattr__(self, "causeaware", 0.01 if self.extended_model else 0.0)
+        for name, derive in DERIVED_DEFAULTS.items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, derive(self))
         for f in dataclasses.fields(self):
             object.__setattr__(self, f.name, validate_param(f.name, getattr(self, f.name)))
 
@@ -129,13 +117,24 @@ class HomeokineticParams:
         return {s.name: getattr(self, s.name) for s in PARAM_SPECS if s.runtime}
 
     def as_vector(self) -> np.ndarray:
-        p = np.zeros(K.N_PARAMS)
-        p[K.P_EPS_C], p[K.P_EPS_A], p[K.P_GAMMA] = self.eps_c, self.eps_a, self.gamma
-        p[K.P_SENSE], p[K.P_CREATIVITY], p[K.P_HARMONY] = self.sense, self.creativity, self.harmony
-        p[K.P_CAUSEAWARE], p[K.P_DAMPING] = self.causeaware, self.damping
-        p[K.P_LOGARITHMIC] = float(self.logarithmic)
-        p[K.P_EXTENDED] = float(self.extended_model)
-        return p
+        """The kernel's parameter vector (layout: _kernel.PARAM_NAMES)."""
+        return np.array([float(getattr(self, name)) for name in K.PARAM_NAMES])
+
+
+# a default that depends on other parameters: None in the dataclass, derived on creation
+DERIVED_DEFAULTS = {"causeaware": lambda p: 0.01 if p.extended_model else 0.0}
+assert set(K.PARAM_NAMES) <= set(SPEC_BY_NAME), "kernel reads a parameter without a spec"
+
+HomeokineticParams = dataclasses.make_dataclass(
+    "HomeokineticParams",
+    [(s.name, type(s.default) | None if s.name in DERIVED_DEFAULTS else type(s.default),
+      dataclasses.field(default=None if s.name in DERIVED_DEFAULTS else s.default))
+     for s in PARAM_SPECS],
+    bases=(_ParamsBehaviour,), frozen=True)
+HomeokineticParams.__module__ = __name__
+HomeokineticParams.__doc__ = (
+    "Controller parameters, one field per PARAM_SPECS entry (its default); validated on "
+    "creation. causeaware None: 0.01 with the extended model, else 0.")
 
 
 @dataclass

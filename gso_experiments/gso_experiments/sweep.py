@@ -160,15 +160,21 @@ def runs_of(out: Path, scenario: Scenario, gammas: list[float],
     return done, ignored
 
 
-def flat(summary: dict) -> dict:
-    """Summary with list values spread into columns (share_per_axis -> share_axis1..)."""
+def flat(summary: dict, prefix: str = "") -> dict:
+    """Summary as table columns: lists spread into numbered columns (share_per_axis ->
+    share_axis1, share_axis2, ...; other lists: <key>_1, ...), dicts into <key>_<sub>;
+    nothing is dropped."""
     row = {}
     for key, value in summary.items():
-        if key == "share_per_axis":
+        name = prefix + key
+        if isinstance(value, dict):
+            row.update(flat(value, f"{name}_"))
+        elif isinstance(value, (list, tuple)):
+            stem = name.replace("_per_axis", "_axis") if "_per_axis" in name else f"{name}_"
             for i, v in enumerate(value):
-                row[f"share_axis{i + 1}"] = v
-        elif isinstance(value, (int, float, bool)) or value is None:
-            row[key] = value
+                row[f"{stem}{i + 1}"] = v
+        else:
+            row[name] = value
     return row
 
 

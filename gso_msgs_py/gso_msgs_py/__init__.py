@@ -53,31 +53,29 @@ MODES = ("realtime", "lockstep")
 
 NS_PER_S = 1_000_000_000
 
+def keep_last(depth: int, reliable: bool = True, latched: bool = False) -> QoSProfile:
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable
+                      else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                      else DurabilityPolicy.VOLATILE)
+
+
 # lock-step must not lose a message; real time wants the newest one. Depth 1000: a
 # reliable reader (recorder, monitor) of a lock-step stream at ~1 kHz that stalls for
 # up to a second (a busy 2-core machine) must not have unacknowledged samples
 # overwritten in the writer's history (KEEP_LAST drops them, reliable or not).
-RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
+RELIABLE = keep_last(1000)
 # teaching is answered per step and consumed at once: a shallow reliable queue, so a
 # flood of (large) teaching messages cannot pile up in the reader's history
-TEACHING_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                          reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
+TEACHING_QOS = keep_last(10)
 MONITOR_QOS = RELIABLE
 # state that changes rarely (e.g. which guidance is active): late joiners get the last value
-LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
+LATCHED_QOS = keep_last(1, latched=True)
 # the controller's own reader of `sensors` in real time: best effort like the stream, but
 # deep enough that a flood of other messages between two control ticks (10 000/s: ~100
 # per tick) cannot push the robot's newest reading out before the tick takes it
-SENSOR_READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
-                               reliability=ReliabilityPolicy.BEST_EFFORT,
-                               durability=DurabilityPolicy.VOLATILE)
+SENSOR_READER_QOS = keep_last(200, reliable=False)
 
 
 def stream_qos(mode: str) -> QoSProfile:
