@@ -100,7 +100,7 @@ def run(scenario: Scenario, record: bool = True, progress=None,
         y_prev = y
         if progress is not None and k % 1000 == 0:
             progress(k, steps)
-    summary = summarize(scenario, rec, robot.kind)
+    summary = summarize(scenario, rec, robot.measures)
     summary["controller_state_finite"] = bool(np.all(np.isfinite(ctl.snapshot()["state"])))
     return RunResult(scenario=scenario.name, gamma=gamma, seed=int(scenario.bridge.get("seed", 0)),
                      minutes=scenario.duration / 60.0, summary=summary,
@@ -110,7 +110,7 @@ def run(scenario: Scenario, record: bool = True, progress=None,
                                "steps": ctl.counters.steps})
 
 
-def summarize(scenario: Scenario, rec: Trajectory, robot_kind: str) -> dict:
+def summarize(scenario: Scenario, rec: Trajectory, measures: tuple[str, ...] = ()) -> dict:
     """All measures over the measured part of the run (t >= measure_from)."""
     k0 = int(round(scenario.measure_from / rec.dt))
     sl = slice(k0, None)
@@ -120,7 +120,7 @@ def summarize(scenario: Scenario, rec: Trajectory, robot_kind: str) -> dict:
     out["mean_abs_y"] = float(np.mean(np.abs(rec.y[sl])))
     out["teaching_error"] = metrics.teaching_error(rec.target[sl].astype(np.float64),
                                                    rec.y[sl].astype(np.float64))
-    if robot_kind == "spherical":
+    if "rolling_axis" in measures:  # the robot says which measures fit it
         axes = metrics.major_axis(rec.angular_velocity_body.astype(np.float64), rec.dt)[sl]
         out.update(metrics.axis_shares(axes))
     xy = rec.position[sl, :2].astype(np.float64)

@@ -27,21 +27,27 @@ import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
 from gso_msgs_py.node_params import Param, declare
 
-from .robots import ARENAS, ROBOTS, robot_from_params
+from .robots import ARENA_SIZE_RANGE, ARENAS, BRIDGE_DEFAULTS, ROBOTS, robot_from_params
 
+D = BRIDGE_DEFAULTS  # the physics core owns the defaults
 PARAMS = (
-    Param("robot", "spherical", "robot model", choices=tuple(ROBOTS), read_only=True),
-    Param("arena", "none", "arena: none | walls | cluttered", choices=ARENAS, read_only=True),
-    Param("arena_size", 5.0, "half side length of the square arena, m", 2.5, 100.0,
+    Param("robot", D["robot"], "robot model", choices=tuple(ROBOTS), read_only=True),
+    Param("arena", D["arena"], "arena: none | walls | cluttered", choices=ARENAS,
           read_only=True),
-    Param("obstacles", 12, "number of obstacles in the cluttered arena", 0, 200, read_only=True),
-    Param("arena_seed", 0, "seed of the obstacle layout", 0, 2**31 - 1, read_only=True),
-    Param("seed", 0, "seed of the sensor noise (used at start and by ~/reset)", 0, 2**31 - 1),
-    Param("control_period", 0.01, "control period, s (one sensor message each)", 1e-4, 1.0,
+    Param("arena_size", D["arena_size"], "half side length of the square arena, m",
+          *ARENA_SIZE_RANGE, read_only=True),
+    Param("obstacles", D["obstacles"], "number of obstacles in the cluttered arena", 0, 200,
           read_only=True),
-    Param("physics_substeps", 4, "physics steps per control period", 1, 1000, read_only=True),
-    Param("sensor_noise", 0.05, "sigma of the coloured uniform sensor noise", 0.0, 1.0,
+    Param("arena_seed", D["arena_seed"], "seed of the obstacle layout", 0, 2**31 - 1,
           read_only=True),
+    Param("seed", D["seed"], "seed of the sensor noise (used at start and by ~/reset)", 0,
+          2**31 - 1),
+    Param("control_period", D["control_period"], "control period, s (one sensor message "
+          "each)", 1e-4, 1.0, read_only=True),
+    Param("physics_substeps", D["physics_substeps"], "physics steps per control period", 1,
+          1000, read_only=True),
+    Param("sensor_noise", D["sensor_noise"], "sigma of the coloured uniform sensor noise",
+          0.0, 1.0, read_only=True),
     Param("mode", "realtime", "realtime | lockstep", choices=contract.MODES, read_only=True),
     Param("real_time_factor", 1.0, "realtime mode: simulated seconds per wall second",
           0.01, 1000.0),

@@ -26,6 +26,9 @@ ARENA_MARKER = "<!-- ARENA -->"
 ARENAS = ("none", "walls", "cluttered")
 
 
+ARENA_SIZE_RANGE = (2.5, 100.0)  # m, half side length
+
+
 @dataclass(frozen=True)
 class ArenaConfig:
     """Square arena of side 2*half_size, closed by walls; `cluttered` adds
@@ -42,8 +45,10 @@ class ArenaConfig:
     def __post_init__(self):
         if self.kind not in ARENAS:
             raise ValueError(f"arena must be one of {ARENAS}, got {self.kind!r}")
-        if not (math.isfinite(self.half_size) and self.half_size > 2.0):
-            raise ValueError(f"arena half_size must be > 2 m, got {self.half_size}")
+        low, high = ARENA_SIZE_RANGE
+        if not (math.isfinite(self.half_size) and low <= self.half_size <= high):
+            raise ValueError(f"arena half_size must be in [{low}, {high}] m, got "
+                             f"{self.half_size}")
         if self.obstacles < 0:
             raise ValueError(f"obstacles must be >= 0, got {self.obstacles}")
 
@@ -134,6 +139,9 @@ class Robot:
 
     kind = ""
     model_file = ""
+    # the behaviour measures that make sense for this robot (gso_experiments.metrics):
+    # "rolling_axis" = share of time per body axis of rotation (a rolling robot)
+    measures: tuple[str, ...] = ()
     sensor_names: tuple[str, ...] = ()
     motor_names: tuple[str, ...] = ()
 
@@ -225,6 +233,7 @@ class Spherical(Robot):
 
     kind = "spherical"
     model_file = "spherical.xml"
+    measures = ("rolling_axis",)
     sensor_names = ("axis1_z", "axis2_z", "axis3_z")
     motor_names = ("mass1", "mass2", "mass3")
     ctrl_scale = 0.2  # slider range: 0.2 * diameter (1 m)
@@ -267,14 +276,23 @@ def make_robot(kind: str, **kwargs) -> Robot:
     return cls(**kwargs)
 
 
+# The defaults of the bridge's parameters, defined once here (the sim_bridge node's
+# parameter table takes its defaults from this dict, the in-process runner fills
+# missing keys from it).
+BRIDGE_DEFAULTS = {
+    "robot": "spherical", "arena": ArenaConfig.kind, "arena_size": ArenaConfig.half_size,
+    "obstacles": ArenaConfig.obstacles, "arena_seed": ArenaConfig.layout_seed, "seed": 0,
+    "control_period": 0.01, "physics_substeps": 4, "sensor_noise": 0.05,
+}
+
+
 def robot_from_params(cfg: dict, seed: int | None = None) -> Robot:
     """The robot the sim_bridge node builds from its parameters (missing keys:
-    defaults). Shared by the node and the in-process runner."""
-    arena = ArenaConfig(kind=cfg.get("arena", "none"), half_size=cfg.get("arena_size", 5.0),
-                        obstacles=cfg.get("obstacles", 12),
-                        layout_seed=cfg.get("arena_seed", 0))
-    return make_robot(cfg.get("robot", "spherical"),
-                      seed=cfg.get("seed", 0) if seed is None else seed,
-                      control_period=cfg.get("control_period", 0.01),
-                      physics_substeps=cfg.get("physics_substeps", 4),
-                      sensor_noise=cfg.get("sensor_noise", 0.05), arena=arena)
+    BRIDGE_DEFAULTS). Shared by the node and the in-process runner."""
+    c = {**BRIDGE_DEFAULTS, **cfg}
+    arena = ArenaConfig(kind=c["arena"], half_size=c["arena_size"], obstacles=c["obstacles"],
+                        layout_seed=c["arena_seed"])
+    return make_robot(c["robot"], seed=c["seed"] if seed is None else seed,
+                      control_period=c["control_period"],
+                      physics_substeps=c["physics_substeps"], sensor_noise=c["sensor_noise"],
+                      arena=arena)
