@@ -18,6 +18,9 @@ python -m gso_experiments sweep spherical_distal --gammas 0 0.001 0.003 0.01 0.0
 # Fig. 4c variant: sine target only (separates the cost of the square-wave reversals)
 python -m gso_experiments sweep params/variants/twowheeled_motor_teaching_sine.yaml \
     --gammas 0.001 0.003 0.01 0.03 0.1 0.3 1 3 --seeds 5 --workers "$W" --out "$OUT/fig4c_sine"
-# Martius et al. 2007: SPHERICAL with reward = speed, 5 runs x 30 min per gamma
-python -m gso_experiments sweep spherical_reward --gammas 0 0.3 1 --seeds 5 --workers "$W" \
-    --out "$OUT/reward"
+# Martius, Herrmann & Der 2007: SPHERICAL, reward = speed and reward = spin, 10 runs x 30 min
+# per gamma, guidance from minute 5, measured from minute 5
+for reward in speed spin; do
+    python -m gso_experiments sweep "spherical_reward_$reward" --gammas 0 0.3 0.6 0.99 \
+        --seeds 10 --workers "$W" --out "$OUT/reward_$reward"
+done

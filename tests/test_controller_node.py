@@ -296,13 +296,13 @@ def test_sensor_teacher_fixes_component_one_and_keeps_the_others(ros):
 
 def test_reward_teacher_rewards_speed_from_odometry(ros):
     from nav_msgs.msg import Odometry
-    pub, got = teacher_under_test(ros, "reward_teacher", {"kind": "neg_speed", "scale": 2.0},
+    pub, got = teacher_under_test(ros, "reward_teacher", {"kind": "speed", "scale": 2.0},
                                   "odom", contract.REWARD, in_type=Odometry)
     odom = Odometry()
     odom.pose.pose.orientation.w = 1.0
     odom.twist.twist.linear.x, odom.twist.twist.linear.y = 3.0, 4.0
     assert ros.probe.publish_until(pub, odom, lambda: got)
-    assert list(got[0].position) == [-10.0]
+    assert list(got[0].position) == [2.0 * np.tanh(5.0 / 4.0 - 1.0)]  # 2007: tanh(|v|/4 - 1)
     res = ros.probe.set_parameter("reward_teacher", "kind", "happiness")
     assert not res.successful and "one of" in res.reason
 

@@ -23,7 +23,7 @@ PERIOD = 10_000_000
     ("spherical_distal", "sensor_teacher"),
     ("twowheeled_motor_teaching", "motor_teacher"),
     ("twowheeled_cross_motor", "cross_motor_teacher"),
-    ("spherical_reward", "reward_teacher"),
+    ("spherical_reward_spin", "reward_teacher"),
 ])
 def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario, teacher):
     params = str(REPO / "params" / f"{scenario}.yaml")

@@ -13,8 +13,9 @@ from gso_experiments.scenario import load_scenario, scenario_names
 
 def test_every_scenario_of_params_loads_with_its_teacher():
     names = scenario_names()
-    for expected in ("spherical_free", "spherical_distal", "spherical_reward",
-                     "twowheeled_motor_teaching", "twowheeled_cross_motor"):
+    for expected in ("spherical_free", "spherical_distal", "spherical_reward_speed",
+                     "spherical_reward_spin", "twowheeled_motor_teaching",
+                     "twowheeled_cross_motor"):
         assert expected in names
     sc = load_scenario("spherical_distal")
     assert sc.teacher == "sensor_teacher" and sc.teacher_params["rule"] == ["0", "keep", "keep"]
@@ -37,7 +38,8 @@ def test_same_seed_same_run_different_seed_different_run():
     assert a.summary == b.summary
 
 
-@pytest.mark.parametrize("name", ["spherical_free", "spherical_distal", "spherical_reward",
+@pytest.mark.parametrize("name", ["spherical_free", "spherical_distal", "spherical_reward_speed",
+                                  "spherical_reward_spin",
                                   "twowheeled_motor_teaching", "twowheeled_cross_motor"])
 def test_each_scenario_runs_and_summarises(name):
     res = run(load_scenario(name).with_overrides(minutes=0.3, gamma=0.05), record=False)
@@ -166,3 +168,25 @@ def test_flat_spreads_lists_and_dicts_into_columns_and_drops_nothing():
                           "counts": {"dwell_1": 7}, "none": None})
     assert row == {"v": 1.5, "share_axis1": 0.2, "share_axis2": 0.8, "per_window_1": 3,
                    "per_window_2": 4, "counts_dwell_1": 7, "none": None}
+
+
+def test_the_2007_rewards_tell_fast_from_slow_and_spinning_from_straight():
+    from gso_controller.guidance import RewardFunction
+    speed, spin = RewardFunction("speed"), RewardFunction("spin")
+    still, v4, v8 = np.zeros(3), np.array([4.0, 0, 0]), np.array([0, 8.0, 0])
+    assert speed.reward(still, still) == pytest.approx(np.tanh(-1.0))
+    assert speed.reward(v4, still) == 0.0  # neutral at the reference speed
+    assert speed.reward(v8, still) == pytest.approx(np.tanh(1.0))
+    assert spin.reward(v8, np.array([0, 0, -3.0])) == 0.0  # neutral at 3 rad/s, either way
+    assert spin.reward(v8, still) == -1.0
+    assert RewardFunction("speed", speed_reference=8.0).reward(v8, still) == 0.0
+
+
+def test_spin_share_counts_smoothed_turning_above_the_threshold():
+    from gso_experiments.metrics import spin_share
+    dt = 0.01
+    w = np.zeros((6000, 3))
+    w[3000:, 2] = -2.0  # turning at 2 rad/s in the second half
+    share = spin_share(w, dt)
+    assert 0.45 < share < 0.5  # the half, less the smoothing's rise time (~0.7 s)
+    assert spin_share(w * 0.4, dt) == 0.0  # 0.8 rad/s: under the threshold

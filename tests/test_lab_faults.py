@@ -23,7 +23,8 @@ import gso_msgs_py as contract
 from gso_controller import state_file
 from gso_controller.homeokinesis import Homeokinetic
 
-LAUNCHES = ["spherical_free", "spherical_distal", "spherical_reward",
+LAUNCHES = ["spherical_free", "spherical_distal", "spherical_reward_speed",
+            "spherical_reward_spin",
             "twowheeled_motor_teaching", "twowheeled_cross_motor"]
 PERIOD = 10_000_000
 

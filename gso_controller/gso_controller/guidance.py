@@ -2,7 +2,8 @@
 
 Each turns something observable into a teaching signal for
 `Homeokinetic.set_motor_teaching` / `set_sensor_teaching` / `set_reward`.
-The teacher nodes and the in-process runner both use these classes.
+The teachers (`teachers.py`) are built from these pieces; the teacher nodes and
+the in-process runner both use the teachers.
 """
 
 from __future__ import annotations
@@ -142,31 +143,44 @@ class MotorPattern:
         return self.amplitude * (np.where(s >= 0, 1.0, -1.0) if square else s)
 
 
-REWARDS = ("speed", "rotation", "neg_speed", "neg_rotation")
+REWARDS = ("speed", "spin")
 
 
 @dataclass(frozen=True)
 class RewardFunction:
-    """Scalar reward from the body's motion (Martius et al. 2007):
-    speed = |v| (linear speed, m/s), rotation = |w_z| (turning about the
-    vertical axis, rad/s), and their negatives; multiplied by `scale`."""
+    """The rewards of Martius, Herrmann & Der 2007 (LpzRobots'
+    simulations/reinforcement), from the body's motion, times `scale`:
+
+    speed: r = tanh(|v| / speed_reference - 1), |v| the 3-D speed in m/s: -0.76 at
+        rest, 0 (neutral) at speed_reference (4 m/s in 2007), towards 1 above;
+    spin:  r = |w_z| / spin_reference - 1, w_z the turning rate about the world
+        vertical in rad/s: -1 without turning, 0 (neutral) at spin_reference (3 rad/s).
+    The controller scales its update by rho = clip(1 - gamma tanh(r), 0.01, 2): a
+    positive r slows change (the behaviour persists), a negative one speeds it up."""
 
     kind: str = "speed"
+    speed_reference: float = 4.0  # m/s
+    spin_reference: float = 3.0  # rad/s
     scale: float = 1.0
 
     def __post_init__(self):
         if self.kind not in REWARDS:
             raise ValueError(f"reward kind must be one of {REWARDS}, got {self.kind!r}")
+        for name in ("speed_reference", "spin_reference"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be > 0, got {value}")
         if not math.isfinite(self.scale):
             raise ValueError(f"reward scale must be finite, got {self.scale}")
 
     def reward(self, linear_velocity_world: np.ndarray,
                angular_velocity_world: np.ndarray) -> float:
-        if self.kind.endswith("speed"):
-            value = float(np.linalg.norm(linear_velocity_world))
+        if self.kind == "speed":
+            speed = float(np.linalg.norm(linear_velocity_world))
+            r = math.tanh(speed / self.speed_reference - 1.0)
         else:
-            value = abs(float(angular_velocity_world[2]))
-        return self.scale * (-value if self.kind.startswith("neg_") else value)
+            r = abs(float(angular_velocity_world[2])) / self.spin_reference - 1.0
+        return self.scale * r
 
     def reward_from_odometry(self, quaternion_wxyz, linear_body, angular_body) -> float:
         """The same reward from odometry as published (pose quaternion, body-frame
@@ -185,25 +199,3 @@ def quaternion_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
         [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-
-
-TEACHERS = ("none", "motor_teacher", "sensor_teacher", "cross_motor_teacher", "reward_teacher")
-
-
-def teacher_piece(teacher: str, cfg: dict):
-    """The core piece a teacher node builds from its parameters (missing keys:
-    defaults). Shared by the teacher nodes and the in-process runner."""
-    if teacher == "motor_teacher":
-        d = MotorPattern()
-        return MotorPattern(cfg.get("pattern", d.pattern), cfg.get("amplitude", d.amplitude),
-                            cfg.get("period", d.period), tuple(cfg.get("phases", ())),
-                            cfg.get("switch_time", d.switch_time))
-    if teacher == "sensor_teacher":
-        return SensorTargetRule.parse(cfg.get("rule", ["0", "keep", "keep"]))
-    if teacher == "cross_motor_teacher":
-        return CrossMotorTeaching(tuple(cfg.get("permutation", (1, 0))),
-                                  tuple(cfg.get("signs", (1.0, 1.0))),
-                                  cfg.get("threshold", 0.0))
-    if teacher == "reward_teacher":
-        return RewardFunction(cfg.get("kind", "speed"), cfg.get("scale", 1.0))
-    raise ValueError(f"teacher must be one of {TEACHERS[1:]}, got {teacher!r}")

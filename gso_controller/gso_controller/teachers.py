@@ -189,21 +189,29 @@ class CrossMotorTeacher(Teacher):
 
 @register
 class RewardTeacher(Teacher):
-    """Reward from the odometry (Martius et al. 2007): speed or rotation about the
-    vertical axis, or their negatives, times scale."""
+    """Reward from the odometry, as in Martius, Herrmann & Der 2007 (see
+    guidance.RewardFunction): speed or spin."""
 
     kind = "reward_teacher"
     listens = "odom"
     produces = "reward"
     params = (
-        ParamSpec("kind", "speed", None, None, "speed | rotation | neg_speed | neg_rotation",
-                  choices=REWARDS),
-        ParamSpec("scale", 1.0, -1e3, 1e3, "reward = scale * measure"),
+        ParamSpec("kind", "speed", None, None, "speed: r = tanh(|v|/speed_reference - 1); "
+                  "spin: r = |w_z|/spin_reference - 1 (w_z about the world vertical). r = 0 "
+                  "is neutral; the controller's update is scaled by clip(1 - gamma tanh r, "
+                  "0.01, 2)", choices=REWARDS),
+        ParamSpec("speed_reference", 4.0, 1e-3, 1e3, "speed reward: the neutral speed, m/s "
+                  "(2007: 4); slower is punished, faster rewarded"),
+        ParamSpec("spin_reference", 3.0, 1e-3, 1e3, "spin reward: the neutral turning rate, "
+                  "rad/s (2007: 3)"),
+        ParamSpec("scale", 1.0, -1e3, 1e3, "r is multiplied by this (-1: punish instead)"),
     )
 
     def __init__(self, cfg=None):
         super().__init__(cfg)
-        self.reward = RewardFunction(self.cfg["kind"], float(self.cfg["scale"]))
+        c = self.cfg
+        self.reward = RewardFunction(c["kind"], float(c["speed_reference"]),
+                                     float(c["spin_reference"]), float(c["scale"]))
 
     def teach(self, inp: StepInput) -> float:
         o = inp.odometry

@@ -17,6 +17,10 @@ Definitions, fixed for all gamma:
   each COVERAGE_WINDOW = 60 s window and averages over the windows.
 - <|v|>: mean horizontal speed of the body, m/s; <|w_z|>: mean absolute turning
   speed about the vertical (world z) axis, rad/s.
+- Spin share: the share of time in spinning or curved motion, |w_z| (world
+  vertical) smoothed like the major axis (EMA, MAJOR_AXIS_TAU = 1 s) and at least
+  SPIN_THRESHOLD = 1 rad/s (a full turn in about 6 s). The 2007 spin reward is neutral
+  at 3 rad/s.
 - E_G: mean over the guided samples of ||y_G(t) - y(t)||^2, with y_G the motor
   target given for step t and y(t) the output of that step.
 """
@@ -32,6 +36,7 @@ MAJOR_AXIS_TAU = 1.0  # s
 MIN_ROTATION = 1.0  # rad/s
 COVERAGE_CELL = 1.0  # m
 COVERAGE_WINDOW = 60.0  # s
+SPIN_THRESHOLD = 1.0  # rad/s
 
 
 def smoothed(values: np.ndarray, dt: float, tau: float) -> np.ndarray:
@@ -79,6 +84,15 @@ def box_count_per_window(xy: np.ndarray, dt: float, window: float = COVERAGE_WIN
     k = max(1, int(round(window / dt)))
     counts = [box_count(xy[i:i + k], cell) for i in range(0, len(xy) - k + 1, k)]
     return float(np.mean(counts)) if counts else float(box_count(xy, cell))
+
+
+def spin_share(angular_velocity_world: np.ndarray, dt: float,
+               threshold: float = SPIN_THRESHOLD) -> float:
+    """Share of samples whose smoothed |w_z| is at least `threshold` rad/s."""
+    if len(angular_velocity_world) == 0:
+        return 0.0
+    s = smoothed(np.abs(angular_velocity_world[:, 2:3]), dt, MAJOR_AXIS_TAU)[:, 0]
+    return float(np.mean(s >= threshold))
 
 
 def mean_speeds(linear_velocity_world: np.ndarray, angular_velocity_world: np.ndarray) -> dict:

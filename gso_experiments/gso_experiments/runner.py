@@ -117,6 +117,7 @@ def summarize(scenario: Scenario, rec: Trajectory, measures: tuple[str, ...] = (
     out = {"measure_from_s": scenario.measure_from, "samples": int(len(rec.x) - k0)}
     out.update(metrics.mean_speeds(rec.linear_velocity[sl].astype(np.float64),
                                    rec.angular_velocity[sl].astype(np.float64)))
+    out["spin_share"] = metrics.spin_share(rec.angular_velocity[sl].astype(np.float64), rec.dt)
     out["mean_abs_y"] = float(np.mean(np.abs(rec.y[sl])))
     out["teaching_error"] = metrics.teaching_error(rec.target[sl].astype(np.float64),
                                                    rec.y[sl].astype(np.float64))

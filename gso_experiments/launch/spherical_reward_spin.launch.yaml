@@ -1,14 +1,14 @@
-# Scenario spherical_reward: the bridge, the controller and the reward_teacher, with params/spherical_reward.yaml.
-#   ros2 launch gso_experiments spherical_reward.launch.yaml gamma:=0.05 mode:=lockstep
+# Scenario spherical_reward_spin: the bridge, the controller and the reward_teacher, with params/spherical_reward_spin.yaml.
+#   ros2 launch gso_experiments spherical_reward_spin.launch.yaml gamma:=0.05 mode:=lockstep
 launch:
-- arg: {name: gamma, default: "0.5", description: "guidance factor gamma (>= 0)"}
+- arg: {name: gamma, default: "0.99", description: "guidance factor gamma (>= 0)"}
 - arg: {name: mode, default: "realtime", description: "realtime | lockstep"}
 - arg: {name: seed, default: "0", description: "seed of the sensor noise"}
 - arg: {name: duration, default: "0.0", description: "pause the simulation at this sim time, s (0: run on)"}
 - arg: {name: real_time_factor, default: "1.0", description: "realtime mode: sim s per wall s"}
 - arg: {name: state_file, default: "", description: "controller state file ('' : none)"}
 - arg: {name: start_paused, default: "false", description: "start the simulation paused"}
-- arg: {name: params_file, default: "$(find-pkg-share gso_experiments)/params/spherical_reward.yaml"}
+- arg: {name: params_file, default: "$(find-pkg-share gso_experiments)/params/spherical_reward_spin.yaml"}
 - include:
     file: $(find-pkg-share gso_experiments)/launch/gso_stack.launch.yaml
     arg:

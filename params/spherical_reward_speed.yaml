@@ -1,4 +1,5 @@
-# Martius et al. 2007: SPHERICAL with reward = speed: more fast rolling.
+# Martius, Herrmann & Der 2007: SPHERICAL, reward = speed, r = tanh(|v|/4 - 1): 'about twice the speed'.
+# gamma 0.99 as in 2007; guidance from minute 5, measured from minute 5.
 /**/scenario:
   ros__parameters:
     teacher: reward_teacher
@@ -17,10 +18,12 @@
     n_motors: 3
     eps_c: 0.1
     eps_a: 0.1
-    gamma: 0.5
+    gamma: 0.99
     guidance_start: 300.0
     wait_for_teaching: true
 /**/reward_teacher:
   ros__parameters:
     kind: speed
+    speed_reference: 4.0
+    spin_reference: 3.0
     scale: 1.0

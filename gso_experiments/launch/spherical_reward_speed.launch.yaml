@@ -1,0 +1,30 @@
+# Scenario spherical_reward_speed: the bridge, the controller and the reward_teacher, with params/spherical_reward_speed.yaml.
+#   ros2 launch gso_experiments spherical_reward_speed.launch.yaml gamma:=0.05 mode:=lockstep
+launch:
+- arg: {name: gamma, default: "0.99", description: "guidance factor gamma (>= 0)"}
+- arg: {name: mode, default: "realtime", description: "realtime | lockstep"}
+- arg: {name: seed, default: "0", description: "seed of the sensor noise"}
+- arg: {name: duration, default: "0.0", description: "pause the simulation at this sim time, s (0: run on)"}
+- arg: {name: real_time_factor, default: "1.0", description: "realtime mode: sim s per wall s"}
+- arg: {name: state_file, default: "", description: "controller state file ('' : none)"}
+- arg: {name: start_paused, default: "false", description: "start the simulation paused"}
+- arg: {name: params_file, default: "$(find-pkg-share gso_experiments)/params/spherical_reward_speed.yaml"}
+- include:
+    file: $(find-pkg-share gso_experiments)/launch/gso_stack.launch.yaml
+    arg:
+    - {name: params_file, value: $(var params_file)}
+    - {name: gamma, value: $(var gamma)}
+    - {name: mode, value: $(var mode)}
+    - {name: seed, value: $(var seed)}
+    - {name: duration, value: $(var duration)}
+    - {name: real_time_factor, value: $(var real_time_factor)}
+    - {name: state_file, value: $(var state_file)}
+    - {name: start_paused, value: $(var start_paused)}
+- node:
+    pkg: gso_controller
+    exec: reward_teacher
+    name: reward_teacher
+    param:
+    - {from: $(var params_file)}
+    - {name: mode, value: $(var mode)}
+    - {name: use_sim_time, value: true}
