@@ -40,29 +40,10 @@ N_INFO = 5
 OK, BAD_INPUT, REJECTED = 0, 1, 2
 
 
-def state_layout(n: int, m: int) -> dict[str, tuple[int, tuple[int, ...]]]:
-    """Offsets and shapes of every block in the flat state vector."""
-    blocks = [
-        ("t", (1,)),
-        ("C", (m, n)),  # controller matrix
-        ("h", (m,)),  # controller bias
-        ("A", (n, m)),  # model: motor -> sensor
-        ("b", (n,)),  # model bias
-        ("S", (n, n)),  # model: sensor -> sensor (extended model)
-        ("v_avg", (n,)),  # averaged postdiction error
-        ("x_buf", (BUFFER_SIZE, n)),
-        ("y_buf", (BUFFER_SIZE, m)),
-    ]
-    layout, off = {}, 0
-    for name, shape in blocks:
-        layout[name] = (off, shape)
-        off += int(np.prod(shape))
-    layout["size"] = (off, ())
-    return layout
-
-
 @numba.njit(cache=True)
 def _offsets(n, m):
+    """Offsets of C, h, A, b, S, v_avg, x_buf, y_buf in the flat state vector (t is at
+    0): the one definition of the layout (state_layout adds the shapes)."""
     o_c = 1
     o_h = o_c + m * n
     o_a = o_h + m
@@ -72,6 +53,17 @@ def _offsets(n, m):
     o_xb = o_v + n
     o_yb = o_xb + BUFFER_SIZE * n
     return o_c, o_h, o_a, o_b, o_s, o_v, o_xb, o_yb
+
+
+def state_layout(n: int, m: int) -> dict[str, tuple[int, tuple[int, ...]]]:
+    """Offset and shape of every block of the flat state vector, and its size."""
+    shapes = {"t": (1,), "C": (m, n), "h": (m,), "A": (n, m), "b": (n,), "S": (n, n),
+              "v_avg": (n,), "x_buf": (BUFFER_SIZE, n), "y_buf": (BUFFER_SIZE, m)}
+    offsets = (0, *(int(o) for o in _offsets(n, m)))
+    layout = {name: (off, shape) for (name, shape), off in zip(shapes.items(), offsets,
+                                                                strict=True)}
+    layout["size"] = (offsets[-1] + BUFFER_SIZE * m, ())
+    return layout
 
 
 @numba.njit(cache=True)
@@ -159,20 +151,6 @@ def pinv(mat):
 
 
 @numba.njit(cache=True)
-def _clip_add(target, inc, bound):
-    """target += clip(inc, bound), element-wise, in place."""
-    t = target.ravel()
-    d = inc.ravel()
-    for i in range(t.size):
-        v = d[i]
-        if v > bound:
-            v = bound
-        elif v < -bound:
-            v = -bound
-        t[i] += v
-
-
-@numba.njit(cache=True)
 def sensor_to_motor_target(s, n, m, x_target):
     """Distal teaching: y_G = clip(pinv(A) (x_G - b), 0.95) with the current A, b."""
     _, _, o_a, o_b, _, _, _, _ = _offsets(n, m)
@@ -231,8 +209,138 @@ def _clip(v, bound):
     return v  # NaN passes through and makes the step rejected
 
 
+# --- the learning step, one helper per line group of docs/homeokinesis.md ---------------
+
+@numba.njit(cache=True)
+def _prediction_error(A, b, S, x, y_old, x_fut):
+    """xi = x_fut - (A y_old + b + S x)"""
+    n, m = A.shape
+    xi = np.empty(n)
+    for i in range(n):
+        ay = 0.0
+        for j in range(m):
+            ay += A[i, j] * y_old[j]
+        sx = 0.0
+        for j in range(n):
+            sx += S[i, j] * x[j]
+        xi[i] = x_fut[i] - ((ay + b[i]) + sx)
+    return xi
+
+
+@numba.njit(cache=True)
+def _recomputed_output(C, h, x):
+    """z = C x + h, y = tanh(z), g' = 1 - y^2 (with the current C, h)"""
+    m, n = C.shape
+    y = np.empty(m)
+    gp = np.empty(m)
+    for i in range(m):
+        acc = 0.0
+        for j in range(n):
+            acc += C[i, j] * x[j]
+        th = np.tanh(acc + h[i])
+        y[i] = th
+        gp[i] = 1.0 - th * th
+    return y, gp
+
+
+@numba.njit(cache=True)
+def _jacobian(A, C, gp, S):
+    """L = A (C & g') + S"""
+    n, m = A.shape
+    L = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for k in range(m):
+                acc += A[i, k] * (C[k, j] * gp[k])
+            L[i, j] = acc + S[i, j]
+    return L
+
+
+@numba.njit(cache=True)
+def _postdiction(Lp, A, C, gp, xi, sense):
+    """v = L+ xi; chi = L+^T v; mu = (A^T & g') chi; eps_rel = 2 sense (mu (.) (C v))"""
+    n, m = A.shape
+    v = _mv(Lp, xi)
+    chi = _mv(Lp.T, v)
+    mu = np.empty(m)
+    epsrel = np.empty(m)
+    for i in range(m):
+        acc = 0.0
+        for j in range(n):
+            acc += A[j, i] * chi[j]
+        mu[i] = gp[i] * acc
+        cv = 0.0
+        for j in range(n):
+            cv += C[i, j] * v[j]
+        epsrel[i] = 2.0 * sense * (mu[i] * cv)
+    return v, mu, epsrel
+
+
+@numba.njit(cache=True)
+def _model_update(A, b, S, xi, x, y, eta, eps_a, damping, causeaware, extended):
+    """A += clip(eps_a xi y_hat^T, 0.1), y_hat = y + causeaware eta;
+    A += clip(damping (A_native - A)^3, 0.1); S += clip(eps_a xi x^T - 10 damping S, 0.1);
+    b += clip(eps_a xi - damping b, 0.1)"""
+    n, m = A.shape
+    for i in range(n):
+        for j in range(m):
+            A[i, j] += _clip(eps_a * xi[i] * (y[j] + causeaware * eta[j]), 0.1)
+    for i in range(n):  # damping toward A_native, with the A just updated
+        for j in range(m):
+            d = (1.0 if i == j else 0.0) - A[i, j]
+            A[i, j] += _clip(damping * (d * d * d), 0.1)
+    if extended:
+        for i in range(n):
+            for j in range(n):
+                S[i, j] += _clip(eps_a * xi[i] * x[j] - 10.0 * damping * S[i, j], 0.1)
+    for i in range(n):
+        b[i] += _clip(eps_a * xi[i] - damping * b[i], 0.1)
+
+
+@numba.njit(cache=True)
+def _controller_update(C, h, mu, v, x, y, epsrel, rate, harmony, damping):
+    """C += clip(rate (mu v_hat^T - (eps_rel (.) y) x^T), 0.05), v_hat = v + harmony x;
+    C += clip(damping (C_native - C)^3, 0.05); h += clip(rate (harmony mu - eps_rel (.) y))"""
+    m, n = C.shape
+    for i in range(m):
+        ey = epsrel[i] * y[i]
+        for j in range(n):
+            C[i, j] += _clip(rate * (mu[i] * (v[j] + harmony * x[j]) - ey * x[j]), 0.05)
+        for j in range(n):
+            d = (1.2 if i == j else 0.0) - C[i, j]
+            C[i, j] += _clip(damping * (d * d * d), 0.05)
+        h[i] += _clip(rate * (harmony * mu[i] - ey), 0.05)
+
+
+@numba.njit(cache=True)
+def _teaching_update(C, h, Lp, A, y_g, y_old, gp, x, gamma, eps_c):
+    """delta = (y_G - y_old) (.) g'; G = A^T (L+^T L+) A (natural gradient, Box 2, with
+    the A just updated); C += clip(gamma eps_c (G delta) x^T, 0.05),
+    h += clip(gamma eps_c G delta, 0.05). Returns |y_G - y_old|^2."""
+    m, n = C.shape
+    lpa = _mm(Lp, A)
+    delta = np.empty(m)
+    err2 = 0.0
+    for i in range(m):
+        e = y_g[i] - y_old[i]
+        delta[i] = e * gp[i]
+        err2 += e * e
+    lpad = _mv(lpa, delta)
+    for i in range(m):
+        md = 0.0
+        for k in range(n):
+            md += lpa[k, i] * lpad[k]
+        for j in range(n):
+            C[i, j] += _clip(gamma * eps_c * md * x[j], 0.05)
+        h[i] += _clip(gamma * eps_c * md, 0.05)
+    return err2
+
+
 @numba.njit(cache=True)
 def _learn(w, p, g, n, m, t, info):
+    """Learning from the transition (x, y_old) -> x_fut: docs/homeokinesis.md, "One
+    call of step(x)", in its order."""
     o_c, o_h, o_a, o_b, o_s, o_v, o_xb, o_yb = _offsets(n, m)
     C = w[o_c:o_c + m * n].reshape((m, n))  # views into the scratch state
     h = w[o_h:o_h + m]
@@ -245,112 +353,35 @@ def _learn(w, p, g, n, m, t, info):
     x = w[o_xb + prev * n:o_xb + (prev + 1) * n]  # input of the previous step
     y_old = w[o_yb + prev * m:o_yb + (prev + 1) * m]  # output given then
     x_fut = w[o_xb + cur * n:o_xb + (cur + 1) * n]  # the input that followed
+    eps_c, eps_a, gamma = p[P_EPS_C], p[P_EPS_A], p[P_GAMMA]
 
-    eps_c = p[P_EPS_C]
-    eps_a = p[P_EPS_A]
-    gamma = p[P_GAMMA]
-    damping = p[P_DAMPING]
-    harmony = p[P_HARMONY]
-    causeaware = p[P_CAUSEAWARE]
-
-    xi = np.empty(n)  # prediction error
-    for i in range(n):
-        ay = 0.0
-        for j in range(m):
-            ay += A[i, j] * y_old[j]
-        sx = 0.0
-        for j in range(n):
-            sx += S[i, j] * x[j]
-        xi[i] = x_fut[i] - ((ay + b[i]) + sx)
-    y = np.empty(m)  # output recomputed with the current C, h
-    gp = np.empty(m)  # g'(z)
-    for i in range(m):
-        acc = 0.0
-        for j in range(n):
-            acc += C[i, j] * x[j]
-        z = acc + h[i]
-        th = np.tanh(z)
-        y[i] = th
-        gp[i] = 1.0 - th * th
-    L = np.empty((n, n))  # Jacobian of the sensorimotor loop: A (C & g') + S
-    for i in range(n):
-        for j in range(n):
-            acc = 0.0
-            for k in range(m):
-                acc += A[i, k] * (C[k, j] * gp[k])
-            L[i, j] = acc + S[i, j]
+    xi = _prediction_error(A, b, S, x, y_old, x_fut)
+    y, gp = _recomputed_output(C, h, x)
+    L = _jacobian(A, C, gp, S)
     Ap = pinv(A)
     Lp = pinv(L)
-    v = _mv(Lp, xi)  # postdiction error
-    chi = _mv(Lp.T, v)
-    mu = np.empty(m)
-    epsrel = np.empty(m)
-    for i in range(m):
-        acc = 0.0
-        for j in range(n):
-            acc += A[j, i] * chi[j]
-        mu[i] = gp[i] * acc
-        cv = 0.0
-        for j in range(n):
-            cv += C[i, j] * v[j]
-        epsrel[i] = 2.0 * p[P_SENSE] * (mu[i] * cv)
+    v, mu, epsrel = _postdiction(Lp, A, C, gp, xi, p[P_SENSE])
     v2 = 0.0
     xi2 = 0.0
-    for i in range(n):
+    for i in range(n):  # v_avg += 0.1 (v - v_avg); |v|^2, |xi|^2
         v_avg[i] += 0.1 * (v[i] - v_avg[i])
         v2 += v[i] * v[i]
         xi2 += xi[i] * xi[i]
     ee = 0.1 / (v2 + 0.001) if p[P_LOGARITHMIC] != 0.0 else 1.0
-    rho = 1.0
+    rho = 1.0  # reward factor: clip(1 - gamma tanh(r), 0.01, 2)
     if g[G_HAS_REWARD] != 0.0:
         rho = min(max(1.0 - gamma * np.tanh(g[G_REWARD]), 0.01), 2.0)
-
     info[I_PREDICTION] = xi2
     info[I_POSTDICTION] = v2
     info[I_LEARNED] = 1.0
 
     if eps_a > 0.0:
-        eta = _mv(Ap, xi)  # pinv(A) xi: the motor cause of the misfit
-        for i in range(n):
-            for j in range(m):
-                A[i, j] += _clip(eps_a * xi[i] * (y[j] + causeaware * eta[j]), 0.1)
-        for i in range(n):  # damping toward A_native, with the A just updated
-            for j in range(m):
-                d = (1.0 if i == j else 0.0) - A[i, j]
-                A[i, j] += _clip(damping * (d * d * d), 0.1)
-        if p[P_EXTENDED] != 0.0:
-            for i in range(n):
-                for j in range(n):
-                    S[i, j] += _clip(eps_a * xi[i] * x[j] - 10.0 * damping * S[i, j], 0.1)
-        for i in range(n):
-            b[i] += _clip(eps_a * xi[i] - damping * b[i], 0.1)
+        _model_update(A, b, S, xi, x, y, _mv(Ap, xi), eps_a, p[P_DAMPING],
+                      p[P_CAUSEAWARE], p[P_EXTENDED] != 0.0)
     if eps_c > 0.0:
-        rate = ee * eps_c * rho
-        for i in range(m):
-            ey = epsrel[i] * y[i]
-            for j in range(n):
-                C[i, j] += _clip(rate * (mu[i] * (v[j] + harmony * x[j]) - ey * x[j]), 0.05)
-            for j in range(n):
-                d = (1.2 if i == j else 0.0) - C[i, j]
-                C[i, j] += _clip(damping * (d * d * d), 0.05)
-            h[i] += _clip(rate * (harmony * mu[i] - ey), 0.05)
+        _controller_update(C, h, mu, v, x, y, epsrel, ee * eps_c * rho, p[P_HARMONY],
+                           p[P_DAMPING])
         if g[G_KIND] == TEACH_MOTOR and gamma > 0.0:
-            y_g = g[G_TARGET:G_TARGET + m]
-            # natural-gradient scaling A^T (Lp^T Lp) A (Box 2), A after this update
-            lpa = _mm(Lp, A)
-            delta = np.empty(m)
-            err2 = 0.0
-            for i in range(m):
-                e = y_g[i] - y_old[i]
-                delta[i] = e * gp[i]
-                err2 += e * e
-            lpad = _mv(lpa, delta)
-            for i in range(m):
-                md = 0.0
-                for k in range(n):
-                    md += lpa[k, i] * lpad[k]
-                for j in range(n):
-                    C[i, j] += _clip(gamma * eps_c * md * x[j], 0.05)
-                h[i] += _clip(gamma * eps_c * md, 0.05)
-            info[I_TEACHING] = err2
+            info[I_TEACHING] = _teaching_update(C, h, Lp, A, g[G_TARGET:G_TARGET + m],
+                                                y_old, gp, x, gamma, eps_c)
             info[I_TEACHING_APPLIED] = 1.0
