@@ -61,3 +61,21 @@ def test_teaching_error_ignores_steps_without_target():
     outputs = np.array([[0.0, 1.0], [5.0, 5.0], [0.0, 2.0]])
     assert metrics.teaching_error(targets, outputs) == pytest.approx(2.5)
     assert metrics.teaching_error(np.full((2, 2), np.nan), outputs[:2]) is None
+
+
+def test_behaviour_changes_count_axes_that_last_not_flicker():
+    from gso_experiments.metrics import behaviour_changes
+    dt = 0.01
+    # axis 0 for 10 s, a 1 s transition flickering 0/1 every 0.1 s, axis 1 for 10 s
+    flicker = np.tile(np.repeat([0, 1], 10), 5)
+    axes = np.r_[np.zeros(1000, int), flicker, np.ones(1000, int)]
+    assert np.count_nonzero(np.diff(axes)) == 9  # the raw argmax: 9 "changes"
+    assert behaviour_changes(axes, dt, 2.0) == 1  # one change of behaviour
+    assert behaviour_changes(axes, dt, 0.05) == 9  # a dwell shorter than the flicker
+    # a short excursion to axis 2 (1 s) and back is no change at a 2 s dwell
+    blip = np.r_[np.zeros(500, int), np.full(100, 2), np.zeros(500, int)]
+    assert behaviour_changes(blip, dt, 2.0) == 0 and behaviour_changes(blip, dt, 0.5) == 2
+    # not rolling (-1) between two long runs of the same axis: no change; of two axes: one
+    gap = np.r_[np.zeros(300, int), np.full(300, -1), np.zeros(300, int), np.ones(300, int)]
+    assert behaviour_changes(gap, dt, 2.0) == 1
+    assert behaviour_changes(np.full(100, -1), dt) == 0

@@ -39,6 +39,77 @@ def _stop(proc: subprocess.Popen, timeout: float = 20.0) -> None:
             proc.wait(5)
 
 
+SCENARIO = "spherical_distal"
+
+
+class Monitor:
+    """The demo's view of the run - odometry, motor commands, errors - taken from its
+    subscriptions with `contract.drain` (an executor falls behind at ~1 kHz); reliable
+    and deep, so the summary sees every step."""
+
+    def __init__(self, node):
+        from nav_msgs.msg import Odometry
+
+        import gso_msgs_py
+        self.contract = gso_msgs_py
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import JointState
+        self.rec = {"t": [], "w_body": [], "pos": [], "quat": [], "y": {}, "err": []}
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.node = node
+        self.handlers = {node.create_subscription(cls, topic, fn, qos): fn for cls, topic, fn in (
+            (Odometry, "odom", self._odom), (JointState, "motors", self._motors),
+            (JointState, "/homeokinetic/errors", self._errors))}
+
+    def _odom(self, msg) -> None:
+        self.rec["t"].append(self.contract.stamp_ns(msg.header.stamp) / 1e9)
+        tw, pp, q = msg.twist.twist.angular, msg.pose.pose.position, msg.pose.pose.orientation
+        self.rec["w_body"].append((tw.x, tw.y, tw.z))
+        self.rec["pos"].append((pp.x, pp.y, pp.z))
+        self.rec["quat"].append((q.w, q.x, q.y, q.z))
+
+    def _motors(self, msg) -> None:
+        self.rec["y"][self.contract.stamp_ns(msg.header.stamp)] = tuple(msg.position)
+
+    def _errors(self, msg) -> None:
+        self.rec["err"].append((self.contract.stamp_ns(msg.header.stamp) / 1e9, *msg.position))
+
+    def drain(self) -> int:
+        return self.contract.drain(self.handlers, lambda sub, msg: self.handlers[sub](msg))
+
+    @property
+    def now(self) -> float:
+        """Sim time of the newest odometry, s."""
+        return self.rec["t"][-1] if self.rec["t"] else 0.0
+
+    def connected(self) -> bool:
+        """Bridge and controller publishing, this monitor and the recorder listening."""
+        return (self.node.count_publishers("odom") >= 1
+                and self.node.count_subscribers("odom") >= 2
+                and self.node.count_publishers("/homeokinetic/errors") >= 1)
+
+
+class ParamChanges:
+    """`ros2 param set /homeokinetic ...` run beside the loop, which keeps draining."""
+
+    def __init__(self, env: dict):
+        self.env, self.pending, self.gamma_changed_at = env, [], None
+
+    def set(self, name: str, value: str) -> None:
+        cmd = ["ros2", "param", "set", "/homeokinetic", name, value]
+        self.pending.append((" ".join(cmd), name, subprocess.Popen(
+            cmd, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)))
+
+    def report(self, now: float, write) -> None:
+        for item in list(self.pending):
+            cmd, name, proc = item
+            if proc.poll() is not None:
+                write(f"  {cmd}: {proc.stdout.read().strip()} (at t = {now:.1f} s)")
+                if name == "gamma":
+                    self.gamma_changed_at = now  # the split is at the change, not the request
+                self.pending.remove(item)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n\n")[0])
     p.add_argument("--minutes", type=float, default=6.0, help="simulated minutes in all")
@@ -47,15 +118,15 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=Path, default=Path("out/demo"))
     p.add_argument("--video-seconds", type=float, default=20.0)
     a = p.parse_args(argv)
-    if a.gamma < 0 or a.minutes <= 0:
-        p.error("need --gamma >= 0 and --minutes > 0")
+    from .scenario import check_overrides, load_scenario
+    try:
+        check_overrides(gamma=a.gamma, minutes=a.minutes, seed=a.seed)
+    except ValueError as exc:
+        p.error(str(exc))
+    period = float(load_scenario(SCENARIO).bridge.get("control_period", 0.01))
     import rclpy
-    from nav_msgs.msg import Odometry
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import JointState
     from tqdm import tqdm
 
-    import gso_msgs_py as contract
     from gso_msgs_py.dds import use_loopback_profile
 
     out = a.out
@@ -67,104 +138,32 @@ def main(argv=None) -> int:
     domain = 1 + (os.getpid() % 100)
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "PYTHONUNBUFFERED": "1"}
     use_loopback_profile(env)
-    total = 60.0 * a.minutes
-    switch = total / 2
-    log = open(out / "launch.log", "w")  # noqa: SIM115 - closed in finally
+    use_loopback_profile()
+    total, switch = 60.0 * a.minutes, 30.0 * a.minutes
     print(f"demo: SPHERICAL, distal teaching, lock-step, {a.minutes:g} simulated min "
           f"(gamma 0, then {a.gamma:g} from {switch:g} s); ROS_DOMAIN_ID={domain}")
-    bag = None
-    use_loopback_profile()
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)
     node = rclpy.create_node("_gso_demo", context=ctx, start_parameter_services=False)
-    rec = {"t": [], "w_body": [], "pos": [], "quat": [], "y": {}, "err": []}
-
-    def on_odom(msg: Odometry):
-        rec["t"].append(contract.stamp_ns(msg.header.stamp) / 1e9)
-        tw, pp, q = msg.twist.twist.angular, msg.pose.pose.position, msg.pose.pose.orientation
-        rec["w_body"].append((tw.x, tw.y, tw.z))
-        rec["pos"].append((pp.x, pp.y, pp.z))
-        rec["quat"].append((q.w, q.x, q.y, q.z))
-
-    def on_motors(msg: JointState):
-        rec["y"][contract.stamp_ns(msg.header.stamp)] = tuple(msg.position)
-
-    def on_errors(msg: JointState):
-        rec["err"].append((contract.stamp_ns(msg.header.stamp) / 1e9, *msg.position))
-    # taken with contract.drain (not an executor, which falls behind at ~1 kHz);
-    # reliable and deep: the summary sees every step
-    watch = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    handlers = {}
-    for cls, topic, fn in ((Odometry, "odom", on_odom), (JointState, "motors", on_motors),
-                           (JointState, "/homeokinetic/errors", on_errors)):
-        handlers[node.create_subscription(cls, topic, fn, watch)] = fn
-    raised = started = False
+    monitor, params = Monitor(node), ParamChanges(env)
+    log = open(out / "launch.log", "w")  # noqa: SIM115 - closed in finally
     wall0 = time.monotonic()
-
-    pending: list = []  # `ros2 param set` runs beside the loop, which keeps draining
-    effective = [switch]
-
-    def set_param(name, value):
-        cmd = ["ros2", "param", "set", "/homeokinetic", name, value]
-        pending.append((" ".join(cmd), subprocess.Popen(
-            cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)))
-
-    def report_params():
-        for item in list(pending):
-            cmd, proc = item
-            if proc.poll() is not None:
-                now = rec["t"][-1] if rec["t"] else 0.0
-                bar.write(f"  {cmd}: {proc.stdout.read().strip()} (at t = {now:.1f} s)")
-                if cmd.split()[-2] == "gamma":
-                    effective[0] = now  # before/after split at the change, not the request
-                pending.remove(item)
-    launch = _ros2(["launch", "gso_experiments", "spherical_distal.launch.yaml",
-                    "mode:=lockstep", "gamma:=0.0", f"seed:={a.seed}", f"duration:={total}",
-                    "start_paused:=true"],
+    launch = _ros2(["launch", "gso_experiments", f"{SCENARIO}.launch.yaml", "mode:=lockstep",
+                    "gamma:=0.0", f"seed:={a.seed}", f"duration:={total}", "start_paused:=true"],
                    env, stdout=log, stderr=subprocess.STDOUT)
+    bag = None
     try:
         bag = _ros2(["bag", "record", "-o", str(bag_dir), "/sensors", "/motors", "/odom",
                      "/teaching/sensor_target", "/homeokinetic/errors"], env,
                     stdout=log, stderr=subprocess.STDOUT)
-        # paused until this monitor and the recorder are connected: no step unseen
-        end = time.monotonic() + 120
-        while not (node.count_publishers("odom") >= 1 and node.count_subscribers("odom") >= 2
-                   and node.count_publishers("/homeokinetic/errors") >= 1):
-            if time.monotonic() > end or launch.poll() is not None:
-                raise RuntimeError(f"the stack did not come up; see {out / 'launch.log'}")
-            time.sleep(0.1)
+        _wait(lambda: monitor.connected(), launch, 120, out)  # no step unseen
         time.sleep(0.5)
         print("ros2 service call /sim_bridge/pause std_srvs/srv/SetBool '{data: false}'")
         subprocess.run(["ros2", "service", "call", "/sim_bridge/pause", "std_srvs/srv/SetBool",
                         "{data: false}"], env=env, capture_output=True, timeout=60, check=True)
         bar = tqdm(total=round(total), unit="sim s", desc="simulating",
                    mininterval=0.5 if sys.stderr.isatty() else 5.0)
-        last_progress = time.monotonic()
-        while True:
-            if not contract.drain(handlers, lambda sub, msg: handlers[sub](msg)):
-                time.sleep(0.002)
-            now = rec["t"][-1] if rec["t"] else 0.0
-            bar.update(max(0, round(now) - bar.n))
-            if not rec["t"]:
-                last_progress = time.monotonic()
-            if launch.poll() is not None:
-                raise RuntimeError(f"the launch ended early; see {out / 'launch.log'}")
-            if not started and rec["t"]:
-                # the scenario file delays guidance to 600 s (paper protocol); the demo
-                # switches it with gamma alone, so guidance may start at any time
-                set_param("guidance_start", "0.0")
-                started = True
-            if not raised and now >= switch:
-                bar.write(f"t = {now:.1f} s: ros2 param set /homeokinetic gamma {a.gamma:g}")
-                set_param("gamma", f"{a.gamma}")
-                raised = True
-            report_params()
-            if now >= total - 0.011 and not pending:
-                break
-            if rec["t"] and time.monotonic() - last_progress > 60:
-                raise RuntimeError("no progress for 60 s")
-            if len(rec["t"]) > 1 and rec["t"][-1] != rec["t"][-2]:
-                last_progress = time.monotonic()
+        _simulate(monitor, params, launch, bar, a.gamma, switch, total, period, out)
         bar.close()
     finally:
         if bag is not None:
@@ -174,10 +173,11 @@ def main(argv=None) -> int:
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
     wall = time.monotonic() - wall0
-    summary = summarize(rec, effective[0], a.gamma, total, wall)
+    rec, split = monitor.rec, params.gamma_changed_at or switch
+    summary = summarize(rec, split, a.gamma, total, wall, period)
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
-    figure = plot(rec, effective[0], out / "demo.png")
-    video = render_video(rec, out / "robot.mp4", a.video_seconds, effective[0])
+    figure = plot(rec, split, out / "demo.png")
+    video = render_video(rec, out / "robot.mp4", a.video_seconds, split)
     print_summary(summary)
     print(f"outputs:\n  bag     {bag_dir} (MCAP; `ros2 bag info {bag_dir}`)\n"
           f"  summary {out / 'summary.json'}\n  figure  {figure}\n  video   {video}\n"
@@ -185,11 +185,47 @@ def main(argv=None) -> int:
     return 0
 
 
-def summarize(rec, switch, gamma, total, wall) -> dict:
+def _wait(condition, launch, timeout: float, out: Path) -> None:
+    end = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > end or launch.poll() is not None:
+            raise RuntimeError(f"the stack did not come up; see {out / 'launch.log'}")
+        time.sleep(0.1)
+
+
+def _simulate(monitor: Monitor, params: ParamChanges, launch, bar, gamma: float,
+              switch: float, total: float, period: float, out: Path) -> None:
+    """Drain until the end of the run; guidance on at once (the scenario file delays it to
+    600 s, the paper's protocol; the demo switches it with gamma alone), gamma raised at
+    `switch`. Fails after 60 s wall without progress."""
+    params.set("guidance_start", "0.0")
+    raised = False
+    last_t, last_progress = None, time.monotonic()
+    while True:
+        if not monitor.drain():
+            time.sleep(0.002)
+        now = monitor.now
+        bar.update(max(0, round(now) - bar.n))
+        if launch.poll() is not None:
+            raise RuntimeError(f"the launch ended early; see {out / 'launch.log'}")
+        if not raised and now >= switch:
+            bar.write(f"t = {now:.1f} s: ros2 param set /homeokinetic gamma {gamma:g}")
+            params.set("gamma", f"{gamma}")
+            raised = True
+        params.report(now, bar.write)
+        if now >= total - 1.1 * period and not params.pending:
+            return
+        if now != last_t:
+            last_t, last_progress = now, time.monotonic()
+        elif time.monotonic() - last_progress > 60:
+            raise RuntimeError("no progress for 60 s")
+
+
+def summarize(rec, switch, gamma, total, wall, period: float) -> dict:
     from . import metrics
     t = np.array(rec["t"])
     w = np.array(rec["w_body"])
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.01
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else period
     axes = metrics.major_axis(w, dt)
     before, after = axes[t < switch], axes[t >= switch]
     err = np.array(rec["err"]) if rec["err"] else np.zeros((0, 5))
@@ -205,16 +241,16 @@ def summarize(rec, switch, gamma, total, wall) -> dict:
                       "postdiction_error": float(ea[:, 2].mean()) if len(ea) else None,
                       "teaching_error": float(ea[ea[:, 4] > 0, 3].mean())
                       if len(ea) and (ea[:, 4] > 0).any() else None},
-            "odometry_messages": len(t), **_missing(t, total)}
+            "odometry_messages": len(t), **_missing(t, total, period)}
 
 
-def _missing(t: np.ndarray, total: float) -> dict:
+def _missing(t: np.ndarray, total: float, period: float) -> dict:
     """Which control steps the demo's monitor did not receive (should be none)."""
-    got = np.unique(np.round(t * 100).astype(np.int64))
-    missing = np.setdiff1d(np.arange(int(round(total * 100))), got)
+    got = np.unique(np.round(t / period).astype(np.int64))
+    missing = np.setdiff1d(np.arange(int(round(total / period))), got)
     runs = np.split(missing, np.where(np.diff(missing) != 1)[0] + 1) if len(missing) else []
     return {"missing_steps": int(len(missing)),
-            "missing_runs": [[int(r[0]) / 100, len(r)] for r in runs[:10]]}
+            "missing_runs": [[float(r[0] * period), len(r)] for r in runs[:10]]}
 
 
 def print_summary(s: dict) -> None:

@@ -6,9 +6,15 @@ Definitions, fixed for all gamma:
   with time constant MAJOR_AXIS_TAU = 1 s; at each sample the major axis is
   argmax_i of the smoothed values if that maximum is at least
   MIN_ROTATION = 1 rad/s (rolling at ~0.5 m/s), otherwise "none" (not rolling).
-  share_i = time with major axis i / time with any major axis; changes = number
-  of switches between different axes (periods of "none" in between do not count
-  as a change by themselves).
+  share_i = time with major axis i / time with any major axis; axis_changes = number
+  of switches of that raw argmax between different axes (periods of "none" in
+  between do not count as a change by themselves). It flickers between two axes of
+  similar size during a transition, so the count of behaviour changes uses a
+  dwell rule: an axis becomes the behaviour once it has been the major axis for at
+  least T_DWELL = 2 s without interruption (samples of "none" are skipped, as for
+  the shares); a behaviour change is a new behaviour different from the last one.
+  The first behaviour is not a change. behaviour_changes uses T_DWELL;
+  behaviour_changes_by_dwell gives the count for DWELL_SENSITIVITY (0.5, 1, 2, 5 s).
 - Area coverage (TwoWheeled): box counting with square cells of COVERAGE_CELL =
   1.0 m (about one robot diameter): the number of cells the body position visits.
   Reported relative to the mean of the gamma = 0 runs by the sweep. Over a whole
@@ -34,6 +40,8 @@ import numpy as np
 
 MAJOR_AXIS_TAU = 1.0  # s
 MIN_ROTATION = 1.0  # rad/s
+T_DWELL = 2.0  # s
+DWELL_SENSITIVITY = (0.5, 1.0, 2.0, 5.0)  # s
 COVERAGE_CELL = 1.0  # m
 COVERAGE_WINDOW = 60.0  # s
 SPIN_THRESHOLD = 1.0  # rad/s
@@ -68,6 +76,25 @@ def axis_shares(axes: np.ndarray, n_axes: int = 3) -> dict:
     changes = int(np.count_nonzero(np.diff(valid) != 0)) if len(valid) > 1 else 0
     return {"share_per_axis": shares, "axis_changes": changes,
             "rotating_fraction": float(len(valid) / max(len(axes), 1))}
+
+
+def behaviour_changes(axes: np.ndarray, dt: float, t_dwell: float = T_DWELL) -> int:
+    """Changes of the major axis that last (see the module docstring): runs of one
+    axis (none-samples skipped) of at least t_dwell confirm that axis; count the
+    confirmed axes that differ from the one before."""
+    valid = np.asarray(axes)[np.asarray(axes) >= 0]
+    if len(valid) == 0:
+        return 0
+    starts = np.r_[0, np.flatnonzero(np.diff(valid)) + 1]
+    lengths = np.diff(np.r_[starts, len(valid)])
+    confirmed = valid[starts[lengths * dt >= t_dwell - 1e-9]]
+    return int(np.count_nonzero(np.diff(confirmed))) if len(confirmed) > 1 else 0
+
+
+def behaviour_measures(axes: np.ndarray, dt: float) -> dict:
+    return {"behaviour_changes": behaviour_changes(axes, dt),
+            "behaviour_changes_by_dwell": {f"{d:g}s": behaviour_changes(axes, dt, d)
+                                           for d in DWELL_SENSITIVITY}}
 
 
 def box_count(xy: np.ndarray, cell: float = COVERAGE_CELL) -> int:

@@ -124,6 +124,7 @@ def summarize(scenario: Scenario, rec: Trajectory, measures: tuple[str, ...] = (
     if "rolling_axis" in measures:  # the robot says which measures fit it
         axes = metrics.major_axis(rec.angular_velocity_body.astype(np.float64), rec.dt)[sl]
         out.update(metrics.axis_shares(axes))
+        out.update(metrics.behaviour_measures(axes, rec.dt))
     xy = rec.position[sl, :2].astype(np.float64)
     out["coverage_cells"] = metrics.box_count(xy)
     out["coverage_per_window"] = metrics.box_count_per_window(xy, rec.dt)
