@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .scenario import Scenario  # noqa: E402
-from .sweep import gamma_key, run_id  # noqa: E402
+from .sweep import run_id  # noqa: E402
 
 
 def coloured_noise_level(sigma: float = 0.05, tau: float = 0.1, m: int = 2) -> float:
@@ -29,16 +29,62 @@ def _gamma_axis(ax, gammas):
     ax.set_xscale("log")
     ticks = sorted(set(xs))
     ax.set_xticks(ticks)
-    ax.set_xticklabels(["0" if t == zero_at else f"{t:g}" for t in ticks])
+    ax.set_xticks([], minor=True)
+    # rotated: neighbouring values such as 0.001 and 0.003 do not overlap
+    ax.set_xticklabels(["0" if t == zero_at else f"{t:g}" for t in ticks], rotation=45,
+                       ha="right", fontsize=8)
     ax.set_xlabel("guidance factor γ")
     return np.array(xs)
 
 
+def _bars(ax, xs, mean, std, **kw):
+    """mean ± std, the lower bar clipped at 0 (for counts and other quantities >= 0)."""
+    lower = np.minimum(std, np.where(np.isfinite(mean), np.maximum(mean, 0.0), 0.0))
+    return ax.errorbar(xs, mean, [lower, std], marker="o", capsize=3, **kw)
+
+
+def protocol(doc: dict) -> str:
+    """'N runs x M min per γ (seeds 0..N-1)' of a sweep."""
+    minutes = (doc.get("duration_s") or 0) / 60.0
+    seeds = doc.get("seeds") or next(iter(doc["per_gamma"].values()))["runs"]
+    return f"{seeds} runs × {minutes:g} min per γ, seeds 0-{seeds - 1}; mean ± std"
+
+
 def _series(per_gamma, key):
-    gammas = sorted(float(g) for g in per_gamma)
-    mean = [per_gamma[gamma_key(g)].get(key, {}).get("mean", np.nan) for g in gammas]
-    std = [per_gamma[gamma_key(g)].get(key, {}).get("std", np.nan) for g in gammas]
+    keys = sorted(per_gamma, key=float)  # (keys of older sweeps: "0", "1" - any float text)
+    gammas = [float(k) for k in keys]
+    mean = [per_gamma[k].get(key, {}).get("mean", np.nan) for k in keys]
+    std = [per_gamma[k].get(key, {}).get("std", np.nan) for k in keys]
     return gammas, np.array(mean, dtype=float), np.array(std, dtype=float)
+
+
+def _trajectory_panels(fig, grid, out: Path, scenario: Scenario, gammas) -> None:
+    """One small panel per γ (bottom row): the seed-0 trajectory with walls and obstacles."""
+    from gso_sim_bridge.robots import BRIDGE_DEFAULTS, ArenaConfig
+    b = {**BRIDGE_DEFAULTS, **scenario.bridge}
+    arena = ArenaConfig(kind=b["arena"], half_size=b["arena_size"], obstacles=b["obstacles"],
+                        layout_seed=b["arena_seed"])
+    boxes = arena.obstacle_layout() if arena.kind == "cluttered" else []
+    half = arena.half_size
+    for i, g in enumerate(gammas):
+        ax = fig.add_subplot(grid[0, i])
+        for x, y, sx, sy, yaw in boxes:
+            corners = np.array([[-sx, -sy], [sx, -sy], [sx, sy], [-sx, sy], [-sx, -sy]])
+            rot = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+            c = corners @ rot.T + (x, y)
+            ax.fill(c[:, 0], c[:, 1], color="0.6")
+        f = out / "runs" / f"{run_id(g, 0)}.npz"
+        if f.exists():
+            with np.load(f) as d:
+                ax.plot(d["position"][:, 0], d["position"][:, 1], lw=0.4, color="tab:blue")
+        ax.plot([-half, half, half, -half, -half], [-half, -half, half, half, -half], "k-",
+                lw=1)
+        ax.set_xlim(-half - 0.2, half + 0.2)
+        ax.set_ylim(-half - 0.2, half + 0.2)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(f"γ = {g:g}", fontsize=9)
 
 
 def plot_sweep(out: Path, scenario: Scenario) -> Path:
@@ -52,63 +98,60 @@ def plot_sweep(out: Path, scenario: Scenario) -> Path:
         for i, colour in enumerate(("tab:red", "tab:green", "tab:blue")):
             g, mean, std = _series(per, f"share_axis{i + 1}")
             xs = _gamma_axis(axes[0], g)
-            axes[0].errorbar(xs, 100 * mean, 100 * std, marker="o", capsize=3, color=colour,
-                             label=f"axis {i + 1}")
+            _bars(axes[0], xs, 100 * mean, 100 * std, color=colour, label=f"axis {i + 1}")
         axes[0].axhline(100 / 3, color="grey", ls=":", lw=1)
         axes[0].set_ylabel("rotation about axis, % of rotating time")
         axes[0].legend()
-        g, mean, std = _series(per, "axis_changes")
-        axes[1].errorbar(_gamma_axis(axes[1], g), mean, std, marker="o", capsize=3, color="k")
-        axes[1].set_ylabel("number of changes of the major axis")
-        fig.suptitle(f"SPHERICAL, distal teaching x_G = (0, x2, x3) "
-                     f"({per[next(iter(per))]['runs']} runs per γ, mean ± std)")
+        key = "behaviour_changes" if any("behaviour_changes" in v for v in per.values()) \
+            else "axis_changes"
+        g, mean, std = _series(per, key)
+        _bars(axes[1], _gamma_axis(axes[1], g), mean, std, color="k")
+        axes[1].set_ylabel("behaviour changes (dwell 2 s)" if key == "behaviour_changes"
+                           else "changes of the major axis (raw)")
+        fig.suptitle(f"SPHERICAL, distal teaching x_G = (0, x2, x3); {protocol(doc)} "
+                     "(lower bars clipped at 0)", fontsize=10)
     elif scenario.teacher == "motor_teacher":
         fig, ax = plt.subplots(figsize=(5.5, 4))
         g, mean, std = _series(per, "teaching_error")
         keep = [i for i, v in enumerate(g) if v > 0]
         xs = _gamma_axis(ax, [g[i] for i in keep])
-        ax.errorbar(xs, mean[keep], std[keep], marker="o", capsize=3, color="k")
+        _bars(ax, xs, mean[keep], std[keep], color="k")
         ax.axhline(coloured_noise_level(scenario.bridge.get("sensor_noise", 0.05)),
                    color="grey", ls=":", label="sensor noise level")
         ax.set_yscale("log")
         ax.set_ylabel("E_G = <||y_G - y||²>")
         ax.legend()
-        fig.suptitle("TwoWheeled, motor teaching")
+        fig.suptitle(f"TwoWheeled, motor teaching\n{protocol(doc)}", fontsize=9)
     elif scenario.teacher == "cross_motor_teacher":
-        fig, axes = plt.subplots(1, 4, figsize=(17, 4))
+        gammas = sorted(float(k) for k in per)
+        fig = plt.figure(figsize=(15, 8))
+        rows = fig.add_gridspec(2, 1, height_ratios=(1.3, 1))
+        top = [fig.add_subplot(cell) for cell in rows[0].subgridspec(1, 3)]
         g, mean, std = _series(per, "coverage_relative")
-        axes[0].errorbar(_gamma_axis(axes[0], g), mean, std, marker="o", capsize=3,
-                         color="grey", label="whole run (saturates)")
+        _bars(top[0], _gamma_axis(top[0], g), mean, std, color="grey",
+              label="whole run (saturates)")
         g, mean, std = _series(per, "coverage_per_window_relative")
-        axes[0].errorbar(_gamma_axis(axes[0], g), mean, std, marker="o", capsize=3,
-                         color="k", label="per 60 s window")
-        axes[0].set_ylabel("area coverage (relative to γ = 0)")
-        axes[0].legend(fontsize=8)
-        for ax, key, label in zip(axes[1:3], ("mean_abs_v", "mean_abs_omega_z"),
+        _bars(top[0], _gamma_axis(top[0], g), mean, std, color="k", label="per 60 s window")
+        top[0].set_ylabel("area coverage (relative to γ = 0)")
+        top[0].legend(fontsize=8)
+        for ax, key, label in zip(top[1:], ("mean_abs_v", "mean_abs_omega_z"),
                                   ("<|v|> (m/s)", "<|ω_z|> (rad/s)"), strict=True):
             g, mean, std = _series(per, key)
-            ax.errorbar(_gamma_axis(ax, g), mean, std, marker="o", capsize=3, color="k")
+            _bars(ax, _gamma_axis(ax, g), mean, std, color="k")
             ax.set_ylabel(label)
-        for g in sorted(float(k) for k in per):
-            f = out / "runs" / f"{run_id(g, 0)}.npz"
-            if f.exists():
-                with np.load(f) as d:
-                    axes[3].plot(d["position"][:, 0], d["position"][:, 1], lw=0.6,
-                                 label=f"γ = {g:g}")
-        half = scenario.bridge.get("arena_size", 5.0)
-        axes[3].set_xlim(-half, half)
-        axes[3].set_ylim(-half, half)
-        axes[3].set_aspect("equal")
-        axes[3].legend(fontsize=7)
-        axes[3].set_title("example trajectories (seed 0)")
-        fig.suptitle("TwoWheeled in a cluttered arena, cross-motor teaching")
+        _trajectory_panels(fig, rows[1].subgridspec(1, len(gammas)), out, scenario, gammas)
+        fig.suptitle(f"TwoWheeled in a cluttered arena, cross-motor teaching; {protocol(doc)}; "
+                     "below: seed 0 of each γ", fontsize=10)
     else:
-        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-        for ax, key in zip(axes, ("mean_abs_v", "mean_abs_omega_z"), strict=True):
+        keys = [k for k in ("mean_abs_v", "mean_abs_omega_z", "spin_share")
+                if any(k in v for v in per.values())]
+        fig, axes = plt.subplots(1, len(keys), figsize=(4.5 * len(keys), 4))
+        for ax, key in zip(np.atleast_1d(axes), keys, strict=True):
             g, mean, std = _series(per, key)
-            ax.errorbar(_gamma_axis(ax, g), mean, std, marker="o", capsize=3, color="k")
-            ax.set_ylabel(key)
-        fig.suptitle(scenario.name)
+            _bars(ax, _gamma_axis(ax, g), mean, std, color="k")
+            ax.set_ylabel({"mean_abs_v": "<|v|> (m/s)", "mean_abs_omega_z": "<|ω_z|> (rad/s)",
+                           "spin_share": "share of time spinning (|ω_z| ≥ 1 rad/s)"}[key])
+        fig.suptitle(f"{scenario.name}; {protocol(doc)}", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

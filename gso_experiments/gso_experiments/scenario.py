@@ -179,8 +179,10 @@ def _similar(a: str, b: str) -> bool:
 
 def load_scenario(name_or_path: str) -> Scenario:
     path = Path(name_or_path)
-    if not path.suffix:
+    if not path.suffix:  # a name: params/<name>.yaml, or a variant in params/variants/
         path = params_dir() / f"{name_or_path}.yaml"
+        if not path.is_file() and (params_dir() / "variants" / path.name).is_file():
+            path = params_dir() / "variants" / path.name
     if not path.is_file():
         raise FileNotFoundError(f"no scenario {name_or_path!r}: {path} does not exist "
                                 f"(known: {', '.join(scenario_names())})")
