@@ -3,9 +3,8 @@
 Run: make bench   (or: source ros_ws/activate && python benchmarks/bench_controller.py)
 Prints numbers only; nothing is asserted (shared, noisy machines).
 """
-import time
-
 import numpy as np
+from timing import best_per_call
 
 from gso_controller.homeokinesis import Homeokinetic, HomeokineticParams
 
@@ -16,13 +15,7 @@ def bench(n: int, steps: int = 100_000, repeats: int = 5) -> float:
     xs = [np.ascontiguousarray(r) for r in 0.3 * rng.uniform(-1, 1, (1000, n))]
     for x in xs:  # warm-up (and compile, if the numba cache is cold)
         ctl.step(x)
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for k in range(steps):
-            ctl.step(xs[k % 1000])
-        best = min(best, (time.perf_counter() - t0) / steps)
-    return best * 1e6
+    return best_per_call(ctl.step, xs, steps, repeats) * 1e6
 
 
 if __name__ == "__main__":

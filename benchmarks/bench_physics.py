@@ -4,9 +4,8 @@ Run: make bench   (or: source ros_ws/activate && python benchmarks/bench_physics
 Targets (issue): >= 300x SPHERICAL, >= 150x TwoWheeled in the cluttered arena, one core.
 Prints numbers only.
 """
-import time
-
 import numpy as np
+from timing import best_per_call
 
 from gso_sim_bridge.robots import make_robot
 
@@ -14,12 +13,7 @@ from gso_sim_bridge.robots import make_robot
 def rtf(kind: str, arena: str, periods: int = 20_000, repeats: int = 3) -> tuple[float, float]:
     robot = make_robot(kind, arena=arena)
     ys = [np.ascontiguousarray(r) for r in np.random.default_rng(0).uniform(-1, 1, (997, robot.m))]
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for k in range(periods):
-            robot.step(ys[k % 997])
-        best = min(best, (time.perf_counter() - t0) / periods)
+    best = best_per_call(robot.step, ys, periods, repeats)
     return robot.control_period / best, best * 1e6
 
 

@@ -214,30 +214,22 @@ def _clip(v, bound):
 @numba.njit(cache=True)
 def _prediction_error(A, b, S, x, y_old, x_fut):
     """xi = x_fut - (A y_old + b + S x)"""
-    n, m = A.shape
-    xi = np.empty(n)
-    for i in range(n):
-        ay = 0.0
-        for j in range(m):
-            ay += A[i, j] * y_old[j]
-        sx = 0.0
-        for j in range(n):
-            sx += S[i, j] * x[j]
-        xi[i] = x_fut[i] - ((ay + b[i]) + sx)
+    ay = _mv(A, y_old)
+    sx = _mv(S, x)
+    xi = np.empty(ay.shape[0])
+    for i in range(ay.shape[0]):
+        xi[i] = x_fut[i] - ((ay[i] + b[i]) + sx[i])
     return xi
 
 
 @numba.njit(cache=True)
 def _recomputed_output(C, h, x):
     """z = C x + h, y = tanh(z), g' = 1 - y^2 (with the current C, h)"""
-    m, n = C.shape
-    y = np.empty(m)
-    gp = np.empty(m)
-    for i in range(m):
-        acc = 0.0
-        for j in range(n):
-            acc += C[i, j] * x[j]
-        th = np.tanh(acc + h[i])
+    z = _mv(C, x)
+    y = np.empty(z.shape[0])
+    gp = np.empty(z.shape[0])
+    for i in range(z.shape[0]):
+        th = np.tanh(z[i] + h[i])
         y[i] = th
         gp[i] = 1.0 - th * th
     return y, gp
