@@ -64,8 +64,9 @@ NODE_PARAMS = (
           read_only=True),
     Param("sensor_timeout", 0.5, "wall s without usable sensors before learning stops and "
           "the motors are zeroed", 0.01, 3600.0),
-    Param("stamp_tolerance", 1.0, "a reading stamped further ahead of the node clock "
-          "than this (s) is rejected", 0.0, 1e6),
+    Param("stamp_tolerance", 5.0, "a reading stamped further ahead of the node clock "
+          "than this (s) is rejected (raise it for a robot whose clock runs ahead)", 0.0,
+          1e6),
     Param("teaching_timeout", 0.5, "realtime: teaching older than this (wall s) is not "
           "applied", 0.01, 3600.0),
     Param("wait_for_teaching", False, "lockstep: wait for the teaching stamped for each "
