@@ -48,7 +48,7 @@ from .homeokinesis import (
 )
 from .teachers import apply_teaching
 
-CORE_PARAMS = tuple(Param.from_spec(s) for s in PARAM_SPECS if s.name != "causeaware") + (
+CORE_PARAMS = tuple(s for s in PARAM_SPECS if s.name != "causeaware") + (
     Param("causeaware", -1.0, "model update uses y + causeaware*pinv(A) xi; -1: the "
           "default (0.01 with extended model, else 0)", -1.0, 1.0),)
 NODE_PARAMS = (
@@ -155,14 +155,15 @@ class HomeokineticNode(Node):
         self.create_service(Trigger, "~/reset", self._srv_reset)
 
         warm_up()  # compile (or load) the kernels now, not inside the first step
-        # last: the callbacks above run only once spinning starts. Refuses to start on a
-        # state file that is not ours or does not fit
-        self.ctl = self._create_controller()
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.mode == "realtime":
             self.create_timer(1.0 / self.cfg["rate_hz"], self._realtime_tick)
         self.create_timer(0.02, self._watchdog, clock=self.steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
+        # last (the callbacks above run only once spinning starts), so that the node is
+        # complete when it says "loaded": refuses to start on a state file that is not
+        # ours or does not fit
+        self.ctl = self._create_controller()
 
     # ------------------------------------------------------------ parameters
     def _apply_params(self, changes: dict) -> None:

@@ -18,52 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
+from gso_msgs_py.spec import ParamSpec
+
 from . import _kernel as K
 from . import state_file
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    """One tunable: the single source of its default, range and meaning (the ROS
-    nodes build their ParameterDescriptors from these tables). Used for the
-    controller's parameters and the teachers'."""
-
-    name: str
-    default: object
-    low: float | None
-    high: float | None
-    description: str
-    runtime: bool = True  # may change while running
-    choices: tuple[str, ...] | None = None
-
-    def check(self, value) -> None:
-        """ValueError with a reason if `value` does not fit this parameter (its type is
-        the default's; an integer stands for a float)."""
-        d = self.default
-        if isinstance(d, bool):
-            ok = isinstance(value, (bool, np.bool_))
-        elif isinstance(d, int):
-            ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-        elif isinstance(d, float):
-            ok = isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
-        elif isinstance(d, str):
-            ok = isinstance(value, str)
-        else:
-            ok = isinstance(value, (list, tuple))
-        if not ok:
-            raise ValueError(f"{self.name} must be of the type of {d!r}, got "
-                             f"{type(value).__name__} {value!r}")
-        if isinstance(d, float) and not math.isfinite(float(value)):
-            raise ValueError(f"{self.name} must be finite, got {value}")
-        if isinstance(d, (int, float)) and not isinstance(d, bool):
-            if self.low is not None and value < self.low:
-                raise ValueError(f"{self.name} must be >= {self.low}, got {value}")
-            if self.high is not None and value > self.high:
-                raise ValueError(f"{self.name} must be <= {self.high}, got {value}")
-        if self.choices is not None and value not in self.choices:
-            raise ValueError(f"{self.name} must be one of {', '.join(self.choices)}, "
-                             f"got {value!r}")
-
 
 PARAM_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("eps_c", 0.1, 0.0, 5.0, "controller learning rate epsilon_C"),

@@ -37,8 +37,8 @@ NAMES = {"motor_target": "y", "sensor_target": "x", "reward": "reward"}
 
 
 def node_params(cls: type[teachers.Teacher]) -> tuple[Param, ...]:
-    """The node's parameters: the mode, then the teacher's own (from its specs)."""
-    return (MODE, *(Param.from_spec(p) for p in cls.params))
+    """The node's parameters: the mode, then the teacher's own specs."""
+    return (MODE, *cls.params)
 
 
 class TeacherNode(Node):

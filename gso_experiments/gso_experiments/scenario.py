@@ -108,23 +108,8 @@ ROS_OWN = {"use_sim_time"}  # declared by rclpy itself on every node
 
 
 def _check_value(where: str, spec, value) -> None:
-    from gso_msgs_py.node_params import check_value
-    default = spec.default
-    if isinstance(default, bool):
-        ok = isinstance(value, bool)
-    elif isinstance(default, int):
-        ok = isinstance(value, int) and not isinstance(value, bool)
-    elif isinstance(default, float):  # an integer stands for a double, as for the nodes
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-    elif isinstance(default, str):
-        ok = isinstance(value, str)
-    else:
-        ok = isinstance(value, list)
-    if not ok:
-        raise ValueError(f"{where}: {spec.name} must be of the type of {default!r}, "
-                         f"got {value!r}")
     try:
-        check_value(spec, float(value) if isinstance(default, float) else value)
+        spec.check(value)  # as the node would (an integer stands for a double)
     except ValueError as exc:
         raise ValueError(f"{where}: {exc}") from None
 

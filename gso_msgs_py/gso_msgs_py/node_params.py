@@ -9,16 +9,15 @@ rclpy's split is followed: a change is *validated* in the on-set callback
   `floating_point_range` / `integer_range`;
 - an integer given for a double (`-p gamma:=1`, `ros2 param set ... gamma 1`) is
   taken as that double, at start and at run time;
-- the callback installed here refuses NaN/inf, values outside `choices`, and
-  whatever the node's own `validate(new_cfg, changes)` refuses (ValueError);
+- the callback installed here refuses what the spec refuses (`ParamSpec.check`: type,
+  NaN/inf, range, choices) and whatever the node's own `validate(new_cfg, changes)`
+  refuses (ValueError);
 - an invalid start value raises StartupError: one line, exit code 2 (node_main).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -29,61 +28,30 @@ from rcl_interfaces.msg import (
 from rclpy.exceptions import ParameterException
 from rclpy.parameter import Parameter
 
+from .spec import Param, ParamSpec
+
 
 class StartupError(ValueError):
     """The node cannot start with this configuration (reported in one line, exit 2)."""
 
 
-@dataclass(frozen=True)
-class Param:
-    name: str
-    default: object
-    description: str
-    low: float | None = None
-    high: float | None = None
-    read_only: bool = False
-    choices: tuple[str, ...] | None = None
-
-    def descriptor(self) -> ParameterDescriptor:
-        d = ParameterDescriptor(name=self.name, description=self.description,
-                                read_only=self.read_only)
-        if self.choices:
-            d.additional_constraints = "one of: " + ", ".join(self.choices)
-        if self.low is None and self.high is None or isinstance(self.default, bool):
-            return d
-        low = self.low if self.low is not None else -1e300
-        high = self.high if self.high is not None else 1e300
-        if isinstance(self.default, int):
-            d.integer_range = [IntegerRange(from_value=int(max(low, -2**62)),
-                                            to_value=int(min(high, 2**62)), step=0)]
-        elif isinstance(self.default, float):
-            d.floating_point_range = [FloatingPointRange(from_value=float(low),
-                                                         to_value=float(high), step=0.0)]
+def descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """The rclpy descriptor of a spec: description, read-only, range, choices."""
+    d = ParameterDescriptor(name=spec.name, description=spec.description,
+                            read_only=spec.read_only)
+    if spec.choices:
+        d.additional_constraints = "one of: " + ", ".join(spec.choices)
+    if spec.low is None and spec.high is None or isinstance(spec.default, bool):
         return d
-
-    @classmethod
-    def from_spec(cls, spec) -> Param:
-        """From a core parameter spec (name, default, low, high, description, runtime,
-        choices): a start-only one is read-only."""
-        return cls(spec.name, spec.default, spec.description, spec.low, spec.high,
-                   read_only=not spec.runtime, choices=spec.choices)
-
-    @property
-    def is_double(self) -> bool:
-        return isinstance(self.default, float)
-
-
-def check_value(spec: Param, value) -> None:
-    """Raise ValueError with a reason if `value` is not acceptable for `spec`."""
-    if isinstance(value, float) and not math.isfinite(value):
-        raise ValueError(f"{spec.name} must be finite, got {value}")
-    if spec.choices is not None and value not in spec.choices:
-        raise ValueError(f"{spec.name} must be one of {', '.join(spec.choices)}, got {value!r}")
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        if spec.low is not None and value < spec.low:
-            raise ValueError(f"{spec.name} must be >= {spec.low}, got {value}")
-        if spec.high is not None and value > spec.high:
-            raise ValueError(f"{spec.name} must be <= {spec.high}, got {value}")
+    low = spec.low if spec.low is not None else -1e300
+    high = spec.high if spec.high is not None else 1e300
+    if isinstance(spec.default, int):
+        d.integer_range = [IntegerRange(from_value=int(max(low, -2**62)),
+                                        to_value=int(min(high, 2**62)), step=0)]
+    elif isinstance(spec.default, float):
+        d.floating_point_range = [FloatingPointRange(from_value=float(low),
+                                                     to_value=float(high), step=0.0)]
+    return d
 
 
 def _as_double(param: Parameter) -> Parameter:
@@ -95,7 +63,7 @@ def _as_double(param: Parameter) -> Parameter:
     return param
 
 
-def declare(node, specs: Sequence[Param],
+def declare(node, specs: Sequence[ParamSpec],
             validate: Callable[[dict, dict], None] | None = None,
             apply: Callable[[dict], None] | None = None) -> dict:
     """Declare all `specs` on `node` and install validation; returns the start
@@ -103,9 +71,7 @@ def declare(node, specs: Sequence[Param],
     change (it is also called once with the whole start configuration);
     apply(changes) runs after rclpy has stored an accepted change."""
     by_name = {s.name: s for s in specs}
-    doubles = {s.name for s in specs if s.is_double
-               or (isinstance(s.default, list) and s.default
-                   and all(isinstance(v, float) for v in s.default))}
+    doubles = {s.name for s in specs if s.is_double}
     # integers for doubles at start (-p gamma:=1): rclpy would refuse the type
     overrides = getattr(node, "_parameter_overrides", {})
     for name in doubles & set(overrides):
@@ -113,11 +79,11 @@ def declare(node, specs: Sequence[Param],
     values = {}
     for spec in specs:
         try:
-            param = node.declare_parameter(spec.name, spec.default, spec.descriptor())
+            param = node.declare_parameter(spec.name, spec.default, descriptor(spec))
         except ParameterException as exc:
             raise StartupError(f"parameter {spec.name}: {_first_line(exc)}") from None
         try:
-            check_value(spec, param.value)
+            spec.check(param.value)
         except ValueError as exc:
             raise StartupError(f"parameter {exc}") from None
         values[spec.name] = param.value
@@ -134,7 +100,7 @@ def declare(node, specs: Sequence[Param],
         changes = {p.name: p.value for p in params if p.name in by_name}
         try:
             for name, value in changes.items():
-                check_value(by_name[name], value)
+                by_name[name].check(value)
             if changes and validate is not None:
                 validate({**values, **changes}, changes)
         except ValueError as exc:
@@ -158,4 +124,4 @@ def _first_line(exc: Exception) -> str:
     return text if len(text) < 300 else text[:297] + "..."
 
 
-__all__ = ["Param", "StartupError", "check_value", "declare"]
+__all__ = ["Param", "ParamSpec", "StartupError", "declare", "descriptor"]
