@@ -27,6 +27,9 @@ $(STAMP): requirements.txt
 	touch $@
 
 $(WS)/install/.stamp: $(STAMP) $(BUILD_INPUTS)
+	@# a file removed from the sources leaves a dangling symlink in a symlink-install
+	@# build, which colcon then fails to copy: drop those first
+	@if [ -d $(WS)/build ]; then find $(WS)/build $(WS)/install -xtype l -delete; fi
 	$(ACTIVATE) && cd $(WS) && colcon --log-base log build --symlink-install \
 		--event-handlers console_direct- --base-paths src >/dev/null
 	@# compile the numba kernels once (cached): nodes must not compile in their first step
