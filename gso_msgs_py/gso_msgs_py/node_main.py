@@ -44,7 +44,7 @@ def run(factory: Callable[[], object], args=None) -> None:
     stop = _Stop()
     for sig in STOP_SIGNALS:
         signal.signal(sig, stop)
-    node = None
+    node = executor = None
     try:
         try:
             node = factory()
@@ -62,5 +62,9 @@ def run(factory: Callable[[], object], args=None) -> None:
         pass
     finally:
         if node is not None:
-            node.destroy_node()
+            node.destroy_node()  # (the controller saves its state here)
+        if executor is not None:
+            # before the context goes: an executor collected after it reports
+            # "Exception ignored in Executor.__del__ ... InvalidHandle"
+            executor.shutdown()
         rclpy.try_shutdown()
