@@ -212,51 +212,49 @@ def _clip(v, bound):
 # --- the learning step, one helper per line group of docs/homeokinesis.md ---------------
 
 @numba.njit(cache=True)
-def _prediction_error(A, b, S, x, y_old, x_fut):
-    """xi = x_fut - (A y_old + b + S x)"""
-    ay = _mv(A, y_old)
-    sx = _mv(S, x)
-    xi = np.empty(ay.shape[0])
-    for i in range(ay.shape[0]):
-        xi[i] = x_fut[i] - ((ay[i] + b[i]) + sx[i])
-    return xi
+def _prediction_error(xi, A, b, S, x, y_old, x_fut):
+    """xi = x_fut - (A y_old + b + S x)  (into xi)"""
+    n, m = A.shape
+    for i in range(n):  # (fused: no temporaries for A y_old and S x)
+        ay = 0.0
+        for j in range(m):
+            ay += A[i, j] * y_old[j]
+        sx = 0.0
+        for j in range(n):
+            sx += S[i, j] * x[j]
+        xi[i] = x_fut[i] - ((ay + b[i]) + sx)
 
 
 @numba.njit(cache=True)
-def _recomputed_output(C, h, x):
-    """z = C x + h, y = tanh(z), g' = 1 - y^2 (with the current C, h)"""
-    z = _mv(C, x)
-    y = np.empty(z.shape[0])
-    gp = np.empty(z.shape[0])
-    for i in range(z.shape[0]):
-        th = np.tanh(z[i] + h[i])
+def _recomputed_output(y, gp, C, h, x):
+    """z = C x + h, y = tanh(z), g' = 1 - y^2 with the current C, h  (into y, gp)"""
+    m, n = C.shape
+    for i in range(m):  # (fused: no temporary for C x)
+        acc = 0.0
+        for j in range(n):
+            acc += C[i, j] * x[j]
+        th = np.tanh(acc + h[i])
         y[i] = th
         gp[i] = 1.0 - th * th
-    return y, gp
 
 
 @numba.njit(cache=True)
-def _jacobian(A, C, gp, S):
-    """L = A (C & g') + S"""
+def _jacobian(L, A, C, gp, S):
+    """L = A (C & g') + S  (into L)"""
     n, m = A.shape
-    L = np.empty((n, n))
     for i in range(n):
         for j in range(n):
             acc = 0.0
             for k in range(m):
                 acc += A[i, k] * (C[k, j] * gp[k])
             L[i, j] = acc + S[i, j]
-    return L
 
 
 @numba.njit(cache=True)
-def _postdiction(Lp, A, C, gp, xi, sense):
-    """v = L+ xi; chi = L+^T v; mu = (A^T & g') chi; eps_rel = 2 sense (mu (.) (C v))"""
+def _postdiction(mu, epsrel, v, chi, A, C, gp, sense):
+    """with v = L+ xi, chi = L+^T v: mu = (A^T & g') chi; eps_rel = 2 sense (mu (.) (C v))
+    (into mu, epsrel)"""
     n, m = A.shape
-    v = _mv(Lp, xi)
-    chi = _mv(Lp.T, v)
-    mu = np.empty(m)
-    epsrel = np.empty(m)
     for i in range(m):
         acc = 0.0
         for j in range(n):
@@ -266,7 +264,6 @@ def _postdiction(Lp, A, C, gp, xi, sense):
         for j in range(n):
             cv += C[i, j] * v[j]
         epsrel[i] = 2.0 * sense * (mu[i] * cv)
-    return v, mu, epsrel
 
 
 @numba.njit(cache=True)
@@ -347,12 +344,20 @@ def _learn(w, p, g, n, m, t, info):
     x_fut = w[o_xb + cur * n:o_xb + (cur + 1) * n]  # the input that followed
     eps_c, eps_a, gamma = p[P_EPS_C], p[P_EPS_A], p[P_GAMMA]
 
-    xi = _prediction_error(A, b, S, x, y_old, x_fut)
-    y, gp = _recomputed_output(C, h, x)
-    L = _jacobian(A, C, gp, S)
+    xi = np.empty(n)  # prediction error
+    _prediction_error(xi, A, b, S, x, y_old, x_fut)
+    y = np.empty(m)  # output recomputed with the current C, h
+    gp = np.empty(m)  # g'(z)
+    _recomputed_output(y, gp, C, h, x)
+    L = np.empty((n, n))  # Jacobian of the sensorimotor loop
+    _jacobian(L, A, C, gp, S)
     Ap = pinv(A)
     Lp = pinv(L)
-    v, mu, epsrel = _postdiction(Lp, A, C, gp, xi, p[P_SENSE])
+    v = _mv(Lp, xi)  # postdiction error
+    chi = _mv(Lp.T, v)
+    mu = np.empty(m)
+    epsrel = np.empty(m)
+    _postdiction(mu, epsrel, v, chi, A, C, gp, p[P_SENSE])
     v2 = 0.0
     xi2 = 0.0
     for i in range(n):  # v_avg += 0.1 (v - v_avg); |v|^2, |xi|^2
