@@ -19,19 +19,18 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class _Stop:
-    """Ctrl-C and friends. While the node is being built: KeyboardInterrupt at once.
-    Once spinning: a flag the loop checks every 0.1 s - an exception raised in the
-    middle of the executor's own code leaves rclpy objects half-made ("Exception
-    ignored in Future.__del__ ... no attribute '_exception'")."""
+    """Ctrl-C and friends set a flag; the spin loop checks it every 0.1 s. Never an
+    exception: one raised in the middle of the executor's own code leaves rclpy objects
+    half-made ("Exception ignored in Future.__del__ ... no attribute '_exception'"), and
+    one raised while the node is still being built would skip its final save (a
+    controller that has just loaded its state). A stop asked for during construction
+    takes effect once the node is complete."""
 
     def __init__(self):
-        self.spinning = False
         self.requested = False
 
     def __call__(self, signum, frame):
         self.requested = True
-        if not self.spinning:
-            raise KeyboardInterrupt
 
 
 def run(factory: Callable[[], object], args=None) -> None:
@@ -53,7 +52,6 @@ def run(factory: Callable[[], object], args=None) -> None:
             sys.exit(2)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        stop.spinning = True
         while rclpy.ok() and not stop.requested:
             # bounded waits: a node without timers would otherwise sit in the C wait
             # and never run the Python signal handler
