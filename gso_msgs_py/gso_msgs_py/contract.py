@@ -133,14 +133,13 @@ def max_vector_bytes(size: int) -> int:
     return 1024 + 256 * max(size, 1)
 
 
-def vector_from_raw(data: bytes, size: int | None, what: str,
+def vector_from_raw(data: bytes, size: int, what: str,
                     allow_empty: bool = False) -> tuple[np.ndarray, int]:
-    """(values, stamp ns) of a serialized JointState, the size bounded before it is
-    deserialized. size None: any size up to 1000 values."""
-    limit = max_vector_bytes(1000 if size is None else size)
+    """(values, stamp ns) of a serialized JointState of `size` values, its byte length
+    bounded before it is deserialized. allow_empty: no values is accepted too."""
+    limit = max_vector_bytes(size)
     if len(data) > limit:
-        raise BadMessage(f"{what}: {len(data)} bytes, more than {limit} for "
-                         f"{size if size is not None else 'up to 1000'} values")
+        raise BadMessage(f"{what}: {len(data)} bytes, more than {limit} for {size} values")
     try:
         msg = deserialize_message(data, JointState)
     except Exception as exc:  # malformed CDR from a foreign writer
@@ -148,7 +147,7 @@ def vector_from_raw(data: bytes, size: int | None, what: str,
     stamp = stamp_ns(msg.header.stamp)
     if allow_empty and len(msg.position) == 0:
         return np.zeros(0), stamp
-    return vector_from_msg(msg, len(msg.position) if size is None else size, what), stamp
+    return vector_from_msg(msg, size, what), stamp
 
 
 class TakenByTheNode(CallbackGroup):
