@@ -48,15 +48,46 @@ def test_spherical_at_rest_with_only_noise_stays_nearly_still():
     assert np.linalg.norm(ball.ground_truth().position[:2]) < 0.1
 
 
-def test_twowheeled_equal_commands_drive_straight():
+def contact_loads(bot):
+    """Normal force (N) on each robot geom from the floor."""
+    import mujoco
+    m, d, f = bot.model, bot.data, np.zeros(6)
+    loads = {}
+    for i in range(d.ncon):
+        c = d.contact[i]
+        if 0 not in (c.geom1, c.geom2):  # geom 0 is the floor
+            continue
+        mujoco.mj_contactForce(m, d, i, f)
+        name = m.geom(c.geom2 if c.geom1 == 0 else c.geom1).name
+        loads[name] = loads.get(name, 0.0) + f[0]
+    return loads
+
+
+def test_twowheeled_at_rest_shares_its_weight_as_lpzrobots_springs_do():
+    """Nimm2 in ODE: four equal contact springs (capsule ends, two wheels)."""
     bot = make_robot("twowheeled", sensor_noise=0.0)
-    for _ in range(200):
-        x = bot.step([0.8, 0.8])
+    for _ in range(100):
+        bot.step([0.0, 0.0])
+    loads = contact_loads(bot)
+    weight = sum(bot.model.body_mass) * 9.81
+    assert sum(loads.values()) == pytest.approx(weight, rel=0.02)
+    assert 0.4 < loads["body"] / weight < 0.6, loads  # the body touches the floor
+    assert loads["wheel_left"] == pytest.approx(loads["wheel_right"], rel=0.05)
+    assert 0.2 < loads["wheel_left"] / weight < 0.3, loads
+
+
+def test_twowheeled_equal_commands_drive_straight_and_the_dragging_body_makes_wheels_slip():
+    bot = make_robot("twowheeled", sensor_noise=0.0)
+    xs = []
+    for _ in range(500):
+        xs.append(bot.step([0.8, 0.8]))
     gt = bot.ground_truth()
-    assert gt.position[0] > 3.0  # 0.8 * 12 rad/s * 0.25 m = 2.4 m/s
+    assert gt.position[0] > 3.0
     assert abs(gt.position[1]) < 0.05
     assert abs(gt.angular_velocity[2]) < 0.05
-    np.testing.assert_allclose(x, [0.8, 0.8], atol=0.05)
+    # 0.8 * 12 rad/s * 0.25 m = 2.4 m/s at the rims; the body drags, the wheels slip
+    assert np.linalg.norm(gt.linear_velocity[:2]) < 2.0
+    np.testing.assert_allclose(np.mean(xs[100:], axis=0), [0.8, 0.8], atol=0.15)
 
 
 def test_twowheeled_opposite_commands_turn_on_the_spot():
@@ -70,7 +101,7 @@ def test_twowheeled_opposite_commands_turn_on_the_spot():
 
 def test_twowheeled_pushing_a_wall_makes_measured_speed_differ_from_command():
     bot = make_robot("twowheeled", arena="walls", sensor_noise=0.0)
-    for _ in range(500):  # 5 m to the east wall at ~3 m/s, then pushing
+    for _ in range(1000):  # 5 m to the east wall at ~1 m/s, then pushing
         x = bot.step([1.0, 1.0])
     assert bot.ground_truth().position[0] > 4.0
     assert np.all(np.abs(x) < 0.5), x  # commanded 1.0

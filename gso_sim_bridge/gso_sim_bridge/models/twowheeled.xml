@@ -1,10 +1,19 @@
-<!-- TwoWheeled: Khepera-like differential drive (LpzRobots Nimm2). Reference values:
-     body capsule radius 0.25 m, length 0.5 m, mass 4 kg; wheels radius 0.25 m, mass
-     0.2 kg, high friction; velocity motors, 12 rad/s at |y| = 1, force limit 5. -->
+<!-- TwoWheeled: LpzRobots' Nimm2 in its default configuration (nimm2.cpp, size 1, sphere
+     wheels, no bumpers, no IR). Reference values: body capsule radius 0.25 m, segment
+     0.5 m, 4 kg, its axis along the driving direction (x), its bottom at wheel height so
+     it touches the floor and drags (plastic on plastic: mu 0.8 * 0.8 = 0.64); wheels:
+     spheres radius 0.25 m, 0.2 kg, at y = +-0.35 m (track 0.70 m), rubber on plastic
+     mu 3 * 0.8 = 2.4; velocity motors, target y * 12 rad/s, torque limit 5 N m.
+     Where MuJoCo needs something else, the reason is written at the number. -->
 <mujoco model="twowheeled">
   <compiler angle="radian" autolimits="true"/>
-  <!-- 2.5 ms physics step, 4 substeps per 10 ms control period (see spherical.xml) -->
-  <option timestep="0.0025" integrator="implicitfast"/>
+  <!-- 2.5 ms physics step, 4 substeps per 10 ms control period (see spherical.xml).
+       cone="elliptic": with MuJoCo's default pyramidal cone every contact row mixes the
+       normal with the tangential directions, and a freely spinning wheel is almost
+       massless tangentially, so its contact rows become very soft and the capsule takes
+       ~99 % of the weight at rest (measured: 42.9 N of 43.2 N). The elliptic cone keeps
+       the normal row separate. -->
+  <option timestep="0.0025" integrator="implicitfast" cone="elliptic"/>
   <visual><global offwidth="1280" offheight="720"/><quality shadowsize="2048"/></visual>
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1=".82 .84 .86" rgb2=".68 .70 .72"
@@ -20,37 +29,40 @@
     <!-- ARENA -->
     <body name="robot" pos="0 0 0.25">
       <freejoint name="root"/>
-      <!-- the capsule lies along the wheel axle (Nimm2). It touches walls and obstacles
-           but not the floor: with equal body and wheel radii it would drag on the
-           floor and hold the wheels off it; the two casters below carry it instead. -->
-      <geom name="body" type="capsule" fromto="0 -0.25 0 0 0.25 0" size="0.25" mass="4"
-            rgba=".2 .4 .8 1" contype="2" conaffinity="2"/>
-      <site name="heading" type="box" pos="0.22 0 0.12" size="0.06 0.04 0.04" rgba=".95 .95 .95 1"/>
-      <!-- frictionless casters (not in the reference): a two-wheeled body on one axle
-           would otherwise pitch freely about the axle in MuJoCo (in ODE the capsule's
-           own floor contact did this). priority="1" makes their condim 1 (no friction)
-           win over the floor's: MuJoCo otherwise takes the larger condim and friction,
-           and caster drag below the axle tips the body forward. -->
-      <geom name="caster_front" type="sphere" pos="0.2 0 -0.2" size="0.05" mass="0.01"
-            condim="1" priority="1" contype="1" conaffinity="1" rgba=".3 .3 .3 1"/>
-      <geom name="caster_back" type="sphere" pos="-0.2 0 -0.2" size="0.05" mass="0.01"
-            condim="1" priority="1" contype="1" conaffinity="1" rgba=".3 .3 .3 1"/>
-      <!-- sphere wheels, as Nimm2's default (sphereWheels): stable point contact -->
-      <body name="wheel_left" pos="0 0.56 0">
+      <!-- Contact softness. ODE in LpzRobots makes every contact here a spring of
+           kp = 100 * 40 * 40 / (40 + 40) = 2000 N/m (plastic and rubber both have hardness
+           40), so at rest the robot sinks ~5.4 mm and the load splits as between four
+           equal springs: the capsule's two end contacts carry ~half, each wheel ~a quarter.
+           MuJoCo's solref is a time constant scaled by each contact's effective mass, not
+           a spring in N/m, so the two time constants below were chosen to give the same
+           rest state, measured: sinking 5.1 mm, capsule 22.3 N, wheels 10.4 N each of
+           43.2 N (tests/test_robots.py checks the split). priority="1" makes the robot's
+           friction and softness win over the floor's (MuJoCo otherwise takes the larger
+           friction of the pair, 1.0 from the floor). -->
+      <geom name="body" type="capsule" fromto="-0.25 0 0 0.25 0 0" size="0.25" mass="4"
+            rgba=".2 .4 .8 1" contype="3" conaffinity="3" priority="1"
+            friction="0.64 0.005 0.0001" solref="0.2 1"/>
+      <site name="heading" type="box" pos="0.45 0 0.12" size="0.06 0.04 0.04" rgba=".95 .95 .95 1"/>
+      <!-- sphere wheels (Nimm2's default, sphereWheels); they overlap the capsule, which
+           MuJoCo, as ODE's robot space, does not collide (parent and child bodies). -->
+      <body name="wheel_left" pos="0 0.35 0">
         <joint name="wheel_left" type="hinge" axis="0 1 0"/>
-        <geom type="sphere" size="0.25" mass="0.2" friction="2 0.005 0.0001"
+        <geom name="wheel_left" type="sphere" size="0.25" mass="0.2" priority="1"
+              friction="2.4 0.005 0.0001" solref="0.13 1"
               rgba=".15 .15 .15 1" contype="3" conaffinity="3"/>
       </body>
-      <body name="wheel_right" pos="0 -0.56 0">
+      <body name="wheel_right" pos="0 -0.35 0">
         <joint name="wheel_right" type="hinge" axis="0 1 0"/>
-        <geom type="sphere" size="0.25" mass="0.2" friction="2 0.005 0.0001"
+        <geom name="wheel_right" type="sphere" size="0.25" mass="0.2" priority="1"
+              friction="2.4 0.005 0.0001" solref="0.13 1"
               rgba=".15 .15 .15 1" contype="3" conaffinity="3"/>
       </body>
     </body>
   </worldbody>
   <actuator>
-    <!-- velocity motors: target = y * 12 rad/s, torque limited to 5 (reference). kv = 20
-         makes the motor reach the target within a few control periods when free. -->
+    <!-- velocity motors: target = y * 12 rad/s, torque limited to 5 N m (reference; ODE's
+         angular motor reaches the target at once within its force limit). kv = 20 makes
+         the free wheel reach the target within one physics step. -->
     <velocity name="motor_left" joint="wheel_left" kv="20" ctrlrange="-12 12" forcerange="-5 5"/>
     <velocity name="motor_right" joint="wheel_right" kv="20" ctrlrange="-12 12" forcerange="-5 5"/>
   </actuator>
