@@ -181,7 +181,7 @@ def test_bad_teaching_raises_and_changes_nothing(setter, bad):
     before = ctl.snapshot()["state"]
     with pytest.raises(ValueError):
         getattr(ctl, setter)(bad)
-    assert ctl.motor_teaching is None
+    assert not ctl.teaching_pending
     assert np.array_equal(ctl.snapshot()["state"], before)
 
 

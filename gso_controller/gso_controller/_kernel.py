@@ -30,11 +30,12 @@ N_PARAMS = len(PARAM_NAMES)
 
 # guidance vector layout: [kind, has_reward, reward, target (max(n, m))...]
 G_KIND, G_HAS_REWARD, G_REWARD, G_TARGET = 0, 1, 2, 3
-TEACH_NONE, TEACH_MOTOR = 0, 1
+TEACH_NONE, TEACH_MOTOR, TEACH_SENSOR = 0, 1, 2  # a sensor target is converted in the step
 
-# info vector layout (errors of the last learning step)
-I_PREDICTION, I_POSTDICTION, I_TEACHING, I_TEACHING_APPLIED, I_LEARNED = 0, 1, 2, 3, 4
-N_INFO = 5
+# info vector layout (errors of the last learning step; then the motor target the step
+# was given, m values, valid if I_TARGET_GIVEN): size N_INFO + m
+I_PREDICTION, I_POSTDICTION, I_TEACHING, I_TEACHING_APPLIED, I_LEARNED, I_TARGET_GIVEN = range(6)
+I_TARGET = N_INFO = 6
 
 # kernel status codes
 OK, BAD_INPUT, REJECTED = 0, 1, 2
@@ -151,13 +152,38 @@ def pinv(mat):
 
 
 @numba.njit(cache=True)
-def sensor_to_motor_target(s, n, m, x_target):
-    """Distal teaching: y_G = clip(pinv(A) (x_G - b), 0.95) with the current A, b."""
-    _, _, o_a, o_b, _, _, _, _ = _offsets(n, m)
-    a = s[o_a:o_a + n * m].reshape((n, m))
-    b = s[o_b:o_b + n]
-    y_g = _mv(pinv(a), x_target - b)
-    return np.minimum(np.maximum(y_g, -0.95), 0.95)
+def set_motor_target(g, y_target):
+    """Motor teaching for the next step: g's target = clip(y_target, 0.95). Returns
+    False, g untouched, if y_target is not finite."""
+    if not _all_finite(y_target):
+        return False
+    for i in range(y_target.shape[0]):
+        g[G_TARGET + i] = min(max(y_target[i], -0.95), 0.95)
+    g[G_KIND] = TEACH_MOTOR
+    return True
+
+
+@numba.njit(cache=True)
+def set_sensor_target(g, x_target):
+    """Distal teaching for the next step: the step turns x_G into the motor target
+    y_G = clip(A+ (x_G - b), 0.95) with its A, b (the A+ it computes anyway). Returns
+    False, g untouched, if x_G is not finite."""
+    if not _all_finite(x_target):
+        return False
+    for i in range(x_target.shape[0]):
+        g[G_TARGET + i] = x_target[i]
+    g[G_KIND] = TEACH_SENSOR
+    return True
+
+
+@numba.njit(cache=True)
+def _sensor_target_to_motor(g, ap, b, m):
+    """g's sensor target x_G -> motor target clip(ap (x_G - b), 0.95), in place."""
+    n = b.shape[0]
+    y_g = _mv(ap, g[G_TARGET:G_TARGET + n] - b)
+    for i in range(m):
+        g[G_TARGET + i] = min(max(y_g[i], -0.95), 0.95)
+    g[G_KIND] = TEACH_MOTOR
 
 
 @numba.njit(cache=True)
@@ -191,7 +217,12 @@ def step(s, p, x, g, y_out, info, learn_enabled):
     eps_c = p[P_EPS_C]
     eps_a = p[P_EPS_A]
     if learn_enabled and t >= BUFFER_SIZE and (eps_c != 0.0 or eps_a != 0.0):
-        _learn(w, p, g, n, m, t, info)
+        _learn(w, p, g, n, m, t, info)  # converts a sensor target with its own A+
+    elif g[G_KIND] == TEACH_SENSOR:
+        _sensor_target_to_motor(g, pinv(w[o_a:o_a + n * m].reshape((n, m))),
+                                w[o_b:o_b + n], m)
+    info[I_TARGET_GIVEN] = 1.0 if g[G_KIND] == TEACH_MOTOR else 0.0
+    info[I_TARGET:I_TARGET + m] = g[G_TARGET:G_TARGET + m]
     w[0] = t + 1
     g[:] = 0.0  # guidance is for one step only, used or not
     if not _all_finite(w):
@@ -352,6 +383,8 @@ def _learn(w, p, g, n, m, t, info):
     L = np.empty((n, n))  # Jacobian of the sensorimotor loop
     _jacobian(L, A, C, gp, S)
     Ap = pinv(A)
+    if g[G_KIND] == TEACH_SENSOR:  # distal teaching, with A, b before this step's update
+        _sensor_target_to_motor(g, Ap, b, m)
     Lp = pinv(L)
     v = _mv(Lp, xi)  # postdiction error
     chi = _mv(Lp.T, v)

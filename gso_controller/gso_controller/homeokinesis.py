@@ -126,7 +126,7 @@ class Homeokinetic:
         self._s = np.zeros(self._layout["size"][0])
         self._g = np.zeros(K.G_TARGET + max(self.n, self.m))
         self._y = np.zeros(self.m)
-        self._info = np.zeros(K.N_INFO)
+        self._info = np.zeros(K.N_INFO + self.m)
         self.counters = Counters()
         self.reset()
 
@@ -186,9 +186,12 @@ class Homeokinetic:
 
     # --------------------------------------------------------------- guidance
     def _shaped(self, vec, size: int, what: str) -> np.ndarray:
-        """float64 vector of shape (size,) or ValueError (counted)."""
+        """Contiguous float64 vector of shape (size,) or ValueError (counted)."""
+        if type(vec) is np.ndarray and vec.dtype == np.float64 and vec.shape == (size,) \
+                and vec.flags.c_contiguous:
+            return vec  # the common case, without a conversion
         try:
-            a = np.asarray(vec, dtype=np.float64)
+            a = np.ascontiguousarray(vec, dtype=np.float64)
         except (TypeError, ValueError):
             self.counters.rejected_inputs += 1
             raise ValueError(f"{what} must be {size} numbers, got {vec!r}") from None
@@ -197,29 +200,23 @@ class Homeokinetic:
             raise ValueError(f"{what} must have shape ({size},), got {a.shape}")
         return a
 
-    def _checked(self, vec, size: int, what: str) -> np.ndarray:
-        a = self._shaped(vec, size, what)
-        if not np.all(np.isfinite(a)):
-            self.counters.rejected_inputs += 1
-            raise ValueError(f"{what} must be finite, got {a.tolist()}")
-        return a
+    def _not_finite(self, what: str, a: np.ndarray) -> ValueError:
+        self.counters.rejected_inputs += 1
+        return ValueError(f"{what} must be finite, got {a.tolist()}")
 
     def set_motor_teaching(self, y_target) -> None:
         """Motor target y_G (m,) for the next step; clipped to [-0.95, 0.95]."""
-        y_g = self._checked(y_target, self.m, "motor teaching target")
-        self._g[K.G_TARGET:K.G_TARGET + self.m] = np.clip(y_g, -0.95, 0.95)
-        self._g[K.G_KIND] = K.TEACH_MOTOR
+        y_g = self._shaped(y_target, self.m, "motor teaching target")
+        if not K.set_motor_target(self._g, y_g):  # checks and clips in compiled code
+            raise self._not_finite("motor teaching target", y_g)
 
     def set_sensor_teaching(self, x_target) -> None:
-        """Sensor target x_G (n,) for the next step (distal teaching), turned
-        into a motor target through the current world model A, b."""
-        x_g = self._checked(x_target, self.n, "sensor teaching target")
-        y_g = K.sensor_to_motor_target(self._s, self.n, self.m, x_g)
-        if not np.all(np.isfinite(y_g)):
-            self.counters.rejected_inputs += 1
-            raise ValueError("sensor teaching target gave a non-finite motor target")
-        self._g[K.G_TARGET:K.G_TARGET + self.m] = y_g
-        self._g[K.G_KIND] = K.TEACH_MOTOR
+        """Sensor target x_G (n,) for the next step (distal teaching). The step turns it
+        into the motor target clip(A+ (x_G - b), 0.95) with the world model A, b as they
+        are now (before that step learns); `last_motor_target` tells the result."""
+        x_g = self._shaped(x_target, self.n, "sensor teaching target")
+        if not K.set_sensor_target(self._g, x_g):
+            raise self._not_finite("sensor teaching target", x_g)
 
     def set_reward(self, reward: float) -> None:
         """Scalar reward for the next step: scales the controller update by
@@ -231,10 +228,16 @@ class Homeokinetic:
         self._g[K.G_HAS_REWARD], self._g[K.G_REWARD] = 1.0, r
 
     @property
-    def motor_teaching(self) -> np.ndarray | None:
-        """The pending motor target, if any (copy)."""
-        if self._g[K.G_KIND] == K.TEACH_MOTOR:
-            return self._g[K.G_TARGET:K.G_TARGET + self.m].copy()
+    def teaching_pending(self) -> bool:
+        """True if a motor or sensor target is set for the next step."""
+        return self._g[K.G_KIND] != K.TEACH_NONE
+
+    @property
+    def last_motor_target(self) -> np.ndarray | None:
+        """The motor target y_G the last step was given (after its clip; a sensor target
+        converted), None if it was given none (copy)."""
+        if self._info[K.I_TARGET_GIVEN]:
+            return self._info[K.I_TARGET:K.I_TARGET + self.m].copy()
         return None
 
     # ------------------------------------------------------------------- step

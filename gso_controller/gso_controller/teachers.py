@@ -8,7 +8,8 @@ arrays - so a lock-step run and an in-process run are identical bit for bit.
 
     teacher = TEACHERS["motor_teacher"]({"pattern": "sine", "period": 4.0})
     value = teacher.teach(StepInput(stamp_ns=k * period_ns, sensors=x))
-    target = apply_teaching(ctl, teacher.produces, value)
+    apply_teaching(ctl, teacher.produces, value)
+    y = ctl.step(x)  # ctl.last_motor_target: the motor target this step used
 
 Adding a teacher: a subclass registered with `@register` (here or in a module
 imported by the package), a params file and a launch file (exec `teacher` with the
@@ -219,19 +220,17 @@ class RewardTeacher(Teacher):
                                                 o.angular_body)
 
 
-def apply_teaching(ctl: Homeokinetic, produces: str, value) -> np.ndarray | None:
-    """Give the controller one step's teaching; returns the motor target it will use
-    (after its clip), None for a reward. Raises ValueError for a bad value."""
+def apply_teaching(ctl: Homeokinetic, produces: str, value) -> None:
+    """Give the controller one step's teaching (the motor target the step then used:
+    `ctl.last_motor_target`). Raises ValueError for a bad value."""
     if produces == "motor_target":
         ctl.set_motor_teaching(value)
     elif produces == "sensor_target":
         ctl.set_sensor_teaching(value)
     elif produces == "reward":
         ctl.set_reward(value)
-        return None
     else:
         raise ValueError(f"teaching must be one of {PRODUCES}, got {produces!r}")
-    return ctl.motor_teaching
 
 
 def make_teacher(kind: str, cfg: dict | None = None) -> Teacher:

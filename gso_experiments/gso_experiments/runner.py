@@ -91,10 +91,11 @@ def run(scenario: Scenario, record: bool = True, progress=None,
                 odometry=Odometry(tuple(gt.quaternion), tuple(gt.linear_velocity_body),
                                   tuple(gt.angular_velocity_body))))
             if value is not None:
-                target = apply_teaching(ctl, teacher.produces, value)
-                if target is not None:
-                    rec.target[k] = target
+                apply_teaching(ctl, teacher.produces, value)
         y = ctl.step(x)
+        target = ctl.last_motor_target
+        if target is not None:
+            rec.target[k] = target
         rec.x[k], rec.y[k] = x, y
         x = robot.step(y)
         y_prev = y
