@@ -79,3 +79,17 @@ def test_behaviour_changes_count_axes_that_last_not_flicker():
     gap = np.r_[np.zeros(300, int), np.full(300, -1), np.zeros(300, int), np.ones(300, int)]
     assert behaviour_changes(gap, dt, 2.0) == 1
     assert behaviour_changes(np.full(100, -1), dt) == 0
+
+
+def test_coverage_sensitivity_counts_cells_for_each_size_and_window():
+    from gso_experiments.metrics import coverage_sensitivity
+    dt = 0.1
+    t = np.arange(0, 120, dt)  # 120 s along x at 1 m/s, y fixed inside one cell row
+    xy = np.column_stack([0.05 + t, np.full_like(t, 0.3)])
+    cov = coverage_sensitivity(xy, dt)
+    assert cov["cell1m_whole"] == 120 and cov["cell2m_whole"] == 60
+    assert cov["cell0.5m_whole"] == 240
+    assert cov["cell1m_win60s"] == 60 and cov["cell1m_win30s"] == 30
+    assert cov["cell1m_win300s"] == 120  # a window longer than the run: the whole run
+    standing = coverage_sensitivity(np.zeros((1200, 2)) + 0.5, dt)
+    assert set(standing.values()) == {1.0}

@@ -187,3 +187,18 @@ def test_offscreen_png_and_gif_of_a_run_are_written(tmp_path):
 def test_too_many_obstacles_for_the_arena_is_refused():
     with pytest.raises(ValueError, match="cannot place"):
         ArenaConfig("cluttered", obstacles=200).obstacle_layout()
+
+
+def test_coloured_noise_drawn_in_blocks_equals_one_draw_per_step():
+    """The block draw is an optimisation only: the same numbers as the formula
+    n <- n + sqrt(tau) U(-1, 1) sigma - tau n with one U draw per step, same seed."""
+    import math
+
+    from gso_sim_bridge.robots import ColouredNoise
+    noise = ColouredNoise(3, 0.05, tau=0.1, seed=11)
+    rng, state = np.random.default_rng(11), np.zeros(3)
+    for _ in range(2 * ColouredNoise.BLOCK + 7):  # across block borders
+        state += math.sqrt(0.1) * rng.uniform(-1.0, 1.0, 3) * 0.05 - 0.1 * state
+        assert np.array_equal(noise.sample(), state)
+    noise.reset(11)
+    assert np.array_equal(noise.sample(), ColouredNoise(3, 0.05, seed=11).sample())

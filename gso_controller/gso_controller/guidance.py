@@ -175,22 +175,28 @@ class RewardFunction:
 
     def reward(self, linear_velocity_world: np.ndarray,
                angular_velocity_world: np.ndarray) -> float:
+        return self._reward_of(linear_velocity_world if self.kind == "speed"
+                               else angular_velocity_world)
+
+    def _reward_of(self, world_vector) -> float:
+        """r from the one world-frame vector this kind rewards (velocity or turning)."""
         if self.kind == "speed":
-            speed = float(np.linalg.norm(linear_velocity_world))
-            r = math.tanh(speed / self.speed_reference - 1.0)
+            v = np.asarray(world_vector, dtype=np.float64)
+            r = math.tanh(math.sqrt(v.dot(v)) / self.speed_reference - 1.0)  # |v| = sqrt(v.v)
         else:
-            r = abs(float(angular_velocity_world[2])) / self.spin_reference - 1.0
+            r = abs(float(world_vector[2])) / self.spin_reference - 1.0
         return self.scale * r
 
     def reward_from_odometry(self, quaternion_wxyz, linear_body, angular_body) -> float:
         """The same reward from odometry as published (pose quaternion, body-frame
-        twist): used by the reward teacher node and the in-process runner alike."""
-        rot = quaternion_matrix(*quaternion_wxyz)
-        lin = rot @ np.asarray(linear_body, dtype=np.float64)
-        ang = rot @ np.asarray(angular_body, dtype=np.float64)
-        if not (np.all(np.isfinite(lin)) and np.all(np.isfinite(ang))):
+        twist): used by the reward teacher node and the in-process runner alike. Only
+        the vector the reward needs is rotated into the world frame."""
+        used, other = ((linear_body, angular_body) if self.kind == "speed"
+                       else (angular_body, linear_body))
+        world = quaternion_matrix(*quaternion_wxyz) @ np.asarray(used, dtype=np.float64)
+        if not (math.isfinite(world.sum()) and math.isfinite(sum(other))):
             raise ValueError("odometry with non-finite values")
-        return self.reward(lin, ang)
+        return self._reward_of(world)
 
 
 def quaternion_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:

@@ -18,8 +18,7 @@ parameter `kind`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
@@ -38,17 +37,16 @@ PRODUCES = ("motor_target", "sensor_target", "reward")
 LISTENS = ("sensors", "motors", "odom")
 
 
-@dataclass(frozen=True)
-class Odometry:
-    """The body's pose and twist as the bridge publishes them (nav_msgs/Odometry)."""
+class Odometry(NamedTuple):
+    """The body's pose and twist as the bridge publishes them (nav_msgs/Odometry).
+    (Named tuples: immutable, and built at every step of a run without cost.)"""
 
     quaternion_wxyz: tuple[float, float, float, float]
     linear_body: tuple[float, float, float]
     angular_body: tuple[float, float, float]
 
 
-@dataclass(frozen=True)
-class StepInput:
+class StepInput(NamedTuple):
     """What a teacher may use for control step k.
 
     stamp_ns: the step's time (the stamp of the sensor reading x_k), ns;

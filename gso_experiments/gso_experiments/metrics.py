@@ -21,6 +21,9 @@ Definitions, fixed for all gamma:
   20-min run in our 10 x 10 m arena the count saturates (even the gamma = 0 robot
   visits most cells), so `coverage_per_window` also counts the cells visited in
   each COVERAGE_WINDOW = 60 s window and averages over the windows.
+  coverage_sensitivity gives both counts for the cell sizes COVERAGE_CELLS
+  (0.5, 1, 2 m) and the windows COVERAGE_WINDOWS (30 s, 60 s, 300 s, whole run), so
+  a reader can see whether a trend is the measure's or the robot's.
 - <|v|>: mean horizontal speed of the body, m/s; <|w_z|>: mean absolute turning
   speed about the vertical (world z) axis, rad/s.
 - Spin share: the share of time in spinning or curved motion, |w_z| (world
@@ -44,6 +47,8 @@ T_DWELL = 2.0  # s
 DWELL_SENSITIVITY = (0.5, 1.0, 2.0, 5.0)  # s
 COVERAGE_CELL = 1.0  # m
 COVERAGE_WINDOW = 60.0  # s
+COVERAGE_CELLS = (0.5, 1.0, 2.0)  # m, sensitivity only
+COVERAGE_WINDOWS = (30.0, 60.0, 300.0, None)  # s (None: the whole run), sensitivity only
 SPIN_THRESHOLD = 1.0  # rad/s
 
 
@@ -111,6 +116,18 @@ def box_count_per_window(xy: np.ndarray, dt: float, window: float = COVERAGE_WIN
     k = max(1, int(round(window / dt)))
     counts = [box_count(xy[i:i + k], cell) for i in range(0, len(xy) - k + 1, k)]
     return float(np.mean(counts)) if counts else float(box_count(xy, cell))
+
+
+def coverage_sensitivity(xy: np.ndarray, dt: float) -> dict:
+    """Cells visited per window, mean over windows, for every cell size and window of
+    COVERAGE_CELLS x COVERAGE_WINDOWS: keys 'cell1m_win60s', 'cell0.5m_whole', ..."""
+    out = {}
+    for cell in COVERAGE_CELLS:
+        for window in COVERAGE_WINDOWS:
+            key = f"cell{cell:g}m_" + ("whole" if window is None else f"win{window:g}s")
+            out[key] = float(box_count(xy, cell)) if window is None else \
+                box_count_per_window(xy, dt, window, cell)
+    return out
 
 
 def spin_share(angular_velocity_world: np.ndarray, dt: float,

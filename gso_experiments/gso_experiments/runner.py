@@ -76,31 +76,53 @@ def run(scenario: Scenario, record: bool = True, progress=None,
     period_ns = round(period * 1e9)  # as the bridge stamps: steps * period_ns
     steps = int(round(scenario.duration / period))
     n, m = robot.n, robot.m
-    rec = Trajectory(period, *(np.full((steps, d), np.nan, dtype=dtype)
-                               for d in (n, m, m, 3, 3, 3, 3)))
+    # Per step, the fewest numpy operations (this loop is the sweeps' cost beside the
+    # physics): the body state is copied from MuJoCo's arrays as it is (position; the
+    # free joint's velocity: linear in the world frame, angular in the body frame; the
+    # rotation matrix), in float64, and turned into the record once at the end. The
+    # numbers are those of Robot.ground_truth().
+    pos = np.empty((steps, 3))
+    vel = np.empty((steps, 6))
+    rot = np.empty((steps, 9))
+    xs, ys = np.empty((steps, n), dtype=dtype), np.empty((steps, m), dtype=dtype)
+    targets = np.full((steps, m), np.nan, dtype=dtype)
+    d, body = robot.data, robot.body_id
+    xpos, xmat, qvel = d.xpos[body], d.xmat[body], d.qvel[0:6]
+    wants_odometry = teacher is not None and teacher.listens == "odom"
+    teach_from = steps if teacher is None or gamma <= 0 else \
+        next((k for k in range(steps) if k * period_ns >= guidance_start_ns), steps)
     y_prev = None
     for k in range(steps):
-        gt = robot.ground_truth()
-        rec.position[k], rec.linear_velocity[k] = gt.position, gt.linear_velocity
-        rec.angular_velocity[k] = gt.angular_velocity
-        rec.angular_velocity_body[k] = gt.angular_velocity_body
-        stamp = k * period_ns
-        if teacher is not None and gamma > 0 and stamp >= guidance_start_ns:
-            value = teacher.teach(StepInput(
-                stamp_ns=stamp, sensors=x, previous_motors=y_prev,
-                odometry=Odometry(tuple(gt.quaternion), tuple(gt.linear_velocity_body),
-                                  tuple(gt.angular_velocity_body))))
+        pos[k], vel[k], rot[k] = xpos, qvel, xmat
+        if k >= teach_from:
+            odometry = None
+            if wants_odometry:  # as Robot.ground_truth() and the bridge's odometry give it
+                r = xmat.reshape(3, 3)
+                odometry = Odometry(tuple(d.xquat[body].tolist()),  # Python floats, as
+                                    tuple((r.T @ qvel[0:3]).tolist()),  # from a message
+                                    tuple(qvel[3:6].tolist()))
+            value = teacher.teach(StepInput(stamp_ns=k * period_ns, sensors=x,
+                                            previous_motors=y_prev, odometry=odometry))
             if value is not None:
                 apply_teaching(ctl, teacher.produces, value)
-        y = ctl.step(x)
-        target = ctl.last_motor_target
-        if target is not None:
-            rec.target[k] = target
-        rec.x[k], rec.y[k] = x, y
+                y = ctl.step(x)
+                target = ctl.last_motor_target
+                if target is not None:
+                    targets[k] = target
+            else:
+                y = ctl.step(x)
+        else:
+            y = ctl.step(x)
+        xs[k], ys[k] = x, y
         x = robot.step(y)
         y_prev = y
         if progress is not None and k % 1000 == 0:
             progress(k, steps)
+    omega_body = vel[:, 3:6]
+    omega_world = np.matmul(rot.reshape(-1, 3, 3), omega_body[:, :, None])[:, :, 0]
+    rec = Trajectory(period, xs, ys, targets, pos.astype(dtype), vel[:, 0:3].astype(dtype),
+                     omega_world.astype(dtype), omega_body.astype(dtype))
+    del pos, vel, rot
     summary = summarize(scenario, rec, robot.measures)
     summary["controller_state_finite"] = bool(np.all(np.isfinite(ctl.snapshot()["state"])))
     return RunResult(scenario=scenario.name, gamma=gamma, seed=int(scenario.bridge.get("seed", 0)),
@@ -129,6 +151,8 @@ def summarize(scenario: Scenario, rec: Trajectory, measures: tuple[str, ...] = (
     xy = rec.position[sl, :2].astype(np.float64)
     out["coverage_cells"] = metrics.box_count(xy)
     out["coverage_per_window"] = metrics.box_count_per_window(xy, rec.dt)
+    if "coverage" in measures:
+        out["coverage_sensitivity"] = metrics.coverage_sensitivity(xy, rec.dt)
     out["distance_m"] = float(np.sum(np.linalg.norm(np.diff(rec.position[sl, :2], axis=0),
                                                     axis=1))) if len(rec.x) > k0 + 1 else 0.0
     for key, value in list(out.items()):

@@ -108,15 +108,22 @@ class ColouredNoise:
         self.size, self.sigma, self.tau = size, float(sigma), float(tau)
         self.reset(seed)
 
+    BLOCK = 1024  # steps of U(-1, 1) drawn at once: the same numbers as one draw per step
+
     def reset(self, seed: int) -> None:
         self.rng = np.random.default_rng(seed)
         self.state = np.zeros(self.size)
+        self._kick = np.empty((0, self.size))
+        self._next = 0
 
     def sample(self) -> np.ndarray:
         if self.sigma == 0.0:
             return self.state
-        u = self.rng.uniform(-1.0, 1.0, self.size)
-        self.state += math.sqrt(self.tau) * u * self.sigma - self.tau * self.state
+        if self._next == len(self._kick):  # (the generator fills a block in draw order)
+            u = self.rng.uniform(-1.0, 1.0, (self.BLOCK, self.size))
+            self._kick, self._next = math.sqrt(self.tau) * u * self.sigma, 0
+        self.state += self._kick[self._next] - self.tau * self.state
+        self._next += 1
         return self.state
 
 
@@ -140,7 +147,8 @@ class Robot:
     kind = ""
     model_file = ""
     # the behaviour measures that make sense for this robot (gso_experiments.metrics):
-    # "rolling_axis" = share of time per body axis of rotation (a rolling robot)
+    # "rolling_axis" = share of time per body axis of rotation (a rolling robot);
+    # "coverage" = the coverage count at several cell sizes and windows (a driving robot)
     measures: tuple[str, ...] = ()
     sensor_names: tuple[str, ...] = ()
     motor_names: tuple[str, ...] = ()
@@ -185,13 +193,15 @@ class Robot:
 
     def step(self, y) -> np.ndarray:
         """Apply motors y (m,), clipped to [-1, 1], for one control period."""
-        ya = np.asarray(y, dtype=np.float64)
+        ya = y if type(y) is np.ndarray and y.dtype == np.float64 else \
+            np.asarray(y, dtype=np.float64)
         if ya.shape != (self.m,):
             raise ValueError(f"motor vector must have shape ({self.m},), got {ya.shape}")
-        if not np.all(np.isfinite(ya)):
+        # a sum is finite if every element is (cheap); only then is the full check needed
+        if not math.isfinite(ya.sum()) and not np.all(np.isfinite(ya)):
             raise ValueError(f"motor vector must be finite, got {ya.tolist()}")
-        self._motors = np.clip(ya, -1.0, 1.0)
-        self.data.ctrl[:] = self._motors * self.ctrl_scale
+        self._motors = np.minimum(np.maximum(ya, -1.0), 1.0)  # = np.clip, without its wrapper
+        np.multiply(self._motors, self.ctrl_scale, out=self.data.ctrl)
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         self.steps += 1
         return self.sensors()
@@ -241,6 +251,10 @@ class Spherical(Robot):
     def clean_sensors(self) -> np.ndarray:
         return self.data.xmat[self.body_id].reshape(3, 3)[2, :].copy()
 
+    def sensors(self) -> np.ndarray:
+        # = clean_sensors() + noise, without the copy (the sum is a new array)
+        return self.data.xmat[self.body_id, 6:9] + self.noise.sample()
+
 
 class TwoWheeled(Robot):
     """Differential drive. Motor i: desired wheel angular velocity y_i * 12 rad/s.
@@ -248,6 +262,7 @@ class TwoWheeled(Robot):
 
     kind = "twowheeled"
     model_file = "twowheeled.xml"
+    measures = ("coverage",)
     sensor_names = ("wheel_left_speed", "wheel_right_speed")
     motor_names = ("wheel_left", "wheel_right")
     ctrl_scale = 12.0  # rad/s at |y| = 1
