@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -60,6 +61,10 @@ def sweep_main(argv=None) -> int:
     p.add_argument("--minutes", type=float, help="simulated minutes per run")
     p.add_argument("--workers", type=int, help="worker processes (default: all cores)")
     p.add_argument("--out", type=Path, help="default: out/sweeps/<scenario>")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local: a process pool here (default); ray: tasks on a Ray cluster")
+    p.add_argument("--address", help="Ray cluster to join (e.g. auto, ray://head:10001); "
+                   "default: start a local Ray instance with --workers CPUs")
     a = p.parse_args(argv)
     from .figures import plot_sweep
     from .sweep import sweep
@@ -73,11 +78,23 @@ def sweep_main(argv=None) -> int:
         print(f"sweep: {exc}", file=sys.stderr)
         return 2
     out = a.out or DEFAULT_OUT / "sweeps" / sc.name
+
+    def stop(signum, _frame):  # SIGTERM, SIGHUP (a closed terminal): as Ctrl-C
+        raise KeyboardInterrupt
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, stop)
     try:
-        doc = sweep(sc, a.gammas, a.seeds, out, workers=a.workers)
+        if a.address and a.backend != "ray":
+            raise ValueError("--address needs --backend ray")
+        doc = sweep(sc, a.gammas, a.seeds, out, workers=a.workers, backend=a.backend,
+                    address=a.address)
     except ValueError as exc:
         print(f"sweep: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"sweep: interrupted; the finished runs are kept in {out}: run the same "
+              "command again to do the rest", file=sys.stderr)
+        return 130
     figure = plot_sweep(out, sc)
     print(f"{doc['total_runs']} runs ({doc['simulated_hours']:.1f} simulated h) in {out}; "
           f"table {out / 'runs.csv'}, summary {out / 'sweep.json'}, figure {figure}")

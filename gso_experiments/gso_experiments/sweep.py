@@ -6,9 +6,12 @@ Layout of a sweep folder (default `out/sweeps/<scenario>/`):
                                       different gammas never share a file)
     runs/g<gamma>_s<seed>.error.json  a failed run: seed, error, traceback
     runs/g<gamma>_s<seed>.npz         example trajectories (seed 0 only, every 10th step)
-    runs.csv                          tidy table: one row per run
+    runs.csv                          tidy table: one row per run (results only: the wall
+                                      time of each run is in its json and in sweep.json)
     sweep.json                        per gamma: mean and std of every measure, + meta
-Each run is written atomically the moment it ends; a rerun skips finished runs.
+Each run is written atomically, by the driver, the moment it ends; a rerun skips
+finished runs. The runs are computed by a local process pool or by Ray tasks
+(`backend`); the files are the same either way.
 Only runs of this sweep count (for skipping and for the tables): same scenario
 fingerprint (every parameter but gamma and seed), a gamma of the sweep, a seed
 of the sweep, and a file name that matches its content. Anything else in the
@@ -53,33 +56,60 @@ def write_json(path: Path, doc: dict) -> None:
     os.replace(tmp, path)
 
 
-def _one(job) -> tuple[str, bool, str]:
-    scenario, gamma, seed, runs_dir = job
+def compute(job) -> dict:
+    """One run, without touching any file (so it can run anywhere: a local worker
+    process or a Ray task on another machine). Returns what `store` writes."""
+    scenario, gamma, seed = job
     rid = run_id(gamma, seed)
     try:
         sc = scenario.with_overrides(gamma=gamma, seed=seed)
         res = run(sc, record=(seed == EXAMPLE_SEED))
+        example = None
         if res.trajectory is not None:
             tr = res.trajectory
-            np.savez_compressed(runs_dir / f"{rid}.npz", position=tr.position[::10],
-                                y=tr.y[::10], dt=tr.dt * 10)
-        write_json(runs_dir / f"{rid}.json", {
+            example = {"position": tr.position[::10], "y": tr.y[::10], "dt": tr.dt * 10}
+        return {"id": rid, "ok": True, "example": example, "run": {
             "scenario": sc.name, "fingerprint": scenario.fingerprint(),
             "gamma": gamma, "seed": seed, "minutes": res.minutes,
             "wall_seconds": res.wall_seconds, "summary": res.summary,
-            "counters": res.counters})
-        (runs_dir / f"{rid}.error.json").unlink(missing_ok=True)
-        return rid, True, ""
+            "counters": res.counters}}
     except Exception as exc:  # reported, the others go on
-        write_json(runs_dir / f"{rid}.error.json", {
-            "gamma": gamma, "seed": seed, "error": repr(exc),
-            "traceback": traceback.format_exc()})
-        return rid, False, repr(exc)
+        return failure(gamma, seed, repr(exc), traceback.format_exc())
+
+
+def failure(gamma: float, seed: int, error: str, trace: str = "") -> dict:
+    return {"id": run_id(gamma, seed), "ok": False,
+            "error": {"gamma": gamma, "seed": seed, "error": error, "traceback": trace}}
+
+
+def store(runs_dir: Path, result: dict) -> None:
+    """Write one run's result (by the driver, the moment it arrives): the run file
+    last, so a run counts as done only with its example trajectory written."""
+    rid = result["id"]
+    if not result["ok"]:
+        write_json(runs_dir / f"{rid}.error.json", result["error"])
+        return
+    if result["example"] is not None:
+        fd, tmp = tempfile.mkstemp(dir=runs_dir, suffix=".npz.tmp")
+        with os.fdopen(fd, "wb") as f:
+            np.savez_compressed(f, **result["example"])
+        os.replace(tmp, runs_dir / f"{rid}.npz")
+    write_json(runs_dir / f"{rid}.json", result["run"])
+    (runs_dir / f"{rid}.error.json").unlink(missing_ok=True)
+
+
+BACKENDS = ("local", "ray")
 
 
 def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
-          workers: int | None = None, show_progress: bool = True) -> dict:
-    """Run every (gamma, seed) of this sweep not yet done; then aggregate its runs."""
+          workers: int | None = None, show_progress: bool = True, backend: str = "local",
+          address: str | None = None) -> dict:
+    """Run every (gamma, seed) of this sweep not yet done; then aggregate its runs.
+    backend "local": a pool of `workers` processes on this machine; "ray": tasks on a Ray
+    cluster (`address`, e.g. "auto" or "ray://head:10001"; none: a local Ray instance with
+    `workers` CPUs). Both give the same files, bit for bit but for the wall times."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     gammas = sorted({float(g) + 0.0 for g in gammas})  # each gamma once; -0.0 is 0
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
@@ -88,8 +118,7 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
     if other:
         raise ValueError(f"{out} holds runs of another scenario or parameter set "
                          f"({other[0].split(':')[0]}, ...): use another --out")
-    todo = [(scenario, g, s, runs_dir) for g in gammas for s in range(seeds)
-            if (g, s) not in done]
+    todo = [(scenario, g, s) for g in gammas for s in range(seeds) if (g, s) not in done]
     workers = workers or os.cpu_count() or 1
     failures = []
     t0 = time.perf_counter()
@@ -97,20 +126,63 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
         from tqdm import tqdm
         bar = tqdm(total=len(todo), desc=f"{scenario.name}", unit="run",
                    disable=not show_progress)
-        ctx = mp.get_context("spawn" if os.environ.get("GSO_SPAWN") else "fork")
-        with ctx.Pool(min(workers, len(todo))) as pool:
-            for rid, ok, err in pool.imap_unordered(_one, todo):
-                bar.update(1)
-                if not ok:
-                    failures.append((rid, err))
-                    bar.write(f"run {rid} failed: {err}")
+        results = (_local_results(todo, workers) if backend == "local"
+                   else _ray_results(todo, workers, address))
+        for result in results:
+            store(runs_dir, result)
+            bar.update(1)
+            if not result["ok"]:
+                failures.append((result["id"], result["error"]["error"]))
+                bar.write(f"run {result['id']} failed: {result['error']['error']}")
         bar.close()
     doc = aggregate(out, scenario, gammas, seeds)
+    doc["backend"] = backend
     doc["wall_seconds_this_call"] = time.perf_counter() - t0
     doc["failed"] = [{"run": r, "error": e} for r, e in failures]
     doc["ignored_files"] = ignored
     write_json(out / "sweep.json", doc)
     return doc
+
+
+def _local_results(todo, workers):
+    ctx = mp.get_context("spawn" if os.environ.get("GSO_SPAWN") else "fork")
+    with ctx.Pool(min(workers, len(todo))) as pool:
+        yield from pool.imap_unordered(compute, todo)
+
+
+RAY_MAX_RETRIES = 3  # a task whose worker or node dies is run again, up to this often
+
+
+def _ray_results(todo, workers, address):
+    """Results as the tasks finish. Ray reruns a task whose worker process or node is
+    lost (RAY_MAX_RETRIES); a task lost for good is a failed run (reported, its error
+    file written), never a stopped sweep."""
+    try:
+        import ray
+    except ImportError:
+        raise ValueError("--backend ray needs Ray (pip install 'ray==2.60.0')") from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        options = {"address": address} if address else {  # a local instance, loopback only
+            "num_cpus": workers, "include_dashboard": False, "_node_ip_address": "127.0.0.1"}
+        ray.init(**options, log_to_driver=False, configure_logging=False)
+    task = ray.remote(num_cpus=1, max_retries=RAY_MAX_RETRIES)(compute)
+    try:
+        pending = {task.remote(job): job for job in todo}
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            ref = ready[0]
+            job = pending.pop(ref)
+            try:
+                yield ray.get(ref)
+            except Exception as exc:  # lost for good (after the retries)
+                yield failure(job[1], job[2], f"lost on the Ray cluster after "
+                              f"{RAY_MAX_RETRIES} retries: {type(exc).__name__}: {exc}")
+    finally:
+        for ref in list(pending):  # an interrupted sweep: nothing left running
+            ray.cancel(ref, force=True)
+        if started_here:
+            ray.shutdown()
 
 
 OTHER_SET = "a run of another scenario or parameter set"
@@ -183,7 +255,7 @@ def aggregate(out: Path, scenario: Scenario, gammas: list[float], seeds: int) ->
     done, _ = runs_of(out, scenario, gammas, seeds)
     runs = [done[k] for k in sorted(done)]
     rows = [{"gamma": r["gamma"], "seed": r["seed"], "minutes": r["minutes"],
-             "wall_seconds": r["wall_seconds"], **flat(r["summary"])} for r in runs]
+             **flat(r["summary"])} for r in runs]
     if rows:
         keys = list(dict.fromkeys(k for row in rows for k in row))
         with open(out / "runs.csv", "w", newline="") as f:
@@ -214,5 +286,5 @@ def aggregate(out: Path, scenario: Scenario, gammas: list[float], seeds: int) ->
             "seeds": seeds,
             "total_runs": len(rows),
             "simulated_hours": float(sum(r["minutes"] for r in rows) / 60.0),
-            "run_wall_seconds": float(sum(r["wall_seconds"] for r in rows)),
+            "run_wall_seconds": float(sum(r["wall_seconds"] for r in runs)),
             "per_gamma": per_gamma}

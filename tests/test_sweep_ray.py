@@ -1,0 +1,115 @@
+"""Sweeps on Ray: a local Ray instance (no dashboard, 2 CPUs, loopback), real processes.
+The same sweep gives the same files on both backends; an interrupted Ray sweep resumes
+without recomputing a finished run; a Ray worker killed mid-run is retried by Ray."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gso_experiments.scenario import load_scenario
+from gso_experiments.sweep import sweep
+
+pytestmark = pytest.mark.timeout(240)
+SWEEP = ["twowheeled_cross_motor", "--gammas", "0", "0.1", "--workers", "2"]
+
+
+def cli(out: Path, *extra: str, minutes: float = 0.2, seeds: int = 2) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "gso_experiments", "sweep", *SWEEP, "--seeds", str(seeds),
+         "--minutes", str(minutes), "--out", str(out), *extra],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+
+
+def finished(out: Path) -> dict[str, float]:
+    """Run files written so far: name -> modification time (ns)."""
+    return {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("g*_s*.json")
+            if not p.name.endswith(".error.json")}
+
+
+def ray_processes() -> dict[int, str]:
+    """pid -> command line of every Ray process on this machine (raylet, GCS, workers)."""
+    found = {}
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit() or int(d.name) == os.getpid():
+            continue
+        try:
+            text = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if "raylet" in text or "gcs_server" in text or text.startswith("ray::"):
+            found[int(d.name)] = text
+    return found
+
+
+@pytest.fixture(scope="module")
+def local_reference(tmp_path_factory) -> Path:
+    """The sweep on the default local backend: the files every Ray run must match."""
+    out = tmp_path_factory.mktemp("local")
+    proc = cli(out, minutes=1.0, seeds=3)
+    log, _ = proc.communicate(timeout=200)
+    assert proc.returncode == 0, log
+    return out
+
+
+def same_results(a: Path, b: Path) -> None:
+    assert (a / "runs.csv").read_bytes() == (b / "runs.csv").read_bytes()
+    for npz in (a / "runs").glob("*.npz"):
+        x, y = np.load(npz), np.load(b / "runs" / npz.name)
+        assert all(np.array_equal(x[k], y[k]) for k in x.files)
+
+
+def test_ray_backend_writes_the_same_files_bit_for_bit(local_reference, tmp_path):
+    proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
+    log, _ = proc.communicate(timeout=200)
+    assert proc.returncode == 0, log
+    same_results(local_reference, tmp_path)
+    assert json.loads((tmp_path / "sweep.json").read_text())["backend"] == "ray"
+    assert not ray_processes(), "the local Ray instance must be gone with the sweep"
+
+
+def test_interrupted_ray_sweep_resumes_without_recomputing(local_reference, tmp_path):
+    proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
+    deadline = time.monotonic() + 150
+    while len(finished(tmp_path)) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)  # Ctrl-C
+    log, _ = proc.communicate(timeout=60)
+    first = finished(tmp_path)
+    assert proc.returncode == 130 and "run the same command again" in log, log
+    assert 2 <= len(first) < 6, first  # some runs done, not all
+    assert not ray_processes()
+    proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
+    log, _ = proc.communicate(timeout=200)
+    assert proc.returncode == 0, log
+    after = finished(tmp_path)
+    assert len(after) == 6
+    assert all(after[name] == mtime for name, mtime in first.items())  # never recomputed
+    same_results(local_reference, tmp_path)
+
+
+def test_a_killed_ray_worker_is_retried_and_the_sweep_completes(local_reference, tmp_path):
+    proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
+    victim, deadline = None, time.monotonic() + 150
+    while victim is None and time.monotonic() < deadline:
+        busy = [pid for pid, cmd in ray_processes().items() if cmd.startswith("ray::compute")]
+        victim = busy[0] if busy else None
+        time.sleep(0.05)
+    assert victim is not None, "no Ray task process seen"
+    os.kill(victim, signal.SIGKILL)  # the task's worker process is lost
+    log, _ = proc.communicate(timeout=200)
+    assert proc.returncode == 0, log
+    assert not list((tmp_path / "runs").glob("*.error.json"))
+    same_results(local_reference, tmp_path)
+
+
+def test_unknown_backend_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="backend must be one of"):
+        sweep(load_scenario("twowheeled_cross_motor"), [0.0], 1, tmp_path, backend="dask")
