@@ -21,11 +21,13 @@ pytestmark = pytest.mark.timeout(240)
 SWEEP = ["twowheeled_cross_motor", "--gammas", "0", "0.1", "--workers", "2"]
 
 
-def cli(out: Path, *extra: str, minutes: float = 0.2, seeds: int = 2) -> subprocess.Popen:
+def cli(out: Path, *extra: str, minutes: float = 0.2, seeds: int = 2,
+        env: dict | None = None) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "gso_experiments", "sweep", *SWEEP, "--seeds", str(seeds),
          "--minutes", str(minutes), "--out", str(out), *extra],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
+        env=env)
 
 
 def finished(out: Path) -> dict[str, float]:
@@ -113,3 +115,28 @@ def test_a_killed_ray_worker_is_retried_and_the_sweep_completes(local_reference,
 def test_unknown_backend_is_refused(tmp_path):
     with pytest.raises(ValueError, match="backend must be one of"):
         sweep(load_scenario("twowheeled_cross_motor"), [0.0], 1, tmp_path, backend="dask")
+
+
+def test_a_sweep_joins_a_running_cluster_of_a_head_and_a_worker_node(local_reference, tmp_path):
+    """`ray start --head` and a second node joining it (both on this machine, loopback),
+    then `sweep --backend ray --address`: the cluster a researcher runs, in small."""
+    port = str(6400 + os.getpid() % 500)
+    # on one machine, loopback: no token (a real cluster keeps Ray's token auth, see
+    # docs/ray.md)
+    env = dict(os.environ, RAY_ADDRESS="", RAY_AUTH_MODE="disabled")
+    common = ["--num-cpus", "1", "--node-ip-address", "127.0.0.1", "--disable-usage-stats"]
+    ray_cli = str(Path(sys.executable).with_name("ray"))
+    try:
+        subprocess.run([ray_cli, "start", "--head", "--port", port, "--include-dashboard",
+                        "false", *common], env=env, check=True, capture_output=True,
+                       timeout=120)
+        subprocess.run([ray_cli, "start", "--address", f"127.0.0.1:{port}", *common], env=env,
+                       check=True, capture_output=True, timeout=120)
+        proc = cli(tmp_path, "--backend", "ray", "--address", f"127.0.0.1:{port}",
+                   minutes=1.0, seeds=3, env=env)
+        log, _ = proc.communicate(timeout=200)
+        assert proc.returncode == 0, log
+        same_results(local_reference, tmp_path)
+    finally:
+        subprocess.run([ray_cli, "stop", "--force"], env=env, capture_output=True, timeout=120)
+    assert not ray_processes()

@@ -78,8 +78,9 @@ NODE_PARAMS = (
           "counts as 0", 0.0, 1e9),
     Param("state_file", "", "learned state: loaded at start if it exists, saved on "
           "shutdown, every save_period and on ~/save ('' : none)", read_only=True),
-    Param("monitor_every", 1, "publish ~/errors, ~/C and ~/A every this many steps (heavy "
-          "at lock-step speed; LpzRobots samples its inspectables at an interval too)", 1,
+    Param("monitor_every", 1, "publish ~/errors, ~/C and ~/A every this many steps, each "
+          "only while someone subscribes (heavy at lock-step speed; LpzRobots samples its "
+          "inspectables at an interval too)", 1,
           1_000_000),
     Param("save_period", 30.0, "seconds (wall) between automatic saves (a failed save is "
           "retried at the next period); 0: only on shutdown and ~/save", 0.0, 1e6),
@@ -478,13 +479,18 @@ class HomeokineticNode(Node):
             self.pub_guidance.publish(String(data=text))
         if self.counters["steps"] % self.cfg["monitor_every"]:
             return
-        e = self.ctl.errors
-        self.pub_errors.publish(contract.vector_msg(
-            [e.prediction, e.postdiction, e.teaching or 0.0, float(e.teaching is not None)],
-            ["prediction_error", "postdiction_error", "teaching_error", "teaching_applied"],
-            stamp))
-        self.pub_c.publish(matrix_msg(self.ctl.C, ("motors", "sensors")))
-        self.pub_a.publish(matrix_msg(self.ctl.A, ("sensors", "motors")))
+        # only for a listener (ros2 topic echo, a recorder, a plot): three messages per
+        # step that nobody reads cost a lock-step run a third of its speed
+        if self.pub_errors.get_subscription_count():
+            e = self.ctl.errors
+            self.pub_errors.publish(contract.vector_msg(
+                [e.prediction, e.postdiction, e.teaching or 0.0, float(e.teaching is not None)],
+                ["prediction_error", "postdiction_error", "teaching_error", "teaching_applied"],
+                stamp))
+        if self.pub_c.get_subscription_count():
+            self.pub_c.publish(matrix_msg(self.ctl.C, ("motors", "sensors")))
+        if self.pub_a.get_subscription_count():
+            self.pub_a.publish(matrix_msg(self.ctl.A, ("sensors", "motors")))
 
     def _guidance_text(self, teaching: list[Teaching]) -> str:
         if not teaching:

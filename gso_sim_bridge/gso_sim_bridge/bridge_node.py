@@ -128,7 +128,8 @@ class SimBridge(Node):
         """Sensors and odometry of the current state, then the clock tick."""
         ns = self.sim_ns
         self.pub_sensors.publish(contract.vector_msg(self._x, self.robot.sensor_names, ns))
-        self.pub_odom.publish(self._odometry(ns))
+        if self.pub_odom.get_subscription_count():  # (a reward teacher, a recorder, RViz)
+            self.pub_odom.publish(self._odometry(ns))
         if self.pub_clock is not None:
             self.pub_clock.publish(ClockMsg(clock=contract.time_from_ns(ns)))
         self._last_publish_wall = time.monotonic()
