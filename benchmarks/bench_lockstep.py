@@ -22,11 +22,19 @@ from gso_msgs_py.dds import use_loopback_profile
 WARM_UP, WINDOW = 4.0, 10.0  # wall seconds
 
 
-def measure(scenario: str, domain: int) -> float:
+def command(scenario: str, composed: bool) -> list[str]:
+    if not composed:  # three processes, as the README's launch command
+        return ["ros2", "launch", "gso_experiments", f"{scenario}.launch.yaml", "mode:=lockstep"]
+    from ament_index_python.packages import get_package_share_directory
+    params = f"{get_package_share_directory('gso_experiments')}/params/{scenario}.yaml"
+    return ["ros2", "run", "gso_experiments", "stack", "--ros-args", "--params-file", params,
+            "-p", "mode:=lockstep"]
+
+
+def measure(scenario: str, domain: int, composed: bool) -> float:
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
     use_loopback_profile(env)
-    launch = subprocess.Popen(["ros2", "launch", "gso_experiments", f"{scenario}.launch.yaml",
-                               "mode:=lockstep"], env=env, stdout=subprocess.DEVNULL,
+    launch = subprocess.Popen(command(scenario, composed), env=env, stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL, start_new_session=True)
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     use_loopback_profile()
@@ -68,9 +76,12 @@ def measure(scenario: str, domain: int) -> float:
 
 if __name__ == "__main__":
     scenarios = sys.argv[1:] or ["spherical_distal", "twowheeled_cross_motor"]
-    print(f"lock-step over ROS (ros2 launch ... mode:=lockstep), real-time factor over "
-          f"{WINDOW:g} s after {WARM_UP:g} s warm-up")
+    print(f"lock-step over ROS, real-time factor over {WINDOW:g} s after {WARM_UP:g} s warm-up"
+          "; 3 processes: ros2 launch <scenario>.launch.yaml mode:=lockstep; 1 process: "
+          "ros2 run gso_experiments stack")
     for i, name in enumerate(scenarios):
-        rtf = measure(name, 90 + i)
-        print(f"  {name:26s}: {rtf:5.1f}x real time ({rtf * 100:6.0f} steps/s)"
-              + ("  (target >= 25x)" if name == "spherical_distal" else ""))
+        for composed in (False, True):
+            rtf = measure(name, 90 + 2 * i + composed, composed)
+            print(f"  {name:26s} {'1 process ' if composed else '3 processes'}: {rtf:5.1f}x "
+                  f"real time ({rtf * 100:6.0f} steps/s)"
+                  + ("  (target >= 25x)" if name == "spherical_distal" else ""))

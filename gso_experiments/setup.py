@@ -26,6 +26,7 @@ setup(
         "console_scripts": [
             "experiment = gso_experiments.cli:experiment_main",
             "sweep = gso_experiments.cli:sweep_main",
+            "stack = gso_experiments.stack:main",
         ],
     },
 )

@@ -29,12 +29,7 @@ def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario
     params = str(REPO / "params" / f"{scenario}.yaml")
     common = ["--params-file", params]
     node = ros.probe.node
-    received: dict[int, list[float]] = {}
-    sub = node.create_subscription(JointState, "sensors", lambda m: None,
-                                   contract.stream_qos("lockstep"))
-
-    def keep(_sub, msg):
-        received.setdefault(contract.stamp_ns(msg.header.stamp), list(msg.position))
+    sub, received, keep = sensor_recorder(node)
     # controller and teacher first, so that no early sensor reading is missed
     ros.start("gso_controller", "homeokinetic",
               {"mode": "lockstep", "gamma": 0.05, "guidance_start": 0.0}, extra=common)
@@ -50,6 +45,20 @@ def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario
     assert ros.probe.spin_until(lambda: node.count_publishers("sensors") >= 1, 30)
     ros.probe.spin_for(0.5)
     assert ros.probe.call(SetBool, "/sim_bridge/pause", SetBool.Request(data=False)).success
+    compare_with_in_process_run(scenario, teacher, sub, received, keep)
+
+
+def sensor_recorder(node):
+    received: dict[int, list[float]] = {}
+    sub = node.create_subscription(JointState, "sensors", lambda m: None,
+                                   contract.stream_qos("lockstep"))
+
+    def keep(_sub, msg):
+        received.setdefault(contract.stamp_ns(msg.header.stamp), list(msg.position))
+    return sub, received, keep
+
+
+def compare_with_in_process_run(scenario, teacher, sub, received, keep):
     end = time.monotonic() + 120  # drain, not spin: the executor would eat the messages
     while len(received) < STEPS and time.monotonic() < end:
         if not contract.drain([sub], keep):
@@ -71,3 +80,21 @@ def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario
     assert np.ptp(ros_x, axis=0).max() > 0.01  # the run is not trivially still
     if teacher != "reward_teacher":  # teaching was applied in the run compared
         assert np.isfinite(res.trajectory.target[STEPS // 2:]).all()
+
+
+def test_the_one_process_stack_gives_the_same_trajectory(ros):
+    """`ros2 run gso_experiments stack`: bridge, controller and teacher as three nodes in
+    one process (the fast lock-step), the same nodes and the same numbers."""
+    scenario, teacher = "spherical_distal", "sensor_teacher"
+    node = ros.probe.node
+    sub, received, keep = sensor_recorder(node)
+    ros.start("gso_experiments", "stack", {"mode": "lockstep", "gamma": 0.05,
+                                           "guidance_start": 0.0, "seed": 3,
+                                           "start_paused": True},
+              extra=["--params-file", str(REPO / "params" / f"{scenario}.yaml")])
+    assert ros.probe.spin_until(lambda: node.count_publishers("sensors") >= 1, 30)
+    assert ros.probe.spin_until(lambda: {"homeokinetic", teacher, "sim_bridge"} <= set(
+        node.get_node_names()), 30)
+    ros.probe.spin_for(0.5)
+    assert ros.probe.call(SetBool, "/sim_bridge/pause", SetBool.Request(data=False)).success
+    compare_with_in_process_run(scenario, teacher, sub, received, keep)

@@ -58,7 +58,8 @@ class TeacherNode(Node):
         self.cfg = declare(self, node_params(cls), validate=lambda cfg, changes: cls(cfg),
                            apply=lambda changes: setattr(self, "teacher", cls(self.cfg)))
         self.teacher = cls(self.cfg)
-        qos = contract.stream_qos(self.cfg["mode"])
+        self.mode = self.cfg["mode"]
+        qos = contract.stream_qos(self.mode)
         self.pub = self.create_publisher(JointState, TOPICS[cls.produces],
                                          contract.TEACHING_QOS)
         self.rejected = 0

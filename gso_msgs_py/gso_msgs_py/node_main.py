@@ -33,7 +33,34 @@ class _Stop:
         self.requested = True
 
 
-def run(factory: Callable[[], object], args=None) -> None:
+EXECUTORS = ("single_threaded", "events")
+
+
+def make_executor(kind: str):
+    """rclpy's SingleThreadedExecutor, or its EventsExecutor (C++: no wait set rebuilt
+    in Python at every message; a lock-step run is faster with it, docs/benchmarks.md).
+    Not for a real-time controller: the EventsExecutor takes the messages of a
+    subscription in a `TakenByTheNode` group itself, which that group exists to prevent."""
+    if kind not in EXECUTORS:
+        raise StartupError(f"executor must be one of {', '.join(EXECUTORS)}, got {kind!r}")
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
+def by_mode(nodes: list) -> str:
+    """The executor for these nodes: events if every one runs in lock-step (the
+    measured gain: docs/benchmarks.md), else rclpy's default."""
+    return "events" if all(getattr(n, "mode", "") == "lockstep" for n in nodes) \
+        else "single_threaded"
+
+
+def run(factory: Callable[[], object], args=None,
+        executor_kind: str | Callable[[list], str] = by_mode) -> None:
+    """Build the node (or the list of nodes) factory() returns, spin it until a stop
+    signal, destroy it. executor_kind: see make_executor, or a function of the built
+    nodes that names it (default: by_mode)."""
     # our own handlers instead of rclpy's: rclpy's would shut the context down
     # first, and destroy_node() (where the controller saves its state and says
     # so) must still have a working context. SIGTERM (launchers, kill) and SIGHUP
@@ -43,15 +70,18 @@ def run(factory: Callable[[], object], args=None) -> None:
     stop = _Stop()
     for sig in STOP_SIGNALS:
         signal.signal(sig, stop)
-    node = executor = None
+    nodes, executor = [], None
     try:
         try:
-            node = factory()
+            built = factory()
+            nodes = list(built) if isinstance(built, (list, tuple)) else [built]
+            executor = make_executor(executor_kind(nodes) if callable(executor_kind)
+                                     else executor_kind)
         except StartupError as exc:  # only the construction: one clear line, exit 2
             print(f"[ERROR] {exc}", file=sys.stderr)
             sys.exit(2)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         while rclpy.ok() and not stop.requested:
             # bounded waits: a node without timers would otherwise sit in the C wait
             # and never run the Python signal handler
@@ -59,7 +89,7 @@ def run(factory: Callable[[], object], args=None) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             node.destroy_node()  # (the controller saves its state here)
         if executor is not None:
             # before the context goes: an executor collected after it reports

@@ -130,7 +130,7 @@ class SimBridge(Node):
         self.pub_sensors.publish(contract.vector_msg(self._x, self.robot.sensor_names, ns))
         if self.pub_odom.get_subscription_count():  # (a reward teacher, a recorder, RViz)
             self.pub_odom.publish(self._odometry(ns))
-        if self.pub_clock is not None:
+        if self.pub_clock is not None and self.pub_clock.get_subscription_count():
             self.pub_clock.publish(ClockMsg(clock=contract.time_from_ns(ns)))
         self._last_publish_wall = time.monotonic()
 
