@@ -14,7 +14,7 @@ from pathlib import Path
 from gso_experiments.scenario import load_scenario
 from gso_experiments.sweep import sweep
 
-GAMMAS, SEEDS, MINUTES = [0.0, 0.01], 4, 5.0
+GAMMAS, SEEDS, MINUTES = [0.0, 0.01], 4, 20.0
 
 
 def rss_mb(pid: int) -> float:
