@@ -11,7 +11,7 @@ WS := ros_ws
 STAMP := $(VENV)/.stamp
 PKGS := gso_msgs_py gso_controller gso_sim_bridge gso_experiments
 BUILD_INPUTS := $(foreach p,$(PKGS),$(p)/package.xml $(p)/setup.py $(p)/setup.cfg) \
-	$(wildcard gso_experiments/launch/*.yaml params/*.yaml gso_sim_bridge/gso_sim_bridge/models/*.xml)
+	$(wildcard gso_experiments/launch/*.yaml params/*.yaml params/robots/*.yaml gso_sim_bridge/gso_sim_bridge/models/*.xml)
 ACTIVATE := source $(WS)/activate
 PYTEST_ARGS ?=
 

@@ -62,6 +62,27 @@ NODE_PARAMS = (
           read_only=True),
     Param("motor_names", [""], "names in the motor message ([''] : y0, y1, ...)",
           read_only=True),
+    # a robot through ros2_control (README "Running on your robot")
+    Param("sensor_joints", [""], "joints to read, in this order, by name from the sensor "
+          "message (joint_state_broadcaster: any order, more joints; one missing: the "
+          "message is rejected and counted). [''] : the values in message order, exactly "
+          "n_sensors of them", read_only=True),
+    Param("sensor_field", "position", "the JointState field read with sensor_joints",
+          choices=contract.JOINT_FIELDS, read_only=True),
+    Param("sensor_scale", [1.0], "x_i = sensor_scale_i * (value_i - sensor_offset_i): maps "
+          "the robot's units into about [-1, 1] (one value: for all sensors)",
+          read_only=True),
+    Param("sensor_offset", [0.0], "see sensor_scale (one value: for all sensors)",
+          read_only=True),
+    Param("motor_interface", "joint_state", "joint_state: y on `motors` (our bridge); "
+          "float64_multi_array: also motor_scale * y as std_msgs/Float64MultiArray on "
+          "`commands` (a forward_command_controller: remap commands:=/<name>/commands)",
+          choices=("joint_state", "float64_multi_array"), read_only=True),
+    Param("motor_scale", [1.0], "float64_multi_array: command_i = motor_scale_i * y_i, the "
+          "robot's units (one value: for all motors)", read_only=True),
+    Param("command_reliability", "reliable", "QoS of `commands`: reliable (what a "
+          "forward_command_controller subscribes with) | best_effort (sensor data)",
+          choices=("reliable", "best_effort"), read_only=True),
     Param("sensor_timeout", 0.5, "wall s without usable sensors before learning stops and "
           "the motors are zeroed", 0.01, 3600.0),
     Param("stamp_tolerance", 5.0, "a reading stamped further ahead of the node clock "
@@ -136,6 +157,14 @@ class HomeokineticNode(Node):
 
         qos = contract.stream_qos(self.mode)
         self.pub_motors = self.create_publisher(JointState, contract.MOTORS, qos)
+        self.pub_commands = None
+        if self.cfg["motor_interface"] == "float64_multi_array":
+            if self.mode == "lockstep":
+                raise StartupError("motor_interface float64_multi_array is for a robot in "
+                                   "real time (its commands carry no stamp): use mode realtime")
+            self.pub_commands = self.create_publisher(
+                Float64MultiArray, "commands",
+                contract.keep_last(10, reliable=self.cfg["command_reliability"] == "reliable"))
         self.pub_errors = self.create_publisher(JointState, "~/errors", contract.MONITOR_QOS)
         self.pub_c = self.create_publisher(Float64MultiArray, "~/C", contract.MONITOR_QOS)
         self.pub_a = self.create_publisher(Float64MultiArray, "~/A", contract.MONITOR_QOS)
@@ -165,6 +194,32 @@ class HomeokineticNode(Node):
         # complete when it says "loaded": refuses to start on a state file that is not
         # ours or does not fit
         self.ctl = self._create_controller()
+        self._robot_interface()
+
+    def _robot_interface(self) -> None:
+        """sensor_joints, sensor_scale/offset, motor_scale checked against the sizes."""
+        n, m = self.ctl.n, self.ctl.m
+        joints = [j for j in self.cfg["sensor_joints"] if j]
+        if joints and len(joints) != n:
+            raise StartupError(f"sensor_joints names {len(joints)} joints, the controller has "
+                               f"n_sensors = {n}")
+        if len(set(joints)) != len(joints):
+            raise StartupError(f"sensor_joints names a joint twice: {joints}")
+        self._sensor_joints = joints
+
+        def per_channel(name: str, size: int) -> np.ndarray:
+            values = np.array(self.cfg[name], dtype=np.float64)
+            if len(values) not in (1, size):
+                raise StartupError(f"{name} needs 1 or {size} values, got {len(values)}")
+            if not np.all(np.isfinite(values)):
+                raise StartupError(f"{name} must be finite, got {values.tolist()}")
+            return np.broadcast_to(values, (size,)).copy()
+        scale, offset = per_channel("sensor_scale", n), per_channel("sensor_offset", n)
+        if np.any(scale == 0):
+            raise StartupError("sensor_scale must not be 0 (the sensor would read nothing)")
+        identity = np.all(scale == 1.0) and np.all(offset == 0.0)
+        self._sensor_map = None if identity else (scale, offset)  # (none: x as published)
+        self._motor_scale = per_channel("motor_scale", m)
 
     # ------------------------------------------------------------ parameters
     def _apply_params(self, changes: dict) -> None:
@@ -269,7 +324,14 @@ class HomeokineticNode(Node):
         (counted, reason kept for /diagnostics) when it must not be used."""
         self._arrival_wall = time.monotonic()
         try:
-            x, stamp = contract.vector_from_raw(data, self.ctl.n, "sensor message")
+            if self._sensor_joints:
+                x, stamp = contract.joints_from_raw(data, self._sensor_joints,
+                                                    self.cfg["sensor_field"], "sensor message")
+            else:
+                x, stamp = contract.vector_from_raw(data, self.ctl.n, "sensor message")
+            if self._sensor_map is not None:
+                scale, offset = self._sensor_map
+                x = scale * (x - offset)
             now = self.get_clock().now().nanoseconds
             lead = round(self.cfg["stamp_tolerance"] * contract.NS_PER_S)
             if now > 0 and stamp > now + lead:
@@ -428,6 +490,8 @@ class HomeokineticNode(Node):
         answer = contract.vector_msg(y, self._motor_names(), stamp)
         self._last_answer = answer
         self.pub_motors.publish(answer)
+        if self.pub_commands is not None:
+            self.pub_commands.publish(Float64MultiArray(data=(self._motor_scale * y).tolist()))
         self._publish_monitoring(stamp, teaching)
         self._periodic_save()
 
@@ -470,6 +534,8 @@ class HomeokineticNode(Node):
         stamp = self._sensor[1] if self._sensor else 0
         self.pub_motors.publish(contract.vector_msg(np.zeros(self.ctl.m),
                                                     self._motor_names(), stamp))
+        if self.pub_commands is not None:
+            self.pub_commands.publish(Float64MultiArray(data=[0.0] * self.ctl.m))
 
     # ------------------------------------------------------------ monitoring
     def _publish_monitoring(self, stamp: int, teaching: list[Teaching]) -> None:

@@ -8,6 +8,7 @@ launch:
 - arg: {name: real_time_factor, default: "1.0", description: "realtime mode: sim s per wall s"}
 - arg: {name: state_file, default: "", description: "controller state file ('' : none)"}
 - arg: {name: start_paused, default: "false", description: "start the simulation paused (resume: ros2 service call /sim_bridge/pause std_srvs/srv/SetBool '{data: false}')"}
+- arg: {name: use_sim_time, default: "true", description: "nodes on the bridge's /clock (the simulation); false: wall time"}
 - node:
     pkg: gso_sim_bridge
     exec: sim_bridge
@@ -28,4 +29,4 @@ launch:
     - {name: mode, value: $(var mode)}
     - {name: gamma, value: $(var gamma)}
     - {name: state_file, value: $(var state_file)}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}

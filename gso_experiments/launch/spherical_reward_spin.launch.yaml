@@ -8,6 +8,7 @@ launch:
 - arg: {name: real_time_factor, default: "1.0", description: "realtime mode: sim s per wall s"}
 - arg: {name: state_file, default: "", description: "controller state file ('' : none)"}
 - arg: {name: start_paused, default: "false", description: "start the simulation paused"}
+- arg: {name: use_sim_time, default: "true", description: "nodes on the bridge's /clock (the simulation); false: wall time"}
 - arg: {name: params_file, default: "$(find-pkg-share gso_experiments)/params/spherical_reward_spin.yaml"}
 - include:
     file: $(find-pkg-share gso_experiments)/launch/gso_stack.launch.yaml
@@ -20,6 +21,7 @@ launch:
     - {name: real_time_factor, value: $(var real_time_factor)}
     - {name: state_file, value: $(var state_file)}
     - {name: start_paused, value: $(var start_paused)}
+    - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: gso_controller
     exec: reward_teacher
@@ -27,4 +29,4 @@ launch:
     param:
     - {from: $(var params_file)}
     - {name: mode, value: $(var mode)}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}

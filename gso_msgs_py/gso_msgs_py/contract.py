@@ -150,6 +150,37 @@ def vector_from_raw(data: bytes, size: int, what: str,
     return vector_from_msg(msg, size, what), stamp
 
 
+JOINT_FIELDS = ("position", "velocity", "effort")
+MAX_JOINTS = 1024  # joints a JointState from a robot may carry (its byte length bound)
+
+
+def joints_from_raw(data: bytes, joints: Sequence[str], field: str,
+                    what: str) -> tuple[np.ndarray, int]:
+    """(values of `joints` by name, stamp ns) from a serialized JointState as
+    ros2_control's joint_state_broadcaster publishes it: names in any order, more joints
+    than needed, one of position / velocity / effort. A joint missing, a field shorter
+    than the names, or a non-finite value is a BadMessage (never a silent mix-up)."""
+    limit = max_vector_bytes(MAX_JOINTS)
+    if len(data) > limit:
+        raise BadMessage(f"{what}: {len(data)} bytes, more than {limit}")
+    try:
+        msg = deserialize_message(data, JointState)
+    except Exception as exc:  # malformed CDR from a foreign writer
+        raise BadMessage(f"{what}: cannot deserialize ({exc})") from None
+    values = getattr(msg, field)
+    if len(values) != len(msg.name):
+        raise BadMessage(f"{what}: {len(msg.name)} names but {len(values)} {field} values")
+    index = {name: i for i, name in enumerate(msg.name)}
+    missing = [j for j in joints if j not in index]
+    if missing:
+        raise BadMessage(f"{what}: joint(s) {', '.join(missing)} missing (has: "
+                         f"{', '.join(msg.name[:20])})")
+    out = np.array([values[index[j]] for j in joints], dtype=np.float64)
+    if not np.all(np.isfinite(out)):
+        raise BadMessage(f"{what}: non-finite {field} values {out.tolist()}")
+    return out, stamp_ns(msg.header.stamp)
+
+
 class TakenByTheNode(CallbackGroup):
     """Subscriptions the executor never waits on: the node takes their messages
     itself (`take_raw`) when it wants them, e.g. in its control timer. A flood on
