@@ -6,12 +6,20 @@
   <description>MuJoCo robot models, the physics core (no ROS) and the simulator bridge node.</description>
   <maintainer email="gso@example.org">GSO team</maintainer>
   <license>Apache-2.0</license>
+  <!-- what this package imports (rosdep keys; python3-mujoco, python3-numba: rosdep.yaml
+       of the repository where a distribution lacks them) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>gso_msgs_py</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-mujoco</exec_depend>
+  <exec_depend>python3-imageio</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>
