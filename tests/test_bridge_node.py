@@ -151,3 +151,33 @@ def test_bridge_with_an_invalid_start_parameter_exits_with_a_clear_error(ros):
     proc.proc.wait(30)
     assert proc.proc.returncode != 0
     assert "robot must be one of" in proc.output()
+
+
+def test_markers_show_the_arena_latched_and_the_robot_as_it_moves(ros):
+    """visualization_msgs/MarkerArray for Foxglove or RViz: ~/arena (walls and obstacles,
+    latched: a viewer started later gets it) and ~/markers (robot shapes and body axes)."""
+    from visualization_msgs.msg import Marker, MarkerArray
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled", "arena": "cluttered",
+                                               "seed": 1})
+    pub = ros.probe.node.create_publisher(JointState, "motors", contract.stream_qos("realtime"))
+    ros.probe.spin_for(1.0)  # the arena is latched: subscribing late still gets it
+    arena, robot = [], []
+    ros.probe.node.create_subscription(MarkerArray, "/sim_bridge/arena", arena.append,
+                                       contract.LATCHED_QOS)
+    ros.probe.node.create_subscription(MarkerArray, "/sim_bridge/markers", robot.append, 10)
+    drive = contract.vector_msg([0.8, 0.8], ["l", "r"], 0)
+    end = ros.probe.node.get_clock().now().nanoseconds + 3_000_000_000
+    while ros.probe.node.get_clock().now().nanoseconds < end:
+        pub.publish(drive)
+        ros.probe.spin_for(0.05)
+    assert arena and len(robot) > 5
+    walls = arena[-1].markers
+    assert len(walls) == 4 + 12 and all(m.type == Marker.CUBE for m in walls)
+    assert all(m.header.frame_id == "odom" and m.scale.z == 0.5 for m in walls)
+    shapes = {m.ns: m for m in robot[-1].markers}
+    assert {"body", "body_cap_a", "body_cap_b", "wheel_left", "wheel_right",
+            "body_axes"} <= set(shapes)
+    assert shapes["wheel_left"].type == Marker.SPHERE and shapes["wheel_left"].scale.x == 0.5
+    assert shapes["body"].type == Marker.CYLINDER
+    first = {m.ns: m.pose.position.x for m in robot[0].markers}
+    assert shapes["body"].pose.position.x - first["body"] > 0.3  # it drove forward

@@ -10,3 +10,19 @@ def test_the_parameter_reference_is_what_the_node_tables_say():
     render = runpy.run_path(str(REPO / "scripts" / "param_table.py"))["render"]
     assert (REPO / "docs" / "parameters.md").read_text() == render(), \
         "docs/parameters.md is stale: python scripts/param_table.py > docs/parameters.md"
+
+
+def test_the_foxglove_layout_is_json_and_names_only_topics_the_stack_publishes():
+    import json
+    import re
+    layout = json.loads((REPO / "docs" / "foxglove_layout.json").read_text())
+    text = json.dumps(layout["configById"])
+    topics = set(re.findall(r'"(/[a-z_/]+)(?:\.|")', text))
+    known = {"/sim_bridge/arena", "/sim_bridge/markers", "/sensors", "/motors",
+             "/homeokinetic/errors", "/homeokinetic/guidance"}
+    assert topics and topics <= known, topics - known
+
+    def panels(node):
+        return [node] if isinstance(node, str) else panels(node["first"]) + panels(
+            node["second"])
+    assert set(panels(layout["layout"])) == set(layout["configById"])

@@ -202,3 +202,17 @@ def test_coloured_noise_drawn_in_blocks_equals_one_draw_per_step():
         assert np.array_equal(noise.sample(), state)
     noise.reset(11)
     assert np.array_equal(noise.sample(), ColouredNoise(3, 0.05, seed=11).sample())
+
+
+def test_scene_shapes_are_the_models_geoms_with_their_poses():
+    from gso_sim_bridge.scene import body_axes, shapes
+    ball = make_robot("spherical", arena="walls")
+    static = shapes(ball.model, ball.data, True)
+    moving = shapes(ball.model, ball.data, False)
+    assert [s.name for s in static] == ["wall_n", "wall_s", "wall_e", "wall_w"]  # no floor
+    assert moving[0].name == "shell" and moving[0].scale == (1.0, 1.0, 1.0)
+    assert len(moving) == 4 and all(s.kind == "sphere" for s in moving)  # shell, 3 masses
+    np.testing.assert_allclose(moving[0].position, ball.ground_truth().position)
+    axes = body_axes(ball.model, ball.data)
+    assert len(axes) == 3 and np.allclose(np.linalg.norm(np.subtract(axes[0][1], axes[0][0])),
+                                          0.6)

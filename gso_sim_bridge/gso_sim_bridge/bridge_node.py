@@ -16,17 +16,20 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
+from visualization_msgs.msg import Marker, MarkerArray
 
 import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
 from gso_msgs_py.node_params import Param, declare
 
+from . import scene
 from .robots import ARENA_SIZE_RANGE, ARENAS, BRIDGE_DEFAULTS, ROBOTS, robot_from_params
 
 D = BRIDGE_DEFAULTS  # the physics core owns the defaults
@@ -58,7 +61,9 @@ PARAMS = (
           "(wall s)", 0.01, 60.0),
     Param("duration", 0.0, "pause when sim time reaches this, s (0: run forever)", 0.0, 1e9),
     Param("start_paused", False, "start paused (use ~/pause and ~/step)", read_only=True),
-    Param("odom_frame", "odom", "frame_id of odometry", read_only=True),
+    Param("odom_frame", "odom", "frame_id of odometry and of the markers", read_only=True),
+    Param("marker_period", 0.05, "sim s between two ~/markers (robot) messages, sent only "
+          "while someone subscribes; ~/arena (walls, obstacles) is latched", 0.001, 60.0),
     Param("base_frame", "base_link", "child_frame_id of odometry", read_only=True),
 )
 
@@ -77,6 +82,9 @@ class SimBridge(Node):
         self.pub_clock = (self.create_publisher(ClockMsg, contract.CLOCK, 10)
                           if cfg["publish_clock"] else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.pub_markers = self.create_publisher(MarkerArray, "~/markers", 10)
+        self.pub_arena = self.create_publisher(MarkerArray, "~/arena", contract.LATCHED_QOS)
+        self._next_marker_ns = 0
         self.create_subscription(JointState, contract.MOTORS, self._on_motors, qos)
         self.create_service(Trigger, "~/reset", self._srv_reset)
         self.create_service(SetBool, "~/pause", self._srv_pause)
@@ -91,6 +99,8 @@ class SimBridge(Node):
         self._motor_wall = -1e9  # wall time of the newest motor command
         self._wall_start = time.monotonic()
         self._x = self.robot.reset()
+        self.pub_arena.publish(self._marker_array(scene.shapes(self.robot.model,
+                                                               self.robot.data, True), []))
         self._publish_state()
         self._last_publish_wall = time.monotonic()
         if self.mode == "realtime":
@@ -132,7 +142,37 @@ class SimBridge(Node):
             self.pub_odom.publish(self._odometry(ns))
         if self.pub_clock is not None and self.pub_clock.get_subscription_count():
             self.pub_clock.publish(ClockMsg(clock=contract.time_from_ns(ns)))
+        if ns >= self._next_marker_ns and self.pub_markers.get_subscription_count():
+            self._next_marker_ns = ns + round(self.cfg["marker_period"] * contract.NS_PER_S)
+            m, d = self.robot.model, self.robot.data
+            self.pub_markers.publish(self._marker_array(scene.shapes(m, d, False),
+                                                        scene.body_axes(m, d), ns))
         self._last_publish_wall = time.monotonic()
+
+    def _marker_array(self, shapes, axes, ns: int = 0) -> MarkerArray:
+        """Shapes and axis arrows as markers in the odometry frame (the world)."""
+        kinds = {"sphere": Marker.SPHERE, "box": Marker.CUBE, "cylinder": Marker.CYLINDER}
+        stamp = contract.time_from_ns(ns)
+        out = []
+        for i, sh in enumerate(shapes):
+            mk = Marker(type=kinds[sh.kind], action=Marker.ADD, id=i, ns=sh.name)
+            mk.header.frame_id, mk.header.stamp = self.cfg["odom_frame"], stamp
+            p, q = mk.pose.position, mk.pose.orientation
+            p.x, p.y, p.z = sh.position
+            q.w, q.x, q.y, q.z = sh.quaternion
+            mk.scale.x, mk.scale.y, mk.scale.z = sh.scale
+            mk.color.r, mk.color.g, mk.color.b, mk.color.a = sh.rgba
+            out.append(mk)
+        for i, (start, end, rgba) in enumerate(axes):
+            mk = Marker(type=Marker.ARROW, action=Marker.ADD, id=i, ns="body_axes")
+            mk.header.frame_id, mk.header.stamp = self.cfg["odom_frame"], stamp
+            mk.points = [Point(x=start[0], y=start[1], z=start[2]),
+                         Point(x=end[0], y=end[1], z=end[2])]
+            mk.pose.orientation.w = 1.0
+            mk.scale.x, mk.scale.y, mk.scale.z = 0.04, 0.08, 0.1  # shaft, head diameter, head
+            mk.color.r, mk.color.g, mk.color.b, mk.color.a = rgba
+            out.append(mk)
+        return MarkerArray(markers=out)
 
     def _odometry(self, ns: int) -> Odometry:
         gt = self.robot.ground_truth()
