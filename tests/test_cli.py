@@ -145,6 +145,59 @@ def test_bag_record_writes_mcap_that_reads_back_with_the_same_messages(ros, tmp_
     assert got == sent
     info = ros2(ros, "bag", "info", str(bag)).stdout
     assert "Topic: /probe_data | Type: sensor_msgs/msg/JointState | Count: 50" in info
+    assert_rosbag2_v9(meta)
+    assert_mcap_as_rosbag2_writes_it(bag / "bag_0.mcap", meta)
+
+
+QOS_KEYS = ["history", "depth", "reliability", "durability", "deadline", "lifespan",
+            "liveliness", "liveliness_lease_duration", "avoid_ros_namespace_conventions"]
+
+
+def assert_rosbag2_v9(meta: dict) -> None:
+    """What rosbag2_storage (Jazzy, yaml.hpp and qos.cpp) needs to decode version 9:
+    every field present with its type; offered_qos_profiles a list of QoS maps whose
+    policies are names; durations {sec, nsec}; times in nanoseconds."""
+    assert meta["version"] == 9
+    for key in ("storage_identifier", "compression_format", "compression_mode", "ros_distro"):
+        assert isinstance(meta[key], str), key
+    assert isinstance(meta["duration"]["nanoseconds"], int)
+    assert isinstance(meta["starting_time"]["nanoseconds_since_epoch"], int)
+    assert meta["starting_time"]["nanoseconds_since_epoch"] > 1.5e18  # ns since the epoch
+    assert isinstance(meta["relative_file_paths"], list) and meta["files"]
+    for f in meta["files"]:
+        assert set(f) == {"path", "starting_time", "duration", "message_count"}
+    assert meta["custom_data"] in (None, {})
+    for t in meta["topics_with_message_count"]:
+        md = t["topic_metadata"]
+        assert isinstance(t["message_count"], int)
+        assert md["type_description_hash"].startswith("RIHS01_"), md
+        profiles = md["offered_qos_profiles"]
+        assert isinstance(profiles, list) and profiles, md  # not the v8 string
+        for q in profiles:
+            assert list(q) == QOS_KEYS, q
+            assert q["reliability"] in ("reliable", "best_effort", "system_default")
+            assert q["durability"] in ("volatile", "transient_local", "system_default")
+            assert q["history"] in ("keep_last", "keep_all", "system_default", "unknown")
+            assert set(q["deadline"]) == {"sec", "nsec"}
+
+
+def assert_mcap_as_rosbag2_writes_it(path, meta: dict) -> None:
+    """rosbag2's MCAP plugin: a `rosbag2` metadata record holding the serialized
+    metadata, channel metadata offered_qos_profiles and topic_type_hash, one schema per
+    type."""
+    from mcap.reader import make_reader
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        records = list(reader.iter_metadata())
+    assert [r.name for r in records] == ["rosbag2"]
+    inner = yaml.safe_load(records[0].metadata["serialized_metadata"])
+    assert inner["version"] == 9 and inner["message_count"] == meta["message_count"]
+    types = [s.name for s in summary.schemas.values()]
+    assert len(types) == len(set(types))
+    for ch in summary.channels.values():
+        assert yaml.safe_load(ch.metadata["offered_qos_profiles"])[0]["reliability"]
+        assert ch.metadata["topic_type_hash"].startswith("RIHS01_")
 
 
 @pytest.mark.ros  # the whole node stack through `ros2 launch`

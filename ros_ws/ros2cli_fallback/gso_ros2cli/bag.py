@@ -63,6 +63,60 @@ def schema_text(type_name: str) -> str:
     return "\n".join(parts) + "\n"
 
 
+# rosbag2's metadata (Jazzy: version 9), as rosbag2_storage's yaml.hpp / qos.cpp write it
+METADATA_VERSION = 9
+INFINITE = {"sec": 9223372036, "nsec": 854775807}  # RMW_DURATION_INFINITE
+POLICY_NAMES = {  # rmw_qos_*_policy_to_str; discovery does not carry history and depth
+    "history": {0: "system_default", 1: "keep_last", 2: "keep_all"},
+    "reliability": {0: "system_default", 1: "reliable", 2: "best_effort", 4: "best_available"},
+    "durability": {0: "system_default", 1: "transient_local", 2: "volatile",
+                   4: "best_available"},
+    "liveliness": {0: "system_default", 1: "automatic", 3: "manual_by_topic",
+                   5: "best_available"},
+}
+
+
+def _rmw_time(duration) -> dict:
+    ns = duration.nanoseconds
+    if ns >= INFINITE["sec"] * 10**9 + INFINITE["nsec"]:
+        return dict(INFINITE)
+    return {"sec": ns // 10**9, "nsec": ns % 10**9}
+
+
+def qos_entry(qos) -> dict:
+    """One offered QoS profile in metadata version 9's layout."""
+    def name(policy, value):
+        return POLICY_NAMES[policy].get(int(value), "unknown")
+    return {"history": name("history", qos.history), "depth": int(qos.depth),
+            "reliability": name("reliability", qos.reliability),
+            "durability": name("durability", qos.durability),
+            "deadline": _rmw_time(qos.deadline), "lifespan": _rmw_time(qos.lifespan),
+            "liveliness": name("liveliness", qos.liveliness),
+            "liveliness_lease_duration": _rmw_time(qos.liveliness_lease_duration),
+            "avoid_ros_namespace_conventions": bool(qos.avoid_ros_namespace_conventions)}
+
+
+def bag_metadata(file_name: str, channels: dict, start: int, end: int) -> dict:
+    """rosbag2_storage::BagMetadata as rosbag2 encodes it (version 9)."""
+    total = sum(c["count"] for c in channels.values())
+    duration = max(0, end - start)
+    return {
+        "version": METADATA_VERSION, "storage_identifier": "mcap",
+        "duration": {"nanoseconds": duration},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": total,
+        "topics_with_message_count": [
+            {"topic_metadata": {"name": t, "type": c["type"], "serialization_format": "cdr",
+                                "offered_qos_profiles": c["qos"],
+                                "type_description_hash": c["hash"]},
+             "message_count": c["count"]} for t, c in sorted(channels.items())],
+        "compression_format": "", "compression_mode": "",
+        "relative_file_paths": [file_name],
+        "files": [{"path": file_name, "starting_time": {"nanoseconds_since_epoch": start},
+                   "duration": {"nanoseconds": duration}, "message_count": total}],
+        "custom_data": None, "ros_distro": "jazzy"}
+
+
 def main(args) -> int:
     return record(args) if args.verb == "record" else info(args.bag_path)
 
@@ -88,6 +142,7 @@ def record(args) -> int:
     # Ctrl-C / SIGTERM end the recording; the file is finished below in any case
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    schemas: dict[str, int] = {}  # one schema per type, as rosbag2's MCAP plugin
     try:
         def subscribe_new():
             for topic, types in cli.node.get_topic_names_and_types():
@@ -96,11 +151,18 @@ def record(args) -> int:
                 if args.all and topic in ("/rosout", "/parameter_events"):
                     continue
                 tname = types[0]
-                schema = writer.register_schema(name=tname, encoding="ros2msg",
-                                                data=schema_text(tname).encode())
-                cid = writer.register_channel(topic=topic, message_encoding="cdr",
-                                              schema_id=schema)
-                ch = {"id": cid, "type": tname, "count": 0}
+                if tname not in schemas:
+                    schemas[tname] = writer.register_schema(
+                        name=tname, encoding="ros2msg", data=schema_text(tname).encode())
+                publishers = cli.node.get_publishers_info_by_topic(topic)
+                qos = [qos_entry(i.qos_profile) for i in publishers]
+                type_hash = next((str(i.topic_type_hash) for i in publishers
+                                  if i.topic_type == tname), "")
+                cid = writer.register_channel(
+                    topic=topic, message_encoding="cdr", schema_id=schemas[tname],
+                    metadata={"offered_qos_profiles": yaml.safe_dump(qos, sort_keys=False),
+                              "topic_type_hash": type_hash})
+                ch = {"id": cid, "type": tname, "count": 0, "qos": qos, "hash": type_hash}
                 channels[topic] = ch
 
                 sub = cli.node.create_subscription(
@@ -114,7 +176,7 @@ def record(args) -> int:
             first[0] = first[0] or now
             last[0] = now
             writer.add_message(channel_id=ch["id"], log_time=now, data=bytes(data),
-                               publish_time=now, sequence=ch["count"])
+                               publish_time=now, sequence=0)  # (rosbag2 writes 0)
             ch["count"] += 1
         next_scan = 0.0
         while not stop.is_set():
@@ -126,32 +188,17 @@ def record(args) -> int:
                 time.sleep(0.002)
     finally:
         cli.close()
+        meta = bag_metadata(file_name, channels, first[0] or 0, last[0] or 0)
+        # the MCAP carries its own copy, as rosbag2's plugin writes it (a bag is readable
+        # from the .mcap alone)
+        writer.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(
+            meta, sort_keys=False)})
         writer.finish()
         stream.close()
-        write_metadata(out, file_name, channels, first[0] or 0, last[0] or 0)
+        with open(out / "metadata.yaml", "w") as f:
+            yaml.safe_dump({"rosbag2_bagfile_information": meta}, f, sort_keys=False)
     print(f"[INFO] [rosbag2_recorder]: Recording stopped: {out}", flush=True)
     return 0
-
-
-def write_metadata(out: Path, file_name: str, channels: dict, start: int, end: int) -> None:
-    total = sum(c["count"] for c in channels.values())
-    duration = max(0, end - start)
-    doc = {"rosbag2_bagfile_information": {
-        "version": 9, "storage_identifier": "mcap",
-        "duration": {"nanoseconds": duration},
-        "starting_time": {"nanoseconds_since_epoch": start},
-        "message_count": total,
-        "topics_with_message_count": [
-            {"topic_metadata": {"name": t, "type": c["type"], "serialization_format": "cdr",
-                                "offered_qos_profiles": "", "type_description_hash": ""},
-             "message_count": c["count"]} for t, c in sorted(channels.items())],
-        "compression_format": "", "compression_mode": "",
-        "relative_file_paths": [file_name],
-        "files": [{"path": file_name, "starting_time": {"nanoseconds_since_epoch": start},
-                   "duration": {"nanoseconds": duration}, "message_count": total}],
-        "custom_data": None, "ros_distro": "jazzy"}}
-    with open(out / "metadata.yaml", "w") as f:
-        yaml.safe_dump(doc, f, sort_keys=False)
 
 
 def info(path: str) -> int:
