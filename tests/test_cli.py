@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 import yaml
 from rosproc import ros_env
@@ -247,3 +248,94 @@ def test_param_load_applies_a_params_file_and_topic_pub_delivers_a_message(ros, 
     bad = ros2(ros, "topic", "pub", "--once", "/probe_in", "sensor_msgs/msg/JointState",
                "{nope: 1}")
     assert bad.returncode == 1 and "has no field 'nope'" in bad.stderr
+
+
+def record_probe_bag(ros, bag, n=40, spacing=0.025):
+    """A bag of n JointState messages `spacing` s apart on /probe_data and one latched
+    String on /probe_latched, recorded by `ros2 bag record`."""
+    from std_msgs.msg import String
+    rec = subprocess.Popen(["ros2", "bag", "record", "-o", str(bag), "/probe_data",
+                            "/probe_latched"], env=ros_env(ros.domain), stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    node = ros.probe.node
+    pub = node.create_publisher(JointState, "/probe_data", contract.RELIABLE)
+    latched = node.create_publisher(String, "/probe_latched", contract.LATCHED_QOS)
+    latched.publish(String(data="the arena"))
+    assert ros.probe.spin_until(lambda: pub.get_subscription_count() > 0 and
+                                latched.get_subscription_count() > 0, 30)
+    ros.probe.spin_for(0.5)
+    for k in range(n):
+        pub.publish(contract.vector_msg([float(k)], ["k"], k * 10_000_000))
+        ros.probe.spin_for(spacing)
+    ros.probe.spin_for(0.5)
+    os.killpg(rec.pid, signal.SIGINT)
+    rec.communicate(timeout=30)
+    node.destroy_publisher(pub)
+    node.destroy_publisher(latched)
+
+
+def play(ros, bag, *flags):
+    return subprocess.Popen(["ros2", "bag", "play", str(bag), *flags], env=ros_env(ros.domain),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+
+
+def test_bag_play_replays_every_message_in_order_with_the_recorded_spacing(ros, tmp_path):
+    from rclpy.qos import QoSProfile
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+    bag = tmp_path / "bag"
+    record_probe_bag(ros, bag)
+    node = ros.probe.node
+    got, stamps = [], []
+
+    def keep(msg):
+        got.append(msg.position[0])
+        stamps.append(time.monotonic())
+    node.create_subscription(JointState, "/replayed", keep, QoSProfile(depth=1000))
+    clocks = []
+    node.create_subscription(Clock, "/clock", clocks.append, 100)
+    proc = play(ros, bag, "--remap", "/probe_data:=/replayed", "--clock", "50", "-d", "1.0")
+    assert ros.probe.spin_until(lambda: len(got) >= 40, 40), got
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, out
+    assert got == [float(k) for k in range(40)]  # every message, in order
+    gaps = np.diff(stamps)
+    assert 0.6 * 0.025 < np.median(gaps) < 1.6 * 0.025, gaps  # the recorded spacing
+    assert clocks and clocks[-1].clock.sec > 1_000_000_000  # bag (recording) time
+    # a latched topic replays latched: a subscriber that comes after its message was
+    # played (while the player still plays the rest, slowed down) still gets it
+    late = []
+    proc = play(ros, bag, "--rate", "0.2", "-d", "0.5")
+    ros.probe.spin_for(3.0)
+    node.create_subscription(String, "/probe_latched", late.append, contract.LATCHED_QOS)
+    assert ros.probe.spin_until(lambda: late, 10) and late[0].data == "the arena"
+    os.killpg(proc.pid, signal.SIGINT)
+    proc.communicate(timeout=30)
+    # twice the rate: half the spacing; --topics leaves the others out
+    got.clear(), stamps.clear()
+    proc = play(ros, bag, "--rate", "2", "--remap", "/probe_data:=/replayed", "--topics",
+                "/probe_data", "-d", "0.5")
+    assert ros.probe.spin_until(lambda: len(got) >= 40, 40)
+    proc.communicate(timeout=30)
+    assert 0.6 * 0.0125 < np.median(np.diff(stamps)) < 1.6 * 0.0125
+
+
+def test_bag_play_start_paused_waits_for_resume_and_loop_plays_again(ros, tmp_path):
+    from rclpy.qos import QoSProfile
+    from std_srvs.srv import Trigger
+    bag = tmp_path / "bag"
+    record_probe_bag(ros, bag, n=10, spacing=0.01)
+    got = []
+    ros.probe.node.create_subscription(JointState, "/probe_data", got.append,
+                                       QoSProfile(depth=1000))
+    proc = play(ros, bag, "--start-paused", "--loop")
+    try:
+        ros.probe.spin_for(3.0)
+        assert got == []  # paused
+        assert ros.probe.call(Trigger, "/rosbag2_player/resume", Trigger.Request()).success
+        assert ros.probe.spin_until(lambda: len(got) >= 25, 30)  # more than one pass
+    finally:
+        os.killpg(proc.pid, signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0 and "Traceback" not in out, out

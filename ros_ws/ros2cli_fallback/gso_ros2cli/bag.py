@@ -1,4 +1,4 @@
-"""ros2 bag record -o DIR (TOPICS... | -a), ros2 bag info DIR
+"""ros2 bag record -o DIR (TOPICS... | -a), ros2 bag info DIR, ros2 bag play DIR
 
 Writes rosbag2's MCAP storage: DIR/DIR_0.mcap with the CDR bytes as received
 (raw subscriptions, no re-serialisation), `ros2msg` schemas with their
@@ -15,6 +15,7 @@ from pathlib import Path
 
 import yaml
 from ament_index_python.packages import get_package_share_directory
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from gso_msgs_py import drain
 
@@ -33,7 +34,28 @@ def add_parser(sub):
     v.add_argument("-s", "--storage", default="mcap", choices=["mcap"])
     v = verbs.add_parser("info")
     v.add_argument("bag_path")
+    v = verbs.add_parser("play")
+    v.add_argument("bag_path")
+    v.add_argument("-s", "--storage", default="mcap", choices=["mcap"])
+    v.add_argument("-r", "--rate", type=_positive, default=1.0)
+    v.add_argument("--topics", nargs="+", default=[], metavar="topic")
+    v.add_argument("-e", "--regex", default="")
+    v.add_argument("-x", "--exclude-regex", default="")
+    v.add_argument("--exclude-topics", nargs="+", default=[], metavar="topic")
+    v.add_argument("-l", "--loop", action="store_true")
+    v.add_argument("--remap", "-m", nargs="+", default=[])
+    v.add_argument("--clock", type=_positive, nargs="?", const=40.0, default=0.0)
+    v.add_argument("-d", "--delay", type=float, default=0.0)
+    v.add_argument("-p", "--start-paused", action="store_true")
+    v.add_argument("--disable-keyboard-controls", action="store_true")
     p.set_defaults(func=main)
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise ValueError(f"{text} is not positive")
+    return value
 
 
 def _msg_text(type_name: str) -> str:
@@ -118,7 +140,137 @@ def bag_metadata(file_name: str, channels: dict, start: int, end: int) -> dict:
 
 
 def main(args) -> int:
+    if args.verb == "play":
+        return play(args)
     return record(args) if args.verb == "record" else info(args.bag_path)
+
+
+def recorded_qos(profiles: list) -> QoSProfile:
+    """The QoS a player offers: the recorded publishers' (a latched topic replays
+    latched: transient local if every recorded publisher was; reliable likewise)."""
+    def every(key, value):
+        return bool(profiles) and all(q.get(key) == value for q in profiles)
+    return QoSProfile(
+        depth=max([10] + [int(q.get("depth", 0)) for q in profiles]),
+        reliability=ReliabilityPolicy.RELIABLE if every("reliability", "reliable")
+        else ReliabilityPolicy.BEST_EFFORT if profiles else ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if every("durability", "transient_local")
+        else DurabilityPolicy.VOLATILE)
+
+
+def play(args) -> int:
+    """The bag's messages with their recorded spacing (log time) / rate, in log-time order,
+    the recorded bytes as they are, on topics offering the recorded QoS."""
+    import re
+
+    import rclpy
+    from mcap.reader import make_reader
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from rosgraph_msgs.msg import Clock
+    from std_srvs.srv import Trigger
+
+    from gso_msgs_py.dds import use_loopback_profile
+    meta_path = Path(args.bag_path) / "metadata.yaml"
+    if not meta_path.is_file():
+        raise CliError(f"No storage could be initialized from the inputs: {args.bag_path}")
+    meta = yaml.safe_load(meta_path.read_text())["rosbag2_bagfile_information"]
+    remap = {}
+    for item in args.remap:
+        old, sep, new = item.partition(":=")
+        if not sep:
+            raise CliError(f"remap must be old:=new, got {item!r}")
+        remap[old if old.startswith("/") else "/" + old] = new if new.startswith("/") \
+            else "/" + new
+    wanted = {t if t.startswith("/") else "/" + t for t in args.topics}
+    excluded = {t if t.startswith("/") else "/" + t for t in args.exclude_topics}
+
+    def plays(topic: str) -> bool:
+        if topic in excluded or (args.exclude_regex and re.search(args.exclude_regex, topic)):
+            return False
+        if wanted or args.regex:
+            return topic in wanted or bool(args.regex and re.search(args.regex, topic))
+        return True
+    topics = {t["topic_metadata"]["name"]: t["topic_metadata"]
+              for t in meta["topics_with_message_count"] if plays(t["topic_metadata"]["name"])}
+    use_loopback_profile()
+    rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    node = rclpy.create_node("rosbag2_player")
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    paused = threading.Event()
+    if args.start_paused:
+        paused.set()
+
+    def service(action):
+        def call(_req, resp):
+            action()
+            resp.success, resp.message = True, "paused" if paused.is_set() else "playing"
+            return resp
+        return call
+    # (rosbag2's player offers rosbag2_interfaces/srv/*, which is not installable here:
+    # the fallback's pause and resume are std_srvs/srv/Trigger)
+    node.create_service(Trigger, "~/pause", service(paused.set))
+    node.create_service(Trigger, "~/resume", service(paused.clear))
+    pubs = {}
+    for name, md in topics.items():
+        profiles = md.get("offered_qos_profiles") or []
+        pubs[name] = node.create_publisher(get_interface(md["type"]), remap.get(name, name),
+                                           recorded_qos(profiles if isinstance(profiles, list)
+                                                        else []))
+    clock_pub = node.create_publisher(Clock, "/clock", 10) if args.clock else None
+    files = [Path(args.bag_path) / f for f in meta["relative_file_paths"]]
+    try:
+        executor.spin_once(timeout_sec=0.3)  # let subscribers match before the first message
+        while not stop.is_set():
+            if args.delay > 0:
+                stop.wait(args.delay)
+            _play_once(files, pubs, clock_pub, args, stop, paused, executor, make_reader)
+            if not args.loop:
+                break
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _play_once(files, pubs, clock_pub, args, stop, paused, executor, make_reader) -> None:
+    """One pass over the bag: message k at wall start + (t_k - t_0) / rate."""
+    from rosgraph_msgs.msg import Clock
+
+    from gso_msgs_py.contract import time_from_ns
+    t0 = wall0 = None
+    next_clock = 0.0
+    for path in files:
+        with open(path, "rb") as f:
+            for _schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+                pub = pubs.get(channel.topic)
+                if pub is None:
+                    continue
+                if t0 is None:
+                    t0, wall0 = message.log_time, time.monotonic()
+                due = wall0 + (message.log_time - t0) / 1e9 / args.rate
+                while not stop.is_set():
+                    now = time.monotonic()
+                    if paused.is_set():  # the bag clock stands still while paused
+                        executor.spin_once(timeout_sec=0.05)
+                        wall0 += time.monotonic() - now
+                        due += time.monotonic() - now
+                        continue
+                    if clock_pub is not None and now >= next_clock:
+                        bag_ns = t0 + int((now - wall0) * args.rate * 1e9)
+                        clock_pub.publish(Clock(clock=time_from_ns(bag_ns)))
+                        next_clock = now + 1.0 / args.clock
+                    if now >= due:
+                        break
+                    executor.spin_once(timeout_sec=min(due - now, 0.02))
+                if stop.is_set():
+                    return
+                pub.publish(bytes(message.data))
 
 
 def record(args) -> int:
