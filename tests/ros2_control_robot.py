@@ -15,15 +15,13 @@ import math
 import sys
 
 import numpy as np
-import rclpy
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from gso_msgs_py.dds import use_loopback_profile
+from gso_msgs_py.node_main import run
 from gso_sim_bridge.robots import make_robot
 
 EXTRA = ("caster_swivel", "lidar_mount", "camera_tilt")
@@ -87,16 +85,7 @@ class Ros2ControlRobot(Node):
 
 
 def main() -> None:
-    use_loopback_profile()
-    rclpy.init(args=sys.argv)
-    node = Ros2ControlRobot()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run(Ros2ControlRobot, args=sys.argv)  # the stack's own main: a stop signal sets a flag
 
 
 if __name__ == "__main__":
