@@ -146,6 +146,12 @@ def test_bag_record_writes_mcap_that_reads_back_with_the_same_messages(ros, tmp_
     assert got == sent
     info = ros2(ros, "bag", "info", str(bag)).stdout
     assert "Topic: /probe_data | Type: sensor_msgs/msg/JointState | Count: 50" in info
+    import re  # rosbag2's layout: nanosecond times, the service lines
+    assert re.search(r"^Duration: {10}\d+\.\d{9}s$", info, re.M), info
+    assert re.search(r"^Start: {13}\w{3} [ \d]\d \d{4} \d\d:\d\d:\d\d\.\d{9} "
+                     r"\(\d{10}\.\d{9}\)$", info, re.M), info
+    assert "\nService:           0\nService information: " in info
+    assert info.startswith("\nFiles:             bag_0.mcap\nBag size:          ")
     assert_rosbag2_v9(meta)
     assert_mcap_as_rosbag2_writes_it(bag / "bag_0.mcap", meta)
 
@@ -154,7 +160,7 @@ QOS_KEYS = ["history", "depth", "reliability", "durability", "deadline", "lifesp
             "liveliness", "liveliness_lease_duration", "avoid_ros_namespace_conventions"]
 
 
-def assert_rosbag2_v9(meta: dict) -> None:
+def assert_rosbag2_v9(meta: dict, wall_time: bool = True) -> None:
     """What rosbag2_storage (Jazzy, yaml.hpp and qos.cpp) needs to decode version 9:
     every field present with its type; offered_qos_profiles a list of QoS maps whose
     policies are names; durations {sec, nsec}; times in nanoseconds."""
@@ -163,7 +169,8 @@ def assert_rosbag2_v9(meta: dict) -> None:
         assert isinstance(meta[key], str), key
     assert isinstance(meta["duration"]["nanoseconds"], int)
     assert isinstance(meta["starting_time"]["nanoseconds_since_epoch"], int)
-    assert meta["starting_time"]["nanoseconds_since_epoch"] > 1.5e18  # ns since the epoch
+    if wall_time:
+        assert meta["starting_time"]["nanoseconds_since_epoch"] > 1.5e18  # ns, epoch
     assert isinstance(meta["relative_file_paths"], list) and meta["files"]
     for f in meta["files"]:
         assert set(f) == {"path", "starting_time", "duration", "message_count"}
@@ -339,3 +346,43 @@ def test_bag_play_start_paused_waits_for_resume_and_loop_plays_again(ros, tmp_pa
         os.killpg(proc.pid, signal.SIGINT)
         out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 0 and "Traceback" not in out, out
+
+
+def test_bag_record_filters_as_rosbag2_does_splits_by_duration_and_logs_sim_time(ros, tmp_path):
+    """-a: every topic with a publisher, hidden ones only with --include-hidden-topics, a
+    topic with only subscribers not at all; -x and --exclude-topics take topics out; -d
+    splits the bag into files; --use-sim-time: log times from /clock."""
+    from mcap.reader import make_reader
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+    bag = tmp_path / "bag"
+    rec = subprocess.Popen(["ros2", "bag", "record", "-o", str(bag), "-a", "-x", "probe_b",
+                            "--exclude-topics", "/probe_c", "-d", "1", "--use-sim-time"],
+                           env=ros_env(ros.domain), stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    node = ros.probe.node
+    pubs = {t: node.create_publisher(String, t, contract.RELIABLE)
+            for t in ("/probe_a", "/probe_b", "/probe_c", "/_hidden/probe")}
+    node.create_subscription(String, "/only_subscribed", lambda m: None, 10)
+    clock = node.create_publisher(Clock, "/clock", 10)
+    assert ros.probe.spin_until(lambda: pubs["/probe_a"].get_subscription_count() > 0, 30)
+    ros.probe.spin_for(1.0)
+    for k in range(250):  # 2.5 s of wall time; sim time from 1000 s, 10 ms a step
+        clock.publish(Clock(clock=contract.time_from_ns(1000 * 10**9 + k * 10**7)))
+        for pub in pubs.values():
+            pub.publish(String(data=str(k)))
+        ros.probe.spin_for(0.01)
+    os.killpg(rec.pid, signal.SIGINT)
+    out, _ = rec.communicate(timeout=30)
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert_rosbag2_v9(meta, wall_time=False)
+    topics = {t["topic_metadata"]["name"] for t in meta["topics_with_message_count"]}
+    assert "/probe_a" in topics and "/clock" in topics, topics
+    assert not topics & {"/probe_b", "/probe_c", "/_hidden/probe", "/only_subscribed"}, topics
+    assert len(meta["relative_file_paths"]) >= 2, meta["files"]  # -d 1: split
+    assert sum(f["message_count"] for f in meta["files"]) == meta["message_count"]
+    start = meta["starting_time"]["nanoseconds_since_epoch"]
+    assert 1000 * 10**9 <= start < 1003 * 10**9, start  # sim time, not wall time
+    for name in meta["relative_file_paths"]:
+        with open(bag / name, "rb") as f:
+            assert sum(1 for _ in make_reader(f).iter_messages()) > 0

@@ -8,6 +8,7 @@ dependencies, and DIR/metadata.yaml, so Foxglove and real rosbag2 read it.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import threading
 import time
@@ -19,7 +20,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from gso_msgs_py import drain
 
-from .common import CliError, CliNode, get_interface, qos_for_topic
+from .common import CliError, CliNode, get_interface, hidden, qos_for_topic
+
+NS_PER_S = 1_000_000_000
 
 SEPARATOR = "=" * 80
 
@@ -28,8 +31,19 @@ def add_parser(sub):
     p = sub.add_parser("bag", help="Various rosbag related sub-commands")
     verbs = p.add_subparsers(dest="verb", required=True)
     v = verbs.add_parser("record")
-    v.add_argument("topics", nargs="*")
+    v.add_argument("topics_positional", nargs="*", metavar="topics")
+    v.add_argument("--topics", nargs="+", default=[], metavar="Topic")
     v.add_argument("-a", "--all", action="store_true")
+    v.add_argument("--all-topics", action="store_true")
+    v.add_argument("-e", "--regex", default="")
+    v.add_argument("-x", "--exclude-regex", default="")
+    v.add_argument("--exclude-topics", nargs="+", default=[], metavar="Topic")
+    v.add_argument("--include-unpublished-topics", action="store_true")
+    v.add_argument("--include-hidden-topics", action="store_true")
+    v.add_argument("--use-sim-time", action="store_true")
+    v.add_argument("-d", "--max-bag-duration", type=int, default=0,
+                   help="split the bag into files of at most this many seconds (0: one file)")
+    v.add_argument("--node-name", default="rosbag2_recorder")
     v.add_argument("-o", "--output")
     v.add_argument("-s", "--storage", default="mcap", choices=["mcap"])
     v = verbs.add_parser("info")
@@ -118,24 +132,28 @@ def qos_entry(qos) -> dict:
             "avoid_ros_namespace_conventions": bool(qos.avoid_ros_namespace_conventions)}
 
 
-def bag_metadata(file_name: str, channels: dict, start: int, end: int) -> dict:
-    """rosbag2_storage::BagMetadata as rosbag2 encodes it (version 9)."""
-    total = sum(c["count"] for c in channels.values())
-    duration = max(0, end - start)
+def bag_metadata(files: list[dict], channels: dict, counts: dict | None = None) -> dict:
+    """rosbag2_storage::BagMetadata as rosbag2 encodes it (version 9), over `files`
+    (path, start, end, count); counts: per-topic counts if not the channels' own."""
+    counts = {t: c["count"] for t, c in channels.items()} if counts is None else counts
+    start = min((f["start"] for f in files), default=0)
+    end = max((f["end"] for f in files), default=0)
     return {
         "version": METADATA_VERSION, "storage_identifier": "mcap",
-        "duration": {"nanoseconds": duration},
+        "duration": {"nanoseconds": max(0, end - start)},
         "starting_time": {"nanoseconds_since_epoch": start},
-        "message_count": total,
+        "message_count": sum(f["count"] for f in files),
         "topics_with_message_count": [
             {"topic_metadata": {"name": t, "type": c["type"], "serialization_format": "cdr",
                                 "offered_qos_profiles": c["qos"],
                                 "type_description_hash": c["hash"]},
-             "message_count": c["count"]} for t, c in sorted(channels.items())],
+             "message_count": counts.get(t, 0)} for t, c in sorted(channels.items())
+            if t in counts],
         "compression_format": "", "compression_mode": "",
-        "relative_file_paths": [file_name],
-        "files": [{"path": file_name, "starting_time": {"nanoseconds_since_epoch": start},
-                   "duration": {"nanoseconds": duration}, "message_count": total}],
+        "relative_file_paths": [f["path"] for f in files],
+        "files": [{"path": f["path"], "starting_time": {"nanoseconds_since_epoch": f["start"]},
+                   "duration": {"nanoseconds": max(0, f["end"] - f["start"])},
+                   "message_count": f["count"]} for f in files],
         "custom_data": None, "ros_distro": "jazzy"}
 
 
@@ -273,108 +291,215 @@ def _play_once(files, pubs, clock_pub, args, stop, paused, executor, make_reader
                 pub.publish(bytes(message.data))
 
 
+class SplitWriter:
+    """MCAP files of at most `max_ns` each (0: one file), as rosbag2 names them
+    (<bag>_0.mcap, <bag>_1.mcap, ...): every file with the schemas and channels of the
+    topics it holds and its own `rosbag2` metadata record."""
+
+    def __init__(self, out: Path, max_ns: int):
+        self.out, self.max_ns = out, max_ns
+        self.files: list[dict] = []  # path, start, end, count
+        self.channels: dict[str, dict] = {}  # topic -> type, qos, hash, count
+        self.writer = None
+
+    def _open(self, start: int) -> None:
+        from mcap.writer import Writer
+        name = f"{self.out.name}_{len(self.files)}.mcap"
+        self.stream = open(self.out / name, "wb")  # noqa: SIM115 - closed in _close
+        self.writer = Writer(self.stream)
+        self.writer.start(profile="ros2", library="gso_ros2cli")
+        self.schema_ids: dict[str, int] = {}  # one schema per type, as rosbag2's plugin
+        self.channel_ids: dict[str, int] = {}
+        self.files.append({"path": name, "start": start, "end": start, "count": 0})
+
+    def _close(self) -> None:
+        if self.writer is None:
+            return
+        f = self.files[-1]
+        meta = bag_metadata([f], self.channels, counts=self._file_counts)
+        self.writer.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(
+            meta, sort_keys=False)})
+        self.writer.finish()
+        self.stream.close()
+        self.writer = None
+
+    def add_topic(self, topic: str, type_name: str, qos: list, type_hash: str) -> None:
+        self.channels[topic] = {"type": type_name, "qos": qos, "hash": type_hash, "count": 0}
+
+    def _channel(self, topic: str) -> int:
+        if topic not in self.channel_ids:
+            c = self.channels[topic]
+            if c["type"] not in self.schema_ids:
+                self.schema_ids[c["type"]] = self.writer.register_schema(
+                    name=c["type"], encoding="ros2msg", data=schema_text(c["type"]).encode())
+            self.channel_ids[topic] = self.writer.register_channel(
+                topic=topic, message_encoding="cdr", schema_id=self.schema_ids[c["type"]],
+                metadata={"offered_qos_profiles": yaml.safe_dump(c["qos"], sort_keys=False),
+                          "topic_type_hash": c["hash"]})
+            self._file_counts[topic] = 0
+        return self.channel_ids[topic]
+
+    def write(self, topic: str, data: bytes, log_time: int) -> None:
+        if self.writer is None or (self.max_ns and log_time - self.files[-1]["start"]
+                                   >= self.max_ns):
+            self._close()
+            self._open(log_time)
+            self._file_counts: dict[str, int] = {}
+        self.writer.add_message(channel_id=self._channel(topic), log_time=log_time,
+                                data=data, publish_time=log_time, sequence=0)  # (rosbag2: 0)
+        f = self.files[-1]
+        f["end"], f["count"] = log_time, f["count"] + 1
+        self.channels[topic]["count"] += 1
+        self._file_counts[topic] += 1
+
+    def finish(self) -> dict:
+        if self.writer is None:  # nothing recorded: still a readable, empty bag
+            self._open(0)
+            self._file_counts = {}
+        self._close()
+        return bag_metadata(self.files, self.channels)
+
+
+def recordable(topic: str, args, publishers: int) -> bool:
+    """rosbag2's topic filter: -a (all published topics; hidden ones with
+    --include-hidden-topics), named topics, -e; then --exclude-topics and -x."""
+    if topic in {t if t.startswith("/") else "/" + t for t in args.exclude_topics}:
+        return False
+    if args.exclude_regex and re.search(args.exclude_regex, topic):
+        return False
+    if publishers == 0 and not args.include_unpublished_topics:
+        return False
+    named = {t if t.startswith("/") else "/" + t for t in args.topics + args.topics_positional}
+    if topic in named:
+        return True
+    if hidden(topic) and not args.include_hidden_topics:
+        return False
+    if args.regex:
+        return bool(re.search(args.regex, topic))
+    return args.all or args.all_topics
+
+
 def record(args) -> int:
-    from mcap.writer import Writer
-    if not args.all and not args.topics:
-        raise CliError("Need to specify at least one option out of --all, topics")
+    if not (args.all or args.all_topics or args.topics or args.topics_positional or args.regex):
+        raise CliError("Need to specify at least one option out of --all, --all-topics, "
+                       "--regex, topics")
     out = Path(args.output or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
     if out.exists():
         raise CliError(f"Output folder '{out}' already exists.")
     out.mkdir(parents=True)
-    file_name = f"{out.name}_0.mcap"
-    stream = open(out / file_name, "wb")  # noqa: SIM115 - closed below
-    writer = Writer(stream)
-    writer.start(profile="ros2", library="gso_ros2cli")
+    bag = SplitWriter(out, args.max_bag_duration * NS_PER_S)
     stop = threading.Event()
-    channels: dict[str, dict] = {}
     by_sub: dict = {}
-    wanted = {t if t.startswith("/") else "/" + t for t in args.topics}
-    first, last = [None], [None]
     cli = CliNode("bag")
+    if args.use_sim_time:  # log time = the node's clock, i.e. /clock
+        from rclpy.parameter import Parameter
+        cli.node.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+    clock = cli.node.get_clock()
+    tag = f"[INFO] [{args.node_name}]:"
     # Ctrl-C / SIGTERM end the recording; the file is finished below in any case
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    schemas: dict[str, int] = {}  # one schema per type, as rosbag2's MCAP plugin
     try:
         def subscribe_new():
             for topic, types in cli.node.get_topic_names_and_types():
-                if topic in channels or not (args.all or topic in wanted) or not types:
+                if topic in bag.channels or not types:
                     continue
-                if args.all and topic in ("/rosout", "/parameter_events"):
+                publishers = cli.node.get_publishers_info_by_topic(topic)
+                if not recordable(topic, args, len(publishers)):
                     continue
                 tname = types[0]
-                if tname not in schemas:
-                    schemas[tname] = writer.register_schema(
-                        name=tname, encoding="ros2msg", data=schema_text(tname).encode())
-                publishers = cli.node.get_publishers_info_by_topic(topic)
-                qos = [qos_entry(i.qos_profile) for i in publishers]
                 type_hash = next((str(i.topic_type_hash) for i in publishers
                                   if i.topic_type == tname), "")
-                cid = writer.register_channel(
-                    topic=topic, message_encoding="cdr", schema_id=schemas[tname],
-                    metadata={"offered_qos_profiles": yaml.safe_dump(qos, sort_keys=False),
-                              "topic_type_hash": type_hash})
-                ch = {"id": cid, "type": tname, "count": 0, "qos": qos, "hash": type_hash}
-                channels[topic] = ch
-
+                bag.add_topic(topic, tname, [qos_entry(i.qos_profile) for i in publishers],
+                              type_hash)
                 sub = cli.node.create_subscription(
                     get_interface(tname), topic, lambda _m: None,
                     qos_for_topic(cli.node, topic, depth=1000), raw=True)
-                by_sub[sub] = ch
-                print(f"[INFO] [rosbag2_recorder]: Subscribed to topic '{topic}'", flush=True)
+                by_sub[sub] = topic
+                print(f"{tag} Subscribed to topic '{topic}'", flush=True)
+
         def write(sub, data):
-            ch = by_sub[sub]
-            now = time.time_ns()
-            first[0] = first[0] or now
-            last[0] = now
-            writer.add_message(channel_id=ch["id"], log_time=now, data=bytes(data),
-                               publish_time=now, sequence=0)  # (rosbag2 writes 0)
-            ch["count"] += 1
+            now = clock.now().nanoseconds if args.use_sim_time else time.time_ns()
+            bag.write(by_sub[sub], bytes(data), now)
         next_scan = 0.0
         while not stop.is_set():
             if time.monotonic() >= next_scan:
                 subscribe_new()
                 next_scan = time.monotonic() + 0.5
+            if args.use_sim_time:
+                cli.executor.spin_once(timeout_sec=0)  # the time source's /clock
             # taken directly (gso_msgs_py.drain): an executor falls behind at ~1 kHz
             if not drain(by_sub, write):
                 time.sleep(0.002)
     finally:
         cli.close()
-        meta = bag_metadata(file_name, channels, first[0] or 0, last[0] or 0)
-        # the MCAP carries its own copy, as rosbag2's plugin writes it (a bag is readable
-        # from the .mcap alone)
-        writer.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(
-            meta, sort_keys=False)})
-        writer.finish()
-        stream.close()
+        meta = bag.finish()
         with open(out / "metadata.yaml", "w") as f:
             yaml.safe_dump({"rosbag2_bagfile_information": meta}, f, sort_keys=False)
-    print(f"[INFO] [rosbag2_recorder]: Recording stopped: {out}", flush=True)
+    print(f"{tag} Recording stopped: {out}", flush=True)
     return 0
 
 
+def _size(n: int) -> str:
+    """rosbag2's file size: B without decimals, else one decimal in KiB ... TiB."""
+    units, size, i = ("B", "KiB", "MiB", "GiB", "TiB"), float(n), 0
+    while size >= 1024 and i < 4:
+        size, i = size / 1024, i + 1
+    return f"{size:.0f} {units[i]}" if i == 0 else f"{size:.1f} {units[i]}"
+
+
+def _seconds(ns: int) -> str:
+    return f"{ns // NS_PER_S}.{ns % NS_PER_S:09d}"
+
+
+def _time_point(ns: int) -> str:
+    t = time.localtime(ns // NS_PER_S)
+    date = time.strftime("%b ", t) + f"{t.tm_mday:2d}" + time.strftime(" %Y", t)
+    return f"{date} {time.strftime('%H:%M:%S', t)}.{ns % NS_PER_S:09d} ({_seconds(ns)})"
+
+
+def is_service_event(name: str, type_name: str) -> bool:
+    return name.endswith("/_service_event") and type_name.endswith("_Event")
+
+
 def info(path: str) -> int:
+    """What rosbag2's `ros2 bag info` prints (rosbag2_py format_bag_metadata, Jazzy)."""
     meta_path = Path(path) / "metadata.yaml"
     if not meta_path.is_file():
         raise CliError(f"Could not read metadata for {path}")
     m = yaml.safe_load(meta_path.read_text())["rosbag2_bagfile_information"]
     size = sum(os.path.getsize(Path(path) / f) for f in m["relative_file_paths"])
-    start = m["starting_time"]["nanoseconds_since_epoch"] / 1e9
-    dur = m["duration"]["nanoseconds"] / 1e9
-    fmt = "%b %d %Y %H:%M:%S"
-    print(f"Files:             {', '.join(m['relative_file_paths'])}")
-    print(f"Bag size:          {size / 1024:.1f} KiB")
-    print(f"Storage id:        {m['storage_identifier']}")
-    print(f"ROS Distro:        {m.get('ros_distro', '')}")
-    print(f"Duration:          {dur:.9f}s")
-    print(f"Start:             {time.strftime(fmt, time.localtime(start))} ({start:.9f})")
-    print(f"End:               {time.strftime(fmt, time.localtime(start + dur))} "
-          f"({start + dur:.9f})")
-    print(f"Messages:          {m['message_count']}")
-    topics = m["topics_with_message_count"]
-    for i, t in enumerate(topics):
-        head = "Topic information: " if i == 0 else " " * 19
+    start = int(m["starting_time"]["nanoseconds_since_epoch"])
+    duration = int(m["duration"]["nanoseconds"])
+    pad = " " * 19
+    topics, services = [], []
+    for t in m["topics_with_message_count"]:
         md = t["topic_metadata"]
-        print(f"{head}Topic: {md['name']} | Type: {md['type']} | Count: {t['message_count']} | "
-              f"Serialization Format: {md['serialization_format']}")
+        (services if is_service_event(md["name"], md["type"]) else topics).append(t)
+    lines = ["", "Files:             " + f"\n{pad}".join(m["relative_file_paths"]),
+             f"Bag size:          {_size(size)}",
+             f"Storage id:        {m['storage_identifier']}",
+             f"ROS Distro:        {m.get('ros_distro') or 'unknown'}",
+             f"Duration:          {_seconds(duration)}s",
+             f"Start:             {_time_point(start)}",
+             f"End:               {_time_point(start + duration)}",
+             f"Messages:          {m['message_count'] - sum(t['message_count'] for t in services)}"]
+    for i, t in enumerate(topics):
+        md = t["topic_metadata"]
+        head = "Topic information: " if i == 0 else pad
+        lines.append(f"{head}Topic: {md['name']} | Type: {md['type']} | Count: "
+                     f"{t['message_count']} | Serialization Format: {md['serialization_format']}")
+    if not topics:
+        lines.append("Topic information: ")
+    lines.append(f"Service:           {len(services)}")
+    if not services:
+        lines.append("Service information: ")
+    for i, t in enumerate(services):
+        md = t["topic_metadata"]
+        head = "Service information: " if i == 0 else " " * 21
+        name = md["name"][: -len("/_service_event")]
+        lines.append(f"{head}Service: {name} | Type: {md['type'][:-len('_Event')]} | Event "
+                     f"Count: {t['message_count']} | Serialization Format: "
+                     f"{md['serialization_format']}")
+    print("\n".join(lines))
     return 0
