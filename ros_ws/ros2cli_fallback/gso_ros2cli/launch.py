@@ -1,10 +1,17 @@
 """ros2 launch <package> <file> [name:=value ...] | ros2 launch <path> [...]
 
-The ROS 2 YAML launch format, the subset our launch files use: `launch`,
-`arg` (name, default, description), `node` (pkg, exec, name, namespace,
-param (inline name/value and `from:` files), remap, args, output),
-`include` (file, arg), and the substitutions $(var x), $(find-pkg-share p),
-$(env X [default]). Each process's output is prefixed with its name; SIGINT,
+The ROS 2 YAML launch frontend's common vocabulary, read as launch/launch_ros (Jazzy)
+read it: `arg` (name, default, description, choices), `let`, `group` (scoped,
+forwarding, children), `push-ros-namespace`, `include` (file, arg; not scoped),
+`node` (pkg, exec, name, namespace, output, args, ros_args, param with name/value/type,
+nested params and `from:` files, remap, env), `executable` (cmd, cwd, name, args,
+output, env), `set_env`, `unset_env`; `if` / `unless` on every entity (true/false/1/0);
+substitutions $(var), $(env NAME [default]), $(optenv), $(find-pkg-share),
+$(find-pkg-prefix), $(eval), $(dirname), $(filename), $(not/and/or), nested. Anything
+else is refused with the file, the line and the key - never silently ignored. `output`:
+screen (stdout and stderr to the screen), log (the default, as in launch: stdout to the
+launch log file, stderr to the screen and the log), both. Each process's output is
+prefixed with its name; SIGINT,
 SIGTERM or SIGHUP stops every process (SIGINT, then SIGTERM, then SIGKILL) and
 leaves no orphan; a launcher killed outright (SIGKILL) takes its nodes with it
 (each gets SIGTERM through the parent-death signal and saves its state).
@@ -13,7 +20,7 @@ leaves no orphan; a launcher killed outright (SIGKILL) takes its nodes with it
 from __future__ import annotations
 
 import os
-import re
+import shlex
 import signal
 import subprocess
 import sys
@@ -29,37 +36,121 @@ from ament_index_python.packages import (
 
 from .common import CliError
 
-SUBST = re.compile(r"\$\(([a-z-]+)\s*([^)]*)\)")
-
 
 def add_parser(sub):
     p = sub.add_parser("launch", help="Run a launch file")
     p.add_argument("package_or_file")
     p.add_argument("launch_file_or_args", nargs="*")
-    p.add_argument("-s", "--show-args", action="store_true")
+    p.add_argument("-s", "--show-args", "--show-arguments", action="store_true")
     p.set_defaults(func=main)
 
 
-def substitute(text, args: dict):
+class LineLoader(yaml.SafeLoader):
+    """YAML with the line of every mapping (key '__line__'), for errors that point there."""
+
+    def construct_mapping(self, node, deep=False):
+        mapping = super().construct_mapping(node, deep=deep)
+        mapping["__line__"] = node.start_mark.line + 1
+        return mapping
+
+
+class Scope:
+    """Launch configurations (the values of $(var ...)), the environment for processes
+    and the ROS namespace: a group with scoped: true works on a copy."""
+
+    def __init__(self, configs: dict, env: dict, namespace: str = ""):
+        self.configs, self.env, self.namespace = configs, env, namespace
+
+    def child(self, forwarding: bool = True) -> Scope:
+        return Scope(dict(self.configs) if forwarding else {}, dict(self.env), self.namespace)
+
+
+class Where:
+    """The file and line an entity comes from, for errors."""
+
+    def __init__(self, path: str, line: int | None):
+        self.path, self.line = path, line
+
+    def error(self, text: str) -> CliError:
+        at = f"{self.path}:{self.line}" if self.line else self.path
+        return CliError(f"launch: {at}: {text}")
+
+
+def substitute(text, scope: Scope, where: Where):
+    """Every $(...) in text replaced, innermost first (nested substitutions work)."""
     if not isinstance(text, str):
         return text
+    out, i = [], 0
+    while i < len(text):
+        start = text.find("$(", i)
+        if start < 0:
+            out.append(text[i:])
+            break
+        out.append(text[i:start])
+        depth, j = 0, start
+        while j < len(text):
+            if text.startswith("$(", j):
+                depth, j = depth + 1, j + 2
+                continue
+            if text[j] == ")":
+                depth -= 1
+                if depth == 0:
+                    break
+            j += 1
+        if depth:
+            raise where.error(f"unterminated substitution in {text!r}")
+        inner = substitute(text[start + 2:j], scope, where)
+        out.append(_evaluate(inner, scope, where))
+        i = j + 1
+    return "".join(out)
 
-    def one(m):
-        kind, rest = m.group(1), m.group(2).strip()
-        if kind == "var":
-            if rest not in args:
-                raise CliError(f"launch: argument '{rest}' is not declared")
-            return str(args[rest])
-        if kind == "find-pkg-share":
-            try:
-                return get_package_share_directory(rest)
-            except (PackageNotFoundError, ValueError):
-                raise CliError(f"launch: package '{rest}' not found") from None
-        if kind == "env":
-            name, _, default = rest.partition(" ")
-            return os.environ.get(name, default)
-        raise CliError(f"launch: unsupported substitution $({kind} ...)")
-    return SUBST.sub(one, text)
+
+def _evaluate(expr: str, scope: Scope, where: Where) -> str:
+    kind, _, rest = expr.strip().partition(" ")
+    rest = rest.strip()
+    if kind == "var":
+        if rest not in scope.configs:
+            raise where.error(f"launch configuration '{rest}' does not exist")
+        return str(scope.configs[rest])
+    if kind in ("env", "optenv"):
+        name, _, default = rest.partition(" ")
+        if name in scope.env:
+            return scope.env[name]
+        if default or kind == "optenv":
+            return default.strip().strip("'\"")
+        raise where.error(f"environment variable '{name}' does not exist")
+    if kind in ("find-pkg-share", "find-pkg-prefix"):
+        try:
+            return (get_package_share_directory if kind == "find-pkg-share"
+                    else get_package_prefix)(rest)
+        except (PackageNotFoundError, ValueError):
+            raise where.error(f"package '{rest}' not found") from None
+    if kind == "eval":
+        import math
+        try:  # as launch's PythonExpression: the math module's names are there
+            return str(eval(rest.strip("'\""), {"math": math, **vars(math)}))  # noqa: S307
+        except Exception as exc:
+            raise where.error(f"$(eval {rest}) failed: {exc}") from None
+    if kind == "dirname":
+        return os.path.dirname(os.path.abspath(where.path))
+    if kind == "filename":
+        return os.path.basename(where.path)
+    if kind in ("not", "and", "or"):
+        values = [_truth(v, where) for v in rest.split()]
+        if kind == "not":
+            return str(not values[0]).lower()
+        return str(all(values) if kind == "and" else any(values)).lower()
+    raise where.error(f"substitution $({kind} ...) is not supported by this launcher")
+
+
+def _truth(text: str, where: Where) -> bool:
+    """launch's condition values: true/1 or false/0 (any case), nothing else."""
+    value = str(text).strip().lower()
+    if value in ("true", "1"):
+        return True
+    if value in ("false", "0"):
+        return False
+    raise where.error(f"condition value {text!r} is not one of true, false, 1, 0")
 
 
 def _yaml_value(text: str):
@@ -80,68 +171,222 @@ def _ros_value(value) -> str:
     return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip()
 
 
-def collect(path: str, cli_args: dict, entities: list, shown: list | None = None) -> None:
-    """Resolve a launch file (and its includes) into node entities."""
+# The YAML frontend's vocabulary this launcher implements, by entity: its attributes.
+# Anything else is refused with its key and line (never silently ignored).
+COMMON = {"if", "unless", "__line__"}
+ENTITIES = {
+    "arg": {"name", "default", "description", "choices"},
+    "let": {"name", "value"},
+    "group": {"scoped", "forwarding", "children"},
+    "push-ros-namespace": {"namespace"}, "push_ros_namespace": {"namespace"},
+    "include": {"file", "arg"},
+    "node": {"pkg", "exec", "name", "namespace", "output", "args", "ros_args", "param",
+             "remap", "env"},
+    "executable": {"cmd", "cwd", "name", "output", "args", "env", "shell"},
+    "set_env": {"name", "value"}, "unset_env": {"name"},
+}
+OUTPUTS = ("log", "screen", "both")
+
+
+def _check(kind: str, body: dict, where: Where) -> None:
+    if kind not in ENTITIES:
+        raise where.error(f"entity '{kind}' is not supported by this launcher (supported: "
+                          f"{', '.join(sorted(ENTITIES))})")
+    if not isinstance(body, dict):
+        raise where.error(f"'{kind}' needs attributes, got {body!r}")
+    unknown = set(body) - ENTITIES[kind] - COMMON
+    if unknown:
+        raise where.error(f"'{kind}' has attribute(s) {', '.join(sorted(unknown))} this "
+                          f"launcher does not support (supported: "
+                          f"{', '.join(sorted(ENTITIES[kind] - {'__line__'}))}, if, unless)")
+
+
+def _applies(body: dict, scope: Scope, where: Where) -> bool:
+    if "if" in body and "unless" in body:
+        raise where.error("'if' and 'unless' on the same entity")
+    if "if" in body:
+        return _truth(substitute(str(body["if"]), scope, where), where)
+    if "unless" in body:
+        return not _truth(substitute(str(body["unless"]), scope, where), where)
+    return True
+
+
+def collect(path: str, scope: Scope, entities: list, shown: list | None = None) -> None:
+    """Resolve a launch file into processes, in order, as `ros2 launch` would."""
     try:
         with open(path) as f:
-            doc = yaml.safe_load(f)
+            doc = yaml.load(f, Loader=LineLoader)  # noqa: S506 - a SafeLoader subclass
     except OSError as exc:
         raise CliError(f"launch: cannot read {path}: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise CliError(f"launch: {path} is not valid YAML: {exc}") from None
     if not isinstance(doc, dict) or "launch" not in doc:
         raise CliError(f"launch: {path} is not a YAML launch file (no 'launch' key)")
-    args: dict = {}
-    for item in doc["launch"] or []:
-        (kind, body), = item.items()
+    _entities(doc["launch"] or [], path, scope, entities, shown)
+
+
+def _entities(items: list, path: str, scope: Scope, entities: list, shown) -> None:
+    for item in items:
+        where = Where(path, item.get("__line__") if isinstance(item, dict) else None)
+        keys = [k for k in item if k != "__line__"] if isinstance(item, dict) else []
+        if len(keys) != 1:
+            raise where.error(f"an entity is a mapping with one key, got {item!r}")
+        kind, body = keys[0], item[keys[0]]
+        _check(kind, body, where)
+        where = Where(path, body.get("__line__", where.line))
+        if not _applies(body, scope, where):
+            continue
         if kind == "arg":
             name = body["name"]
-            if shown is not None:
+            if shown is not None and name not in [n for n, *_ in shown]:
                 shown.append((name, body.get("default"), body.get("description", "")))
-            if name in cli_args:
-                args[name] = cli_args[name]
-            elif "default" in body:
-                args[name] = substitute(str(body["default"]), args)
-            elif shown is None:
-                raise CliError(f"launch: required argument '{name}' not given "
-                               f"(use {name}:=<value>)")
-        elif kind == "node":
-            entities.append(_node(body, args))
+            if name not in scope.configs:
+                if "default" in body:
+                    scope.configs[name] = substitute(str(body["default"]), scope, where)
+                elif shown is None:
+                    raise where.error(f"required argument '{name}' not given "
+                                      f"(use {name}:=<value>)")
+            choices = body.get("choices")
+            if choices and name in scope.configs and scope.configs[name] not in [
+                    str(c) for c in choices]:
+                raise where.error(f"argument '{name}' is '{scope.configs[name]}', not one of "
+                                  f"{choices}")
+        elif kind == "let":
+            scope.configs[body["name"]] = substitute(str(body["value"]), scope, where)
+        elif kind in ("set_env", "unset_env"):
+            name = substitute(body["name"], scope, where)
+            if kind == "set_env":
+                scope.env[name] = substitute(str(body["value"]), scope, where)
+            else:
+                scope.env.pop(name, None)
+        elif kind in ("push-ros-namespace", "push_ros_namespace"):
+            ns = substitute(str(body["namespace"]), scope, where).strip("/")
+            scope.namespace = f"{scope.namespace}/{ns}".strip("/") if ns else scope.namespace
+        elif kind == "group":
+            inner = scope.child(_truth(body.get("forwarding", "true"), where)) \
+                if _truth(body.get("scoped", "true"), where) else scope
+            _entities(body.get("children") or [], path, inner, entities, shown)
         elif kind == "include":
-            inc = {a["name"]: substitute(str(a["value"]), args) for a in body.get("arg", [])}
-            collect(substitute(body["file"], args), inc, entities, shown)
-        else:
-            raise CliError(f"launch: unsupported entity '{kind}' in {path}")
+            # (not scoped, as in launch: what the included file declares stays visible)
+            for a in body.get("arg", []):
+                scope.configs[a["name"]] = substitute(str(a["value"]), scope, where)
+            collect(substitute(body["file"], scope, where), scope, entities, shown)
+        elif shown is None:
+            entities.append(_node(body, scope, where) if kind == "node"
+                            else _executable(body, scope, where))
 
 
-def _node(body: dict, args: dict) -> dict:
-    pkg, exe = substitute(body["pkg"], args), substitute(body["exec"], args)
+def _output(body: dict, scope: Scope, where: Where) -> str:
+    output = substitute(str(body.get("output", "log")), scope, where)
+    if output not in OUTPUTS:
+        raise where.error(f"output '{output}' is not one of {', '.join(OUTPUTS)}")
+    return output
+
+
+def _process_env(body: dict, scope: Scope, where: Where) -> dict:
+    env = dict(scope.env)
+    for e in body.get("env", []):
+        env[substitute(e["name"], scope, where)] = substitute(str(e["value"]), scope, where)
+    return env
+
+
+def _executable(body: dict, scope: Scope, where: Where) -> dict:
+    cmd = shlex.split(substitute(str(body["cmd"]), scope, where)) + \
+        shlex.split(substitute(str(body.get("args", "")), scope, where))
+    name = substitute(body.get("name", os.path.basename(cmd[0])), scope, where)
+    return {"name": name, "cmd": cmd, "output": _output(body, scope, where),
+            "env": _process_env(body, scope, where),
+            "cwd": substitute(body.get("cwd"), scope, where) if body.get("cwd") else None}
+
+
+def _param_args(params: list, scope: Scope, where: Where, prefix: str = "") -> list[str]:
+    out = []
+    for p in params:
+        if "from" in p:
+            if prefix or "name" in p:
+                raise where.error("param 'from' cannot be nested or have a name")
+            out += ["--params-file", substitute(p["from"], scope, where)]
+            continue
+        name = prefix + substitute(p["name"], scope, where)
+        if "param" in p:
+            out += _param_args(p["param"], scope, where, name + ".")
+            continue
+        raw = p["value"]
+        value = substitute(raw, scope, where) if isinstance(raw, str) else raw
+        kind = p.get("type")
+        if kind is not None:
+            value = _typed(value, kind, where)
+        elif isinstance(raw, str):
+            value = _yaml_value(value)
+        out += ["-p", f"{name}:={_ros_value(value)}"]
+    return out
+
+
+def _typed(value, kind: str, where: Where):
+    """A parameter value with its declared type (launch_ros: str, int, float, bool and
+    their list forms), as a real launch would pass it."""
+    scalar = {"str": str, "int": int, "float": float, "bool": lambda v: _truth(v, where)}
+    try:
+        if kind.startswith("list_of_"):
+            items = value if isinstance(value, list) else _yaml_value(str(value))
+            return [scalar[kind[8:]](v) for v in items]
+        return scalar[kind](value)
+    except (KeyError, ValueError, TypeError):
+        raise where.error(f"param value {value!r} is not of type {kind}") from None
+
+
+def _node(body: dict, scope: Scope, where: Where) -> dict:
+    pkg, exe = substitute(body["pkg"], scope, where), substitute(body["exec"], scope, where)
     try:
         path = os.path.join(get_package_prefix(pkg), "lib", pkg, exe)
     except (PackageNotFoundError, ValueError):
-        raise CliError(f"launch: package '{pkg}' not found") from None
+        raise where.error(f"package '{pkg}' not found") from None
     if not os.access(path, os.X_OK):
-        raise CliError(f"launch: executable '{exe}' not found in package '{pkg}'")
-    cmd = [path, *substitute(str(body.get("args", "")), args).split(), "--ros-args"]
-    name = substitute(body.get("name", exe), args)
+        raise where.error(f"executable '{exe}' not found in package '{pkg}'")
+    cmd = [path, *substitute(str(body.get("args", "")), scope, where).split(), "--ros-args"]
+    name = substitute(body.get("name", exe), scope, where)
     if "name" in body:
         cmd += ["-r", f"__node:={name}"]
-    if "namespace" in body:
-        cmd += ["-r", f"__ns:=/{substitute(body['namespace'], args).strip('/')}"]
-    for p in body.get("param", []):
-        if "from" in p:
-            cmd += ["--params-file", substitute(p["from"], args)]
-        else:
-            value = _yaml_value(substitute(p["value"], args)) if isinstance(p["value"], str) \
-                else p["value"]
-            cmd += ["-p", f"{p['name']}:={_ros_value(value)}"]
+    ns = substitute(str(body.get("namespace", "")), scope, where).strip("/")
+    full_ns = "/".join(x for x in (scope.namespace, ns) if x) if not str(
+        body.get("namespace", "")).startswith("/") else ns
+    if full_ns:
+        cmd += ["-r", f"__ns:=/{full_ns}"]
+    cmd += _param_args(body.get("param", []), scope, where)
     for r in body.get("remap", []):
-        cmd += ["-r", f"{substitute(r['from'], args)}:={substitute(r['to'], args)}"]
-    return {"name": name, "cmd": cmd}
+        cmd += ["-r", f"{substitute(r['from'], scope, where)}:={substitute(r['to'], scope, where)}"]
+    cmd += substitute(str(body.get("ros_args", "")), scope, where).split()
+    return {"name": name, "cmd": cmd, "output": _output(body, scope, where),
+            "env": _process_env(body, scope, where), "cwd": None}
 
 
-def _pump(stream, label: str) -> None:
+_LOG_LOCK = threading.Lock()
+
+
+def _pump(stream, label: str, screen: bool, log) -> None:
+    """One output stream of a process: to the screen (prefixed with its name) and/or the
+    launch log file, as `output` says (launch's log: stdout to the log, stderr to both)."""
     for line in iter(stream.readline, b""):
-        sys.stdout.write(f"[{label}] {line.decode(errors='replace')}")
-        sys.stdout.flush()
+        text = f"[{label}] {line.decode(errors='replace')}"
+        if screen:
+            sys.stdout.write(text)
+            sys.stdout.flush()
+        if log is not None:
+            with _LOG_LOCK:
+                log.write(text)
+                log.flush()
+
+
+def launch_log():
+    """The launch log file, where launch puts it: $ROS_LOG_DIR or ~/.ros/log, one folder
+    per launch."""
+    import socket
+    base = os.environ.get("ROS_LOG_DIR") or os.path.join(
+        os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "log")
+    folder = os.path.join(base, time.strftime("%Y-%m-%d-%H-%M-%S-") +
+                          f"{time.time_ns() % 10**6:06d}-{socket.gethostname()}-{os.getpid()}")
+    os.makedirs(folder, exist_ok=True)
+    return open(os.path.join(folder, "launch.log"), "a")  # noqa: SIM115 - for the launch
 
 
 def main(args) -> int:
@@ -169,13 +414,15 @@ def main(args) -> int:
     entities: list = []
     if args.show_args:
         shown: list = []
-        collect(path, cli_args, entities, shown)
+        collect(path, Scope(dict(cli_args), dict(os.environ)), entities, shown)
         print("Arguments (pass arguments as '<name>:=<value>'):")
-        for name, default, desc in shown:
+        for name, default, desc in shown:  # each once, as the real one lists them
+            default_text = f"(default: '{default}')" if default is not None else \
+                "(argument must be set)"
             print(f"\n    '{name}':\n        {desc or 'no description given'}\n"
-                  f"        (default: '{default}')")
+                  f"        {default_text}")
         return 0
-    collect(path, cli_args, entities)
+    collect(path, Scope(dict(cli_args), dict(os.environ)), entities)
     return supervise(entities)
 
 
@@ -199,14 +446,20 @@ def supervise(entities: list[dict]) -> int:
         signal.signal(sig, on_signal)
     procs = []
     counts: dict[str, int] = {}
+    log = None
     for ent in entities:
         counts[ent["name"]] = counts.get(ent["name"], 0) + 1
         label = f"{ent['name']}-{len(procs) + 1}"
-        p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              start_new_session=True, preexec_fn=_die_with_parent,
-                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                             env={**ent["env"], "PYTHONUNBUFFERED": "1"}, cwd=ent["cwd"])
         print(f"[INFO] [launch]: process started with pid [{p.pid}] ({label})", flush=True)
-        threading.Thread(target=_pump, args=(p.stdout, label), daemon=True).start()
+        if ent["output"] != "screen" and log is None:
+            log = launch_log()
+        out_log = log if ent["output"] != "screen" else None
+        for stream, screen in ((p.stdout, ent["output"] != "log"), (p.stderr, True)):
+            threading.Thread(target=_pump, args=(stream, label, screen, out_log),
+                             daemon=True).start()
         procs.append((label, p))
     while not stop.is_set() and any(p.poll() is None for _, p in procs):
         stop.wait(0.1)

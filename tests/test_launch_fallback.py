@@ -1,0 +1,130 @@
+"""The fallback `ros2 launch` reads a YAML launch file as launch/launch_ros (Jazzy) do,
+or refuses it with the file, the line and the key: synthetic files, resolved without
+starting anything, and two run for real."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+from conftest import REPO
+from rosproc import ros_env
+
+sys.path.insert(0, str(REPO / "ros_ws" / "ros2cli_fallback"))
+from gso_ros2cli.common import CliError  # noqa: E402
+from gso_ros2cli.launch import Scope, collect  # noqa: E402
+
+
+def resolve(tmp_path, text: str, **cli) -> list[dict]:
+    path = tmp_path / "test.launch.yaml"
+    path.write_text(text)
+    entities: list = []
+    collect(str(path), Scope(dict(cli), dict(os.environ)), entities)
+    return entities
+
+
+def test_if_unless_let_and_nested_substitutions_decide_what_runs(tmp_path):
+    text = """
+launch:
+- arg: {name: show, default: "true"}
+- arg: {name: who, default: "$(env GSO_NOBODY_SET_THIS world)"}
+- let: {name: greeting, value: "hello-$(var who)-$(eval '2*21')"}
+- executable: {cmd: "echo $(var greeting)", name: shown, if: $(var show)}
+- executable: {cmd: "echo hidden", name: hidden, unless: $(var show)}
+- executable: {cmd: "echo not", name: negated, if: $(not $(var show))}
+"""
+    ents = resolve(tmp_path, text)
+    assert [e["name"] for e in ents] == ["shown"]
+    assert ents[0]["cmd"] == ["echo", "hello-world-42"]
+    ents = resolve(tmp_path, text, show="False", who="you")
+    assert [e["name"] for e in ents] == ["hidden", "negated"]
+    with pytest.raises(CliError, match="test.launch.yaml:6: condition value 'yes'"):
+        resolve(tmp_path, text, show="yes")
+
+
+def test_a_scoped_group_keeps_its_let_and_namespace_inside(tmp_path):
+    text = """
+launch:
+- let: {name: x, value: outer}
+- group:
+    children:
+    - push-ros-namespace: {namespace: robot1}
+    - let: {name: x, value: inner}
+    - node: {pkg: gso_controller, exec: homeokinetic, name: ctl,
+             param: [{name: tag, value: $(var x)}]}
+- group:
+    scoped: false
+    children:
+    - let: {name: y, value: leaked}
+- node: {pkg: gso_controller, exec: homeokinetic, name: ctl2,
+         param: [{name: tag, value: "$(var x)-$(var y)"}]}
+"""
+    inner, outer = resolve(tmp_path, text)
+    assert "__ns:=/robot1" in inner["cmd"] and "tag:=inner" in inner["cmd"]
+    assert not any(a.startswith("__ns:=") for a in outer["cmd"])
+    assert "tag:=outer-leaked" in outer["cmd"]
+
+
+def test_param_types_nested_params_ros_args_env_and_output_are_honoured(tmp_path):
+    text = """
+launch:
+- set_env: {name: GSO_TEST_VAR, value: from-set-env}
+- node:
+    pkg: gso_controller
+    exec: homeokinetic
+    output: screen
+    ros_args: "--log-level debug"
+    env: [{name: GSO_OTHER, value: "1"}]
+    param:
+    - {name: gamma, value: "1", type: float}
+    - {name: motor_names, value: "[a, b]", type: list_of_str}
+    - {name: group, param: [{name: inner, value: 3}]}
+"""
+    (node,) = resolve(tmp_path, text)
+    cmd = node["cmd"]
+    assert "gamma:=1.0" in cmd and "motor_names:=[a, b]" in cmd and "group.inner:=3" in cmd
+    assert cmd[-2:] == ["--log-level", "debug"]
+    assert node["env"]["GSO_TEST_VAR"] == "from-set-env" and node["env"]["GSO_OTHER"] == "1"
+    assert node["output"] == "screen"
+
+
+@pytest.mark.parametrize("entity, message", [
+    ("- node: {pkg: gso_controller, exec: homeokinetic, respawn: true}",
+     "test.launch.yaml:3: 'node' has attribute(s) respawn"),
+    ("- timer: {period: 1.0}", "test.launch.yaml:3: entity 'timer' is not supported"),
+    ("- node: {pkg: gso_controller, exec: homeokinetic, output: loud}",
+     "test.launch.yaml:3: output 'loud'"),
+    ("- executable: {cmd: \"echo $(command ls)\"}", "substitution $(command ...)"),
+    ("- executable: {cmd: \"echo $(var nowhere)\"}", "'nowhere' does not exist"),
+    ("- arg: {name: mode, default: fast, choices: [slow, medium]}", "not one of"),
+])
+def test_anything_the_launcher_would_read_differently_is_refused_with_key_and_line(
+        tmp_path, entity, message):
+    with pytest.raises(CliError, match=message.replace("(", r"\(").replace(")", r"\)")
+                       .replace("$", r"\$")):
+        resolve(tmp_path, f"# a comment line\nlaunch:\n{entity}\n")
+
+
+def test_show_args_lists_each_argument_once(tmp_path):
+    res = subprocess.run(["ros2", "launch", "gso_experiments", "spherical_distal.launch.yaml",
+                          "-s"], env=ros_env(1), capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.count("'gamma':") == 1 and res.stdout.count("'mode':") == 1
+
+
+def test_output_screen_log_and_both_send_stdout_where_launch_would(tmp_path):
+    (tmp_path / "o.launch.yaml").write_text("""
+launch:
+- executable: {cmd: "echo to-screen", name: a, output: screen}
+- executable: {cmd: "echo to-log-only", name: b}
+- executable: {cmd: "sh -c 'echo err-seen >&2'", name: c, output: log}
+""")
+    env = {**ros_env(1), "ROS_LOG_DIR": str(tmp_path / "logs")}
+    res = subprocess.run(["ros2", "launch", str(tmp_path / "o.launch.yaml")], env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert "[a-1] to-screen" in res.stdout
+    assert "to-log-only" not in res.stdout  # output log (the default): stdout to the log
+    assert "[c-3] err-seen" in res.stdout  # stderr always reaches the screen
+    logs = list((tmp_path / "logs").glob("*/launch.log"))
+    assert logs and "[b-2] to-log-only" in logs[0].read_text()
