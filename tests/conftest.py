@@ -1,6 +1,7 @@
 """Shared test helpers: paths, per-test ROS domains, process handling."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -57,3 +58,20 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if "ros" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.ros)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """The `ros2` fallback's daemons (one per test domain) end with the test session."""
+    import signal as _signal
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            cmd = (d / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"gso_ros2cli.daemon" in cmd:
+            try:
+                os.kill(int(d.name), _signal.SIGTERM)
+            except OSError:
+                pass

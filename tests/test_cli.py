@@ -43,7 +43,8 @@ def test_param_set_get_describe_through_ros2_like_ros2cli(ros):
     desc = ros2(ros, "param", "describe", "/homeokinetic", "gamma").stdout
     assert "Parameter name: gamma" in desc and "Min value: 0.0" in desc
     listing = ros2(ros, "param", "list", "/homeokinetic").stdout
-    assert listing.startswith("/homeokinetic:\n") and "  eps_c\n" in listing
+    # with a node name no header, as ros2param prints it (the header: for all nodes)
+    assert listing.startswith("  ") and "  eps_c\n" in listing
     dump = yaml.safe_load(ros2(ros, "param", "dump", "/homeokinetic").stdout)
     assert dump["/homeokinetic"]["ros__parameters"]["gamma"] == 0.05
     missing = ros2(ros, "param", "get", "/nobody", "gamma")
@@ -235,8 +236,8 @@ def test_param_load_applies_a_params_file_and_topic_pub_delivers_a_message(ros, 
     f = tmp_path / "p.yaml"
     f.write_text("/homeokinetic:\n  ros__parameters:\n    gamma: 0.2\n    eps_a: 0.05\n")
     res = ros2(ros, "param", "load", "/homeokinetic", str(f))
-    assert res.stdout.splitlines() == ["gamma: Set parameter successful",
-                                       "eps_a: Set parameter successful"], res
+    assert res.stdout.splitlines() == ["Set parameter gamma successful",  # as ros2param
+                                       "Set parameter eps_a successful"], res
     assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.2
     for text in ("/homeokinetic:\n  ros__parameters: {gamma: [unclosed\n", "- a list\n",
                  "/homeokinetic: 3\n"):
@@ -302,7 +303,8 @@ def test_bag_play_replays_every_message_in_order_with_the_recorded_spacing(ros, 
     node.create_subscription(JointState, "/replayed", keep, QoSProfile(depth=1000))
     clocks = []
     node.create_subscription(Clock, "/clock", clocks.append, 100)
-    proc = play(ros, bag, "--remap", "/probe_data:=/replayed", "--clock", "50", "-d", "1.0")
+    # (-d: time for the player's publishers to match the subscribers, as with rosbag2)
+    proc = play(ros, bag, "--remap", "/probe_data:=/replayed", "--clock", "50", "-d", "2.5")
     assert ros.probe.spin_until(lambda: len(got) >= 40, 40), got
     out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 0, out
@@ -322,7 +324,7 @@ def test_bag_play_replays_every_message_in_order_with_the_recorded_spacing(ros, 
     # twice the rate: half the spacing; --topics leaves the others out
     got.clear(), stamps.clear()
     proc = play(ros, bag, "--rate", "2", "--remap", "/probe_data:=/replayed", "--topics",
-                "/probe_data", "-d", "0.5")
+                "/probe_data", "-d", "2.5")
     assert ros.probe.spin_until(lambda: len(got) >= 40, 40)
     proc.communicate(timeout=30)
     assert 0.6 * 0.0125 < np.median(np.diff(stamps)) < 1.6 * 0.0125
@@ -386,3 +388,58 @@ def test_bag_record_filters_as_rosbag2_does_splits_by_duration_and_logs_sim_time
     for name in meta["relative_file_paths"]:
         with open(bag / name, "rb") as f:
             assert sum(1 for _ in make_reader(f).iter_messages()) > 0
+
+
+def test_the_everyday_commands_answer_as_ros2cli_and_alike_twenty_times(ros, tmp_path):
+    """Against a running stack (real time, the machine busy with it): discovery answers
+    the same 20 times; topic info -v, echo's formatting and QoS flags, service type,
+    param list's headers, topic pub's header auto, pkg executables, interface package."""
+    proc = subprocess.Popen(["ros2", "launch", "gso_experiments", "spherical_distal.launch.yaml"],
+                            env=ros_env(ros.domain), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        for name in ("homeokinetic", "sim_bridge", "sensor_teacher"):
+            assert wait_node(ros, name, 60)
+        answers = [ros2(ros, "node", "list", check=True).stdout for _ in range(20)]
+        # (the test's own node, /probe, is part of the graph too)
+        assert set(answers) == {"/homeokinetic\n/probe\n/sensor_teacher\n/sim_bridge\n"}, \
+            answers
+        info = ros2(ros, "topic", "info", "-v", "/motors", check=True).stdout
+        assert info.startswith("Type: sensor_msgs/msg/JointState\n\nPublisher count: 1\n\n")
+        assert "Node name: homeokinetic" in info and "Reliability: BEST_EFFORT" in info, info
+        assert info.count("QoS profile:") == 1 + info.count("Endpoint type: SUBSCRIPTION")
+        echo = ros2(ros, "topic", "echo", "--once", "--no-arr", "/sensors", check=True).stdout
+        assert "position: '<sequence type: double, length: 3>'" in echo, echo
+        echo = ros2(ros, "topic", "echo", "--once", "--qos-reliability", "reliable",
+                    "--field", "name", "/sensors", "--timeout", "5").stdout
+        assert echo == "", echo  # a reliable reader does not match a best-effort writer
+        echo = ros2(ros, "topic", "echo", "--once", "--qos-reliability", "best_effort",
+                    "--field", "name", "/sensors", check=True).stdout
+        assert echo.startswith("- axis1_z\n- axis2_z\n- axis3_z\n---"), echo
+        assert ros2(ros, "service", "type", "/sim_bridge/pause",
+                    check=True).stdout == "std_srvs/srv/SetBool\n"
+        every = ros2(ros, "param", "list", check=True).stdout
+        one = ros2(ros, "param", "list", "/homeokinetic", check=True).stdout
+        assert "/homeokinetic:\n" in every and "/sim_bridge:\n" in every
+        assert not one.startswith("/") and "  gamma\n" in one
+        assert "gso_controller homeokinetic\n" in ros2(ros, "pkg", "executables",
+                                                       "gso_controller", check=True).stdout
+        assert "std_srvs/srv/Trigger" in ros2(ros, "interface", "package", "std_srvs").stdout
+        got = []
+        ros.probe.node.create_subscription(JointState, "/stamped", got.append, 10)
+        ros2(ros, "topic", "pub", "--once", "/stamped", "sensor_msgs/msg/JointState",
+             "{header: auto, name: [a]}", check=True)
+        assert ros.probe.spin_until(lambda: got, 10)
+        assert got[0].header.stamp.sec > 1_000_000_000  # 'auto': stamped now
+    finally:
+        os.killpg(proc.pid, signal.SIGINT)
+        proc.wait(timeout=40)
+
+
+def test_a_wrong_start_up_parameter_is_one_line_and_exit_2(ros):
+    res = subprocess.run(["ros2", "run", "gso_controller", "homeokinetic", "--ros-args", "-p",
+                          "gamma:=500.0", "-p", "n_sensors:=3"], env=ros_env(ros.domain),
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2, res
+    lines = (res.stdout + res.stderr).strip().splitlines()
+    assert len(lines) == 1 and "gamma" in lines[0] and "Traceback" not in lines[0], lines

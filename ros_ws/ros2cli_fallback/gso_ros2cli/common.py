@@ -30,10 +30,26 @@ class CliError(Exception):
     """Printed to stderr; the command exits 1 (as ros2cli does with a returned string)."""
 
 
-class CliNode:
-    """A hidden node (name starts with '_') for one command."""
+def add_strategy_args(parser) -> None:
+    """ros2cli's node-strategy options of a verb that looks at the graph."""
+    parser.add_argument("--spin-time", type=float, default=None,
+                        help="Spin time in seconds to wait for discovery (there is no "
+                             "daemon: at least this long, and until the graph is stable)")
+    parser.add_argument("-s", "--use-sim-time", action="store_true",
+                        help="Enable ROS simulation time")
+    parser.add_argument("--no-daemon", action="store_true",
+                        help="Do not spawn nor use an already running daemon (the fallback "
+                             "never uses one)")
 
-    def __init__(self, name: str = "ros2cli"):
+
+class CliNode:
+    """A hidden node (name starts with '_') for one command; `args` may carry ros2cli's
+    strategy options (--spin-time, --use-sim-time)."""
+
+    def __init__(self, name: str = "ros2cli", args=None):
+        self.args = args
+        self.spin_time = getattr(args, "spin_time", None)
+        self.graph = None  # the daemon's answer, when one is used
         # Ctrl-C and SIGTERM end a command cleanly (KeyboardInterrupt -> exit 0)
         use_loopback_profile()
         rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
@@ -41,6 +57,9 @@ class CliNode:
             signal.signal(sig, _interrupt)
         self.node = rclpy.create_node(f"_{name}_fallback_{os.getpid()}",
                                       start_parameter_services=False)
+        if getattr(args, "use_sim_time", False):
+            from rclpy.parameter import Parameter
+            self.node.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
 
@@ -55,10 +74,24 @@ class CliNode:
     def spin_for(self, seconds: float) -> None:
         self.spin_until(lambda: False, seconds)
 
-    def discover(self, minimum: float = 1.5, maximum: float = 6.0) -> None:
+    def discover(self, minimum: float = 1.5, maximum: float = 6.0, own: bool = True) -> None:
         """No daemon to ask: spin until the graph has been unchanged for 0.7 s (at least
-        1.5 s). A graph without any other node does not count as settled (a busy machine
-        can take seconds to discover a participant): then it waits up to `maximum`."""
+        1.5 s, or --spin-time). A graph without any other node does not count as settled
+        (a busy machine can take seconds to discover a participant): then it waits up to
+        `maximum`."""
+        if self.spin_time is not None:
+            minimum, maximum = self.spin_time, max(maximum, self.spin_time)
+        from . import daemon
+        if self.spin_time is None:  # (--spin-time: ros2cli then discovers directly too)
+            self.graph = daemon.graph(self.args)
+        if self.graph is not None:
+            if not own:  # the answer is the daemon's alone (lists, types)
+                return
+            # the daemon knows the graph; this node needs to see at least its nodes for
+            # what it asks itself (endpoint QoS, counts, service calls)
+            want = set(self.node_names())
+            self.spin_until(lambda: want <= set(self._own_node_names()), maximum)
+            return
         start = last_change = time.monotonic()
         seen = None
         while time.monotonic() - start < maximum:
@@ -71,9 +104,26 @@ class CliNode:
                   and time.monotonic() - last_change >= 0.7):
                 return
 
+    def topic_names_and_types(self) -> list:
+        return [tuple(t) for t in self.graph["topics"]] if self.graph is not None \
+            else self.node.get_topic_names_and_types()
+
+    def service_names_and_types(self) -> list:
+        return [tuple(t) for t in self.graph["services"]] if self.graph is not None \
+            else self.node.get_service_names_and_types()
+
     def node_names(self) -> list[str]:
+        if self.graph is not None:
+            return self._names(self.graph["nodes"])
+        return self._own_node_names()
+
+    def _own_node_names(self) -> list[str]:
+        return self._names(self.node.get_node_names_and_namespaces())
+
+    @staticmethod
+    def _names(pairs) -> list[str]:
         out = []
-        for name, ns in self.node.get_node_names_and_namespaces():
+        for name, ns in pairs:
             if name.startswith("_"):
                 continue
             out.append(("" if ns == "/" else ns) + "/" + name)
@@ -132,19 +182,61 @@ def type_name(cls) -> str:
     return f"{module[0]}/{module[1]}/{cls.__name__}"
 
 
-def to_ordered(value):
-    """A message as nested OrderedDicts and lists, in field order."""
+def _type_name(t) -> str:
+    """A rosidl field type as rosidl_runtime_py names it in --no-arr summaries."""
+    from rosidl_parser import definition as d
+    if isinstance(t, d.BasicType):
+        return t.typename
+    if isinstance(t, (d.UnboundedString, d.BoundedString)):
+        return "string"
+    if isinstance(t, (d.UnboundedWString, d.BoundedWString)):
+        return "wstring"
+    if isinstance(t, d.NamespacedType):
+        return "/".join([*t.namespaces, t.name])
+    return "unknown"
+
+
+def _abbreviated(value, field_type) -> str:
+    from rosidl_parser import definition as d
+    name = _type_name(field_type.value_type)
+    if isinstance(field_type, d.Array):
+        return f"<array type: {name}[{field_type.size}]>"
+    if isinstance(field_type, d.BoundedSequence):
+        return f"<sequence type: {name}[{field_type.maximum_size}], length: {len(value)}>"
+    if isinstance(field_type, d.UnboundedSequence):
+        return f"<sequence type: {name}, length: {len(value)}>"
+    return "unknown"
+
+
+def to_ordered(value, truncate_length=None, no_arr=False, no_str=False, field_type=None):
+    """A message as nested OrderedDicts and lists, in field order - as rosidl_runtime_py's
+    message_to_ordereddict (truncate_length, no_arr, no_str)."""
+    kw = {"truncate_length": truncate_length, "no_arr": no_arr, "no_str": no_str}
     if hasattr(value, "get_fields_and_field_types"):
         out = OrderedDict()
-        for field in value.get_fields_and_field_types():
-            out[field] = to_ordered(getattr(value, field))
+        slots = getattr(value, "SLOT_TYPES", None)
+        for i, field in enumerate(value.get_fields_and_field_types()):
+            out[field] = to_ordered(getattr(value, field), field_type=slots[i] if slots
+                                    else None, **kw)
         return out
-    if isinstance(value, (array.array, np.ndarray)):
-        return [v.item() if hasattr(v, "item") else v for v in value]
-    if isinstance(value, (list, tuple)):
-        return [to_ordered(v) for v in value]
     if isinstance(value, bytes):
-        return list(value)
+        text = "".join(chr(c) for c in value)
+        return text[:truncate_length] + "..." if truncate_length is not None and \
+            len(value) > truncate_length else text
+    if isinstance(value, str):
+        if no_str:
+            return f"<string length: <{len(value)}>>"
+        if truncate_length is not None and len(value) > truncate_length:
+            return value[:truncate_length] + "..."
+        return value
+    if isinstance(value, (list, tuple, array.array, np.ndarray)):
+        if no_arr and field_type is not None:
+            return _abbreviated(value, field_type)
+        items = [v.item() if hasattr(v, "item") and not hasattr(
+            v, "get_fields_and_field_types") else v for v in value]
+        if truncate_length is not None and len(items) > truncate_length:
+            return [to_ordered(v, **kw) for v in items[:truncate_length]] + ["..."]
+        return [to_ordered(v, **kw) for v in items]
     if isinstance(value, np.generic):
         return value.item()
     return value
@@ -158,10 +250,12 @@ _Dumper.add_representer(OrderedDict, lambda d, data: d.represent_mapping(
     "tag:yaml.org,2002:map", data.items()))
 
 
-def to_yaml(value) -> str:
-    """YAML as ros2cli prints it (block style, no line wrapping)."""
-    return yaml.dump(to_ordered(value), Dumper=_Dumper, default_flow_style=False,
-                     allow_unicode=True, width=sys.maxsize, sort_keys=False)
+def to_yaml(value, truncate_length=None, no_arr=False, no_str=False,
+            flow_style=False) -> str:
+    """YAML as ros2cli prints it (block style unless flow_style, no line wrapping)."""
+    return yaml.dump(to_ordered(value, truncate_length, no_arr, no_str), Dumper=_Dumper,
+                     default_flow_style=flow_style, allow_unicode=True, width=sys.maxsize,
+                     sort_keys=False)
 
 
 def to_csv(value) -> str:
@@ -180,8 +274,10 @@ def to_csv(value) -> str:
     return ",".join(flat)
 
 
-def fill(msg, values) -> None:
-    """Set a message's fields from a dict (as `ros2 topic pub` takes YAML)."""
+def fill(msg, values, now=None) -> None:
+    """Set a message's fields from a dict (as `ros2 topic pub` takes YAML). With `now`
+    (a function giving builtin_interfaces/Time): 'auto' for a std_msgs/Header field sets
+    its stamp to now, 'now' for a Time field sets it to now (ros2cli's expansions)."""
     if values is None:
         return
     if not isinstance(values, dict):
@@ -191,8 +287,14 @@ def fill(msg, values) -> None:
         if key not in fields:
             raise CliError(f"{type(msg).__name__} has no field '{key}'")
         current = getattr(msg, key)
+        if now is not None and value == "auto" and fields[key] == "std_msgs/Header":
+            current.stamp = now()
+            continue
+        if now is not None and value == "now" and fields[key] == "builtin_interfaces/Time":
+            setattr(msg, key, now())
+            continue
         if hasattr(current, "get_fields_and_field_types"):
-            fill(current, value)
+            fill(current, value, now)
         else:
             try:
                 setattr(msg, key, value)
@@ -217,7 +319,7 @@ def topic_type(cli: CliNode, topic: str, timeout: float = 2.0):
     found = {}
 
     def look():
-        for name, types in cli.node.get_topic_names_and_types():
+        for name, types in cli.topic_names_and_types():
             if name == topic and types:
                 found["t"] = types[0]
                 return True

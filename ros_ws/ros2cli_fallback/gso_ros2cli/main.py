@@ -40,12 +40,13 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", metavar="Call `ros2 <command> -h`",
                                 required=True)
     sub.add_parser("run", help="Run a package specific executable")
-    from . import bag, launch, misc, param, topic
+    from . import bag, daemon, launch, misc, param, topic
     param.add_parser(sub)
     topic.add_parser(sub)
     misc.add_parsers(sub)
     launch.add_parser(sub)
     bag.add_parser(sub)
+    daemon.add_parser(sub)
     args = parser.parse_args(argv)
     try:
         return args.func(args) or 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import sys
 
 import yaml
@@ -9,7 +10,7 @@ from rcl_interfaces.msg import Parameter, ParameterType
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
 from rclpy.parameter import get_parameter_value, parameter_value_to_python
 
-from .common import CliError, CliNode, absolute_node_name
+from .common import CliError, CliNode, absolute_node_name, add_strategy_args
 
 TYPE_NAMES = {ParameterType.PARAMETER_BOOL: "boolean", ParameterType.PARAMETER_INTEGER: "integer",
               ParameterType.PARAMETER_DOUBLE: "double", ParameterType.PARAMETER_STRING: "string",
@@ -35,21 +36,28 @@ def add_parser(sub):
     verbs = p.add_subparsers(dest="verb", required=True)
     v = verbs.add_parser("list")
     v.add_argument("node_name", nargs="?")
+    v.add_argument("--filter", help="Filter parameter names by this regular expression")
+    add_strategy_args(v)
     v = verbs.add_parser("get")
     v.add_argument("node_name")
     v.add_argument("parameter_name")
     v.add_argument("--hide-type", action="store_true")
+    add_strategy_args(v)
     v = verbs.add_parser("set")
     v.add_argument("node_name")
     v.add_argument("params_and_values", nargs="+", metavar="name value")
+    add_strategy_args(v)
     v = verbs.add_parser("describe")
     v.add_argument("node_name")
     v.add_argument("parameter_names", nargs="+")
+    add_strategy_args(v)
     v = verbs.add_parser("dump")
     v.add_argument("node_name")
+    add_strategy_args(v)
     v = verbs.add_parser("load")
     v.add_argument("node_name")
     v.add_argument("parameter_file")
+    add_strategy_args(v)
     p.set_defaults(func=main)
 
 
@@ -60,8 +68,9 @@ def _node(cli: CliNode, name: str) -> str:
     return full
 
 
-def _list_names(cli, node):
-    res = cli.call(ListParameters, f"{node}/list_parameters", ListParameters.Request())
+def _list_names(cli, node, timeout: float = 10.0):
+    res = cli.call(ListParameters, f"{node}/list_parameters", ListParameters.Request(),
+                   timeout=timeout)
     return sorted(res.result.names)
 
 
@@ -71,13 +80,25 @@ def _get(cli, node, names):
 
 
 def main(args) -> int:
-    with CliNode("param") as cli:
+    with CliNode("param", args) as cli:
         cli.discover()
         if args.verb == "list":
             nodes = [_node(cli, args.node_name)] if args.node_name else cli.node_names()
             for node in nodes:
-                print(f"{node}:")
-                for name in _list_names(cli, node):
+                if args.node_name:
+                    names = _list_names(cli, node)
+                else:  # every node: one that does not answer is reported, the rest listed
+                    try:
+                        names = _list_names(cli, node, timeout=2.0)
+                    except CliError:
+                        print("Wait for service timed out waiting for parameter services "
+                              f"for node {node}", file=sys.stderr)
+                        continue
+                if args.filter:
+                    names = [n for n in names if re.match(args.filter, n)]
+                if not args.node_name and names:  # the header only for all nodes, as ros2cli
+                    print(f"{node}:")
+                for name in names:
                     print(f"  {name}")
             return 0
         node = _node(cli, args.node_name)
@@ -114,16 +135,20 @@ def main(args) -> int:
     return 0
 
 
-def _set(cli, node, pairs) -> int:
+def _set(cli, node, pairs, load: bool = False) -> int:
     params = [Parameter(name=n, value=get_parameter_value(string_value=v)) for n, v in pairs]
     res = cli.call(SetParameters, f"{node}/set_parameters", SetParameters.Request(
         parameters=params))
     multi = len(pairs) > 1
     for (name, _), r in zip(pairs, res.results, strict=True):
-        msg = "Set parameter successful" if r.successful else "Setting parameter failed"
+        if load:  # ros2param's load_parameter_dict: one line per parameter
+            msg = f"Set parameter {name} {'successful' if r.successful else 'failed'}"
+        else:
+            msg = "Set parameter successful" if r.successful else "Setting parameter failed"
         if r.reason:
             msg += ": " + r.reason
-        print(f"{name}: {msg}" if multi else msg, file=sys.stdout if r.successful else sys.stderr)
+        line = f"{name}: {msg}" if multi and not load else msg
+        print(line, file=sys.stdout if r.successful else sys.stderr)
     return 0
 
 
@@ -149,7 +174,7 @@ def _load(cli, node, path) -> int:
         raise CliError(f"Param file does not contain parameters for {node}")
     pairs = [(k, yaml.safe_dump(v, default_flow_style=True).strip().removesuffix("...").strip())
              for k, v in params.items()]
-    return _set(cli, node, pairs)
+    return _set(cli, node, pairs, load=True)
 
 
 def _print_descriptor(d) -> None:

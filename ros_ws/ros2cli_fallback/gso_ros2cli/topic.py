@@ -6,11 +6,18 @@ import math
 import time
 
 import yaml
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSPresetProfiles,
+    QoSProfile,
+    ReliabilityPolicy,
+)
 
 from .common import (
     CliError,
     CliNode,
+    add_strategy_args,
     fill,
     get_interface,
     hidden,
@@ -27,19 +34,33 @@ def add_parser(sub):
     verbs = p.add_subparsers(dest="verb", required=True)
     v = verbs.add_parser("list")
     v.add_argument("-t", "--show-types", action="store_true")
+    v.add_argument("--include-hidden-topics", action="store_true")
+    add_strategy_args(v)
     v = verbs.add_parser("echo")
     v.add_argument("topic_name")
     v.add_argument("message_type", nargs="?")
+    _qos_args(v)
     v.add_argument("--once", action="store_true")
     v.add_argument("--field")
     v.add_argument("--csv", action="store_true")
+    v.add_argument("--full-length", "-f", action="store_true")
+    v.add_argument("--truncate-length", "-l", type=int, default=128)
+    v.add_argument("--no-arr", action="store_true", help="Don't print array fields of messages")
+    v.add_argument("--no-str", action="store_true", help="Don't print string fields of messages")
+    v.add_argument("--flow-style", action="store_true")
     v.add_argument("--timeout", type=float, help="give up after this many seconds")
+    add_strategy_args(v)
     v = verbs.add_parser("hz")
     v.add_argument("topic_name")
     v.add_argument("-w", "--window", type=int, default=10000)
     v.add_argument("--duration", type=float, help="stop after this many seconds")
+    add_strategy_args(v)
     v = verbs.add_parser("info")
     v.add_argument("topic_name")
+    v.add_argument("-v", "--verbose", action="store_true",
+                   help="Prints detailed information like the node name, node namespace, "
+                        "topic type, GUID and QoS Profile of the publishers and subscribers")
+    add_strategy_args(v)
     v = verbs.add_parser("pub")
     v.add_argument("topic_name")
     v.add_argument("message_type")
@@ -50,7 +71,37 @@ def add_parser(sub):
     v.add_argument("-w", "--wait-matching-subscriptions", type=int, default=None,
                    help="wait for this many matching subscriptions (default 1 with --once "
                         "or --times, else 0); at most 10 s")
+    _qos_args(v)
+    add_strategy_args(v)
     p.set_defaults(func=main)
+
+
+def _qos_args(v) -> None:
+    """ros2cli's --qos-* options (they override what the publishers offer)."""
+    v.add_argument("--qos-profile", choices=QoSPresetProfiles.short_keys())
+    v.add_argument("--qos-depth", type=int)
+    v.add_argument("--qos-history", choices=HistoryPolicy.short_keys())
+    v.add_argument("--qos-reliability", choices=ReliabilityPolicy.short_keys())
+    v.add_argument("--qos-durability", choices=DurabilityPolicy.short_keys())
+
+
+def _qos(cli, args, topic: str, depth: int = 10) -> QoSProfile:
+    """The publishers' QoS (as ros2cli adapts it), or the preset, with --qos-* overrides."""
+    if args.qos_profile:
+        qos = QoSPresetProfiles.get_from_short_key(args.qos_profile)
+        qos = QoSProfile(history=qos.history, depth=qos.depth, reliability=qos.reliability,
+                         durability=qos.durability)
+    else:
+        qos = qos_for_topic(cli.node, topic, depth=depth)
+    if args.qos_depth is not None:
+        qos.depth = args.qos_depth
+    if args.qos_history:
+        qos.history = HistoryPolicy.get_from_short_key(args.qos_history)
+    if args.qos_reliability:
+        qos.reliability = ReliabilityPolicy.get_from_short_key(args.qos_reliability)
+    if args.qos_durability:
+        qos.durability = DurabilityPolicy.get_from_short_key(args.qos_durability)
+    return qos
 
 
 def _topic(name: str) -> str:
@@ -58,15 +109,15 @@ def _topic(name: str) -> str:
 
 
 def main(args) -> int:
-    with CliNode("topic") as cli:
-        cli.discover()
+    with CliNode("topic", args) as cli:
+        cli.discover(own=args.verb != "list")
         return {"list": _list, "echo": _echo, "hz": _hz, "info": _info,
                 "pub": _pub}[args.verb](cli, args)
 
 
 def _list(cli, args) -> int:
-    for name, types in sorted(cli.node.get_topic_names_and_types()):
-        if hidden(name):
+    for name, types in sorted(cli.topic_names_and_types()):
+        if hidden(name) and not args.include_hidden_topics:
             continue
         print(f"{name} [{', '.join(types)}]" if args.show_types else name)
     return 0
@@ -95,17 +146,20 @@ def _echo(cli, args) -> int:
         _field(cls(), args.field)  # fail early on a bad field
     done = {"n": 0}
 
+    fmt = {"truncate_length": None if args.full_length else args.truncate_length,
+           "no_arr": args.no_arr, "no_str": args.no_str}
+
     def on_msg(msg):
         value = _field(msg, args.field) if args.field else msg
         if args.csv:
             print(to_csv(value), flush=True)
         elif hasattr(value, "get_fields_and_field_types"):
-            print(to_yaml(value), end="---\n", flush=True)
+            print(to_yaml(value, flow_style=args.flow_style, **fmt), end="---\n", flush=True)
         else:
-            text = yaml.safe_dump(to_ordered(value), default_flow_style=False)
+            text = yaml.safe_dump(to_ordered(value, **fmt), default_flow_style=args.flow_style)
             print(text.removesuffix("...\n"), end="---\n", flush=True)
         done["n"] += 1
-    cli.node.create_subscription(cls, topic, on_msg, qos_for_topic(cli.node, topic))
+    cli.node.create_subscription(cls, topic, on_msg, _qos(cli, args, topic))
     end = time.monotonic() + (args.timeout if args.timeout else math.inf)
     while time.monotonic() < end and not (args.once and done["n"]):
         cli.executor.spin_once(timeout_sec=0.05)
@@ -137,12 +191,19 @@ def _hz(cli, args) -> int:
 
 def _info(cli, args) -> int:
     topic = _topic(args.topic_name)
-    types = dict(cli.node.get_topic_names_and_types()).get(topic)
+    types = dict(cli.topic_names_and_types()).get(topic)
     if not types:
         raise CliError(f"Unknown topic '{topic}'")
-    print(f"Type: {', '.join(types)}")
-    print(f"Publisher count: {cli.node.count_publishers(topic)}")
-    print(f"Subscription count: {cli.node.count_subscribers(topic)}")
+    end = "\n\n" if args.verbose else "\n"  # as ros2topic's info verb prints
+    print(f"Type: {types[0] if len(types) == 1 else types}", end=end)
+    print(f"Publisher count: {cli.node.count_publishers(topic)}", end=end)
+    if args.verbose:
+        for info in cli.node.get_publishers_info_by_topic(topic):
+            print(info, end=end)
+    print(f"Subscription count: {cli.node.count_subscribers(topic)}", end=end)
+    if args.verbose:
+        for info in cli.node.get_subscriptions_info_by_topic(topic):
+            print(info, end=end)
     return 0
 
 
@@ -154,9 +215,14 @@ def _pub(cli, args) -> int:
         values = yaml.safe_load(args.values)
     except yaml.YAMLError as exc:
         raise CliError(f"the passed value needs to be a dictionary in YAML format: {exc}") from None
-    fill(msg, values)
-    pub = cli.node.create_publisher(cls, topic, QoSProfile(
-        depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    def now():
+        return cli.node.get_clock().now().to_msg()
+    fill(msg, values, now)  # 'auto' headers and 'now' times: stamped once, as ros2cli
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    if args.qos_profile or args.qos_reliability or args.qos_durability or args.qos_depth \
+            or args.qos_history:
+        qos = _qos(cli, args, topic)
+    pub = cli.node.create_publisher(cls, topic, qos)
     times = 1 if args.once else args.times
     print("publisher: beginning loop")
     count = 0

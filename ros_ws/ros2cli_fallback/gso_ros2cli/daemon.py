@@ -1,0 +1,181 @@
+"""ros2 daemon start|stop|status, and the graph queries the other verbs ask it.
+
+As ros2cli's daemon: one long-lived hidden node per ROS domain (and DDS profile) that
+has discovered the whole graph long ago, so that `ros2 node list` & co. answer at once
+and completely - a node of a one-shot command on a busy machine sees participants
+trickle in for seconds and gives partial answers. The fallback's daemon answers over a
+UNIX socket (one JSON request, one JSON answer); the verbs start it when it is not
+running (unless --no-daemon) and use their own node for that first call.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import zlib
+
+from .common import CliError
+
+WARM_UP = 3.0  # s a new daemon discovers before its answers count as complete
+
+
+def socket_path() -> str:
+    """One daemon per user, ROS domain and DDS profile in force."""
+    key = "|".join(os.environ.get(v, "") for v in (
+        "ROS_DOMAIN_ID", "FASTRTPS_DEFAULT_PROFILES_FILE", "ROS_AUTOMATIC_DISCOVERY_RANGE",
+        "RMW_IMPLEMENTATION"))
+    return os.path.join(tempfile.gettempdir(),
+                        f"gso_ros2cli_daemon_{os.getuid()}_{zlib.crc32(key.encode()):08x}.sock")
+
+
+def ask(request: dict, timeout: float = 2.0):
+    """The daemon's answer, or None when no daemon answers."""
+    try:
+        with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+            s.settimeout(timeout)
+            s.connect(socket_path())
+            s.sendall(json.dumps(request).encode() + b"\n")
+            data = b""
+            while not data.endswith(b"\n"):
+                chunk = s.recv(65536)
+                if not chunk:
+                    break
+                data += chunk
+        return json.loads(data)
+    except (OSError, ValueError):
+        return None
+
+
+def spawn() -> None:
+    """Start a daemon in the background (detached: it outlives the command)."""
+    subprocess.Popen([sys.executable, "-m", "gso_ros2cli.daemon"], stdin=subprocess.DEVNULL,
+                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                     start_new_session=True, cwd="/",
+                     env={**os.environ, "PYTHONPATH": os.pathsep.join(
+                         [os.path.dirname(os.path.dirname(__file__)),
+                          os.environ.get("PYTHONPATH", "")])})
+
+
+def graph(args, wait: float = 10.0):
+    """The daemon's graph (a dict) if it may be used: starts one if none runs, and waits
+    until it has discovered for WARM_UP s. None with --no-daemon or if it cannot start."""
+    if getattr(args, "no_daemon", False):
+        return None
+    answer = ask({"call": "graph"})
+    if answer is None:
+        spawn()
+    end = time.monotonic() + wait
+    while time.monotonic() < end:
+        if answer is not None and answer.get("uptime", 0) >= WARM_UP:
+            return answer
+        time.sleep(0.2)
+        answer = ask({"call": "graph"})
+    return None
+
+
+def main(args) -> int:
+    if args.verb == "start":
+        if ask({"call": "graph"}) is not None:
+            print("The daemon is already running")
+            return 0
+        spawn()
+        end = time.monotonic() + 10
+        while time.monotonic() < end and ask({"call": "graph"}) is None:
+            time.sleep(0.1)
+        print("The daemon has been started")
+        return 0
+    if args.verb == "stop":
+        if ask({"call": "stop"}) is None:
+            print("The daemon is not running")
+            return 0
+        print("The daemon has been stopped")
+        return 0
+    running = ask({"call": "graph"}) is not None
+    print("The daemon is running" if running else "The daemon is not running")
+    return 0
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("daemon", help="Various daemon related sub-commands")
+    verbs = p.add_subparsers(dest="verb", required=True)
+    for verb in ("start", "stop", "status"):
+        verbs.add_parser(verb)
+    p.set_defaults(func=main)
+
+
+def serve() -> None:
+    """The daemon: a hidden node that spins, and answers graph queries."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    from gso_msgs_py.dds import use_loopback_profile
+    use_loopback_profile()
+    path = socket_path()
+    server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        pass
+    server.bind(path)
+    server.listen(16)
+    server.settimeout(0.02)
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, lambda *_: stop.append(1))
+    node = rclpy.create_node(f"_ros2cli_daemon_{os.getpid()}", start_parameter_services=False)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    started = time.monotonic()
+    try:
+        while not stop:
+            executor.spin_once(timeout_sec=0.02)
+            try:
+                conn, _ = server.accept()
+            except TimeoutError:
+                continue
+            with conn:
+                conn.settimeout(2.0)
+                try:
+                    request = json.loads(conn.makefile().readline() or "{}")
+                except (OSError, ValueError):
+                    continue
+                if request.get("call") == "stop":
+                    stop.append(1)
+                    answer = {"stopped": True}
+                else:
+                    answer = {
+                        "uptime": time.monotonic() - started,
+                        "nodes": node.get_node_names_and_namespaces(),
+                        "topics": node.get_topic_names_and_types(),
+                        "services": node.get_service_names_and_types()}
+                try:
+                    conn.sendall(json.dumps(answer).encode() + b"\n")
+                except OSError:
+                    pass
+    finally:
+        server.close()
+        try:
+            os.unlink(path)
+        except FileNotFoundError:
+            pass
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def require(answer, what: str):
+    if answer is None:
+        raise CliError(f"no answer from the daemon for {what}")
+    return answer
+
+
+if __name__ == "__main__":
+    serve()
