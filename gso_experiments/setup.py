@@ -18,6 +18,7 @@ setup(
     ],
     package_data={package_name: ["models/*.xml"]},
     install_requires=["setuptools"],
+    tests_require=["pytest"],
     zip_safe=False,
     maintainer="GSO team",
     maintainer_email="gso@example.org",

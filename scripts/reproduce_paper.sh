@@ -15,6 +15,8 @@ python -m gso_experiments sweep twowheeled_cross_motor --gammas 0 0.001 0.01 0.0
 # Fig. 6 analysis (not the paper's protocol): the same density of obstacles in a 20 m arena
 python -m gso_experiments sweep params/variants/twowheeled_cross_motor_arena20.yaml \
     --gammas 0 0.001 0.01 0.03 0.1 0.3 1 --seeds 5 --workers "$W" "${EXTRA[@]}" --out "$OUT/fig6_arena20"
+python -m gso_experiments sweep params/variants/twowheeled_cross_motor_open.yaml \
+    --gammas 0 0.001 0.01 0.03 0.1 0.3 1 --seeds 5 --workers "$W" "${EXTRA[@]}" --out "$OUT/fig6_open"
 # Fig. 4c: TwoWheeled, motor teaching, 5 runs x 5 min per gamma
 python -m gso_experiments sweep twowheeled_motor_teaching \
     --gammas 0.001 0.003 0.01 0.03 0.1 0.3 1 3 --seeds 5 --workers "$W" "${EXTRA[@]}" --out "$OUT/fig4c"

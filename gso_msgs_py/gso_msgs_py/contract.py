@@ -133,17 +133,21 @@ def max_vector_bytes(size: int) -> int:
     return 1024 + 256 * max(size, 1)
 
 
+def _joint_state(data: bytes, limit: int, what: str, values: str = "") -> JointState:
+    """A serialized JointState, its byte length bounded before it is deserialized."""
+    if len(data) > limit:
+        raise BadMessage(f"{what}: {len(data)} bytes, more than {limit}{values}")
+    try:
+        return deserialize_message(data, JointState)
+    except Exception as exc:  # malformed CDR from a foreign writer
+        raise BadMessage(f"{what}: cannot deserialize ({exc})") from None
+
+
 def vector_from_raw(data: bytes, size: int, what: str,
                     allow_empty: bool = False) -> tuple[np.ndarray, int]:
     """(values, stamp ns) of a serialized JointState of `size` values, its byte length
     bounded before it is deserialized. allow_empty: no values is accepted too."""
-    limit = max_vector_bytes(size)
-    if len(data) > limit:
-        raise BadMessage(f"{what}: {len(data)} bytes, more than {limit} for {size} values")
-    try:
-        msg = deserialize_message(data, JointState)
-    except Exception as exc:  # malformed CDR from a foreign writer
-        raise BadMessage(f"{what}: cannot deserialize ({exc})") from None
+    msg = _joint_state(data, max_vector_bytes(size), what, f" for {size} values")
     stamp = stamp_ns(msg.header.stamp)
     if allow_empty and len(msg.position) == 0:
         return np.zeros(0), stamp
@@ -160,13 +164,7 @@ def joints_from_raw(data: bytes, joints: Sequence[str], field: str,
     ros2_control's joint_state_broadcaster publishes it: names in any order, more joints
     than needed, one of position / velocity / effort. A joint missing, a field shorter
     than the names, or a non-finite value is a BadMessage (never a silent mix-up)."""
-    limit = max_vector_bytes(MAX_JOINTS)
-    if len(data) > limit:
-        raise BadMessage(f"{what}: {len(data)} bytes, more than {limit}")
-    try:
-        msg = deserialize_message(data, JointState)
-    except Exception as exc:  # malformed CDR from a foreign writer
-        raise BadMessage(f"{what}: cannot deserialize ({exc})") from None
+    msg = _joint_state(data, max_vector_bytes(MAX_JOINTS), what)
     values = getattr(msg, field)
     if len(values) != len(msg.name):
         raise BadMessage(f"{what}: {len(msg.name)} names but {len(values)} {field} values")

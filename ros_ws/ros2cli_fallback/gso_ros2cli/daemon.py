@@ -22,7 +22,8 @@ import zlib
 
 from .common import CliError
 
-WARM_UP = 3.0  # s a new daemon discovers before its answers count as complete
+WARM_UP = 3.0  # s a new daemon discovers before its answers count as complete,
+STABLE = 1.5  # and for this long its graph must not have changed (participants trickle in)
 
 
 def socket_path() -> str:
@@ -72,7 +73,8 @@ def graph(args, wait: float = 10.0):
         spawn()
     end = time.monotonic() + wait
     while time.monotonic() < end:
-        if answer is not None and answer.get("uptime", 0) >= WARM_UP:
+        if answer is not None and answer.get("uptime", 0) >= WARM_UP and \
+                answer.get("stable_for", 0) >= STABLE:
             return answer
         time.sleep(0.2)
         answer = ask({"call": "graph"})
@@ -133,10 +135,15 @@ def serve() -> None:
     node = rclpy.create_node(f"_ros2cli_daemon_{os.getpid()}", start_parameter_services=False)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    started = time.monotonic()
+    started = changed = time.monotonic()
+    seen = None
     try:
         while not stop:
             executor.spin_once(timeout_sec=0.02)
+            now_seen = (tuple(map(tuple, node.get_node_names_and_namespaces())),
+                        len(node.get_topic_names_and_types()))
+            if now_seen != seen:
+                seen, changed = now_seen, time.monotonic()
             try:
                 conn, _ = server.accept()
             except TimeoutError:
@@ -153,6 +160,7 @@ def serve() -> None:
                 else:
                     answer = {
                         "uptime": time.monotonic() - started,
+                        "stable_for": time.monotonic() - changed,
                         "nodes": node.get_node_names_and_namespaces(),
                         "topics": node.get_topic_names_and_types(),
                         "services": node.get_service_names_and_types()}
