@@ -98,3 +98,19 @@ def test_the_one_process_stack_gives_the_same_trajectory(ros):
     ros.probe.spin_for(0.5)
     assert ros.probe.call(SetBool, "/sim_bridge/pause", SetBool.Request(data=False)).success
     compare_with_in_process_run(scenario, teacher, sub, received, keep)
+
+
+def test_the_one_process_stack_runs_in_real_time_too(ros):
+    """The README's stack command in the other mode: real time (rclpy's default executor,
+    the controller taking its readings in its timer)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rosproc import diagnostics
+    diags = []
+    ros.probe.node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 50)
+    proc = ros.start("gso_experiments", "stack", {"mode": "realtime"},
+                     extra=["--params-file", str(REPO / "params" / "spherical_distal.yaml")])
+    assert ros.probe.spin_until(
+        lambda: int(diagnostics(diags).get("steps", 0)) > 200, 60), diagnostics(diags)
+    d = diagnostics(diags)
+    assert float(d["loop_rate_hz"]) > 50 and int(d["rejected_sensor_messages"]) == 0, d
+    assert proc.alive()
