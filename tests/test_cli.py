@@ -210,7 +210,7 @@ def assert_mcap_as_rosbag2_writes_it(path, meta: dict) -> None:
 
 
 @pytest.mark.ros  # the whole node stack through `ros2 launch`
-def test_demo_runs_shortened_and_writes_all_outputs(tmp_path):
+def test_demo_runs_shortened_and_writes_all_outputs(ros, tmp_path):
     out = tmp_path / "demo"
     res = subprocess.run([sys.executable, "-m", "gso_experiments.demo", "--minutes", "2.0",
                           "--out", str(out), "--video-seconds", "2"], capture_output=True,
@@ -228,6 +228,39 @@ def test_demo_runs_shortened_and_writes_all_outputs(tmp_path):
     assert (out / "robot.mp4").stat().st_size > 1_000
     assert (out / "bag" / "metadata.yaml").exists()
     assert "ros2 param set /homeokinetic gamma" in res.stdout + res.stderr
+    replay_the_demo_bag(ros, out / "bag")
+
+
+def replay_the_demo_bag(ros, bag) -> None:
+    """`ros2 bag play` of the demo's bag: a subscriber receives every /sensors message,
+    in order, and the replay takes the recorded time. (At the recorded rate: the player
+    offers depth 10 as rosbag2's does, so a reader slower than the replay could lose
+    samples, as with rosbag2.)"""
+    from mcap.reader import make_reader
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert_rosbag2_v9(meta)
+    with open(bag / meta["relative_file_paths"][0], "rb") as f:
+        recorded = [m.log_time for _, ch, m in make_reader(f).iter_messages(
+            log_time_order=True) if ch.topic == "/sensors"]
+    assert len(recorded) > 1000
+    got, arrivals = [], []
+
+    def keep(_sub, msg):
+        got.append(contract.stamp_ns(msg.header.stamp))
+        arrivals.append(time.monotonic())
+    sub = ros.probe.node.create_subscription(JointState, "/sensors", lambda m: None, QoSProfile(
+        depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    proc = play(ros, bag, "--topics", "/sensors", "-d", "2.5")
+    expected = (recorded[-1] - recorded[0]) / 1e9
+    end = time.monotonic() + 60 + 3 * expected  # drained, not spun: keeps up with ~1 kHz
+    while len(got) < len(recorded) and time.monotonic() < end:
+        if not contract.drain([sub], keep):
+            time.sleep(0.001)
+    proc.communicate(timeout=30)
+    assert len(got) == len(recorded) and got == sorted(got), (len(got), len(recorded))
+    took = arrivals[-1] - arrivals[0]
+    assert 0.7 * expected < took < 1.5 * expected + 0.5, (took, expected)
 
 
 def test_param_load_applies_a_params_file_and_topic_pub_delivers_a_message(ros, tmp_path):
