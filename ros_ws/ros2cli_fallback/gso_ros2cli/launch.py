@@ -445,6 +445,7 @@ def supervise(entities: list[dict]) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, on_signal)
     procs = []
+    pumps: list[threading.Thread] = []
     counts: dict[str, int] = {}
     log = None
     for ent in entities:
@@ -458,8 +459,10 @@ def supervise(entities: list[dict]) -> int:
             log = launch_log()
         out_log = log if ent["output"] != "screen" else None
         for stream, screen in ((p.stdout, ent["output"] != "log"), (p.stderr, True)):
-            threading.Thread(target=_pump, args=(stream, label, screen, out_log),
-                             daemon=True).start()
+            pump = threading.Thread(target=_pump, args=(stream, label, screen, out_log),
+                                    daemon=True)
+            pump.start()
+            pumps.append(pump)
         procs.append((label, p))
     while not stop.is_set() and any(p.poll() is None for _, p in procs):
         stop.wait(0.1)
@@ -476,6 +479,8 @@ def supervise(entities: list[dict]) -> int:
         end = time.monotonic() + wait
         while time.monotonic() < end and any(p.poll() is None for _, p in alive):
             time.sleep(0.05)
+    for pump in pumps:  # a process's last lines are printed before its end is
+        pump.join(timeout=2.0)
     for label, p in procs:
         rc = p.wait()
         if rc not in (0, -signal.SIGINT):
