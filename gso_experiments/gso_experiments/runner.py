@@ -103,16 +103,14 @@ def run(scenario: Scenario, record: bool = True, progress=None,
                                     tuple(qvel[3:6].tolist()))
             value = teacher.teach(StepInput(stamp_ns=k * period_ns, sensors=x,
                                             previous_motors=y_prev, odometry=odometry))
-            if value is not None:
+            taught = value is not None
+            if taught:
                 apply_teaching(ctl, teacher.produces, value)
-                y = ctl.step(x)
-                target = ctl.last_motor_target
-                if target is not None:
-                    targets[k] = target
-            else:
-                y = ctl.step(x)
         else:
-            y = ctl.step(x)
+            taught = False
+        y = ctl.step(x)
+        if taught and (target := ctl.last_motor_target) is not None:
+            targets[k] = target
         xs[k], ys[k] = x, y
         x = robot.step(y)
         y_prev = y

@@ -310,6 +310,7 @@ class SplitWriter:
         self.writer.start(profile="ros2", library="gso_ros2cli")
         self.schema_ids: dict[str, int] = {}  # one schema per type, as rosbag2's plugin
         self.channel_ids: dict[str, int] = {}
+        self._file_counts: dict[str, int] = {}  # topic -> messages in this file
         self.files.append({"path": name, "start": start, "end": start, "count": 0})
 
     def _close(self) -> None:
@@ -344,7 +345,6 @@ class SplitWriter:
                                    >= self.max_ns):
             self._close()
             self._open(log_time)
-            self._file_counts: dict[str, int] = {}
         self.writer.add_message(channel_id=self._channel(topic), log_time=log_time,
                                 data=data, publish_time=log_time, sequence=0)  # (rosbag2: 0)
         f = self.files[-1]
@@ -355,7 +355,6 @@ class SplitWriter:
     def finish(self) -> dict:
         if self.writer is None:  # nothing recorded: still a readable, empty bag
             self._open(0)
-            self._file_counts = {}
         self._close()
         return bag_metadata(self.files, self.channels)
 

@@ -20,8 +20,6 @@ import tempfile
 import time
 import zlib
 
-from .common import CliError
-
 WARM_UP = 3.0  # s a new daemon discovers before its answers count as complete,
 STABLE = 1.5  # and for this long its graph must not have changed (participants trickle in)
 
@@ -177,12 +175,6 @@ def serve() -> None:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-
-
-def require(answer, what: str):
-    if answer is None:
-        raise CliError(f"no answer from the daemon for {what}")
-    return answer
 
 
 if __name__ == "__main__":
