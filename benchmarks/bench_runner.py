@@ -3,11 +3,13 @@ control step of a whole run (controller, teacher, record, summary) over the time
 robot's physics alone (Robot.step with random motors: MuJoCo, sensors, noise). Then the
 throughput of a small sweep on all cores.
 
-Run: make bench   (or: source ros_ws/activate && python benchmarks/bench_runner.py)
+Run: make bench   (or: source ros_ws/activate && python benchmarks/bench_runner.py [NAME ...]:
+only the scenarios named, without the sweep)
 Targets (issue 14): runner <= 1.3x physics per control step, every scenario; a 60-min
 SPHERICAL run in <= 20 s on one core. Prints numbers only; nothing is asserted.
 """
 import os
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -19,32 +21,39 @@ from gso_experiments.scenario import load_scenario, scenario_names
 from gso_experiments.sweep import sweep
 from gso_sim_bridge.robots import robot_from_params
 
-MINUTES = 3.0
+MINUTES = 2.0
+REPEATS = 7
 
 
-def physics_us(scenario, steps: int) -> float:
+def physics_us(scenario, motors: np.ndarray) -> float:
+    """Robot.step alone, driven by the motor commands the controller gave in the run:
+    the same physics, step for step, as the run computed."""
     robot = robot_from_params(scenario.bridge)
-    ys = np.random.default_rng(0).uniform(-1, 1, (997, robot.m))
     t0 = time.perf_counter()
-    for k in range(steps):
-        robot.step(ys[k % 997])
-    return (time.perf_counter() - t0) / steps * 1e6
+    for y in motors:
+        robot.step(y)
+    return (time.perf_counter() - t0) / len(motors) * 1e6
 
 
 if __name__ == "__main__":
-    print(f"runner / physics per control step, one core (best of 2 x {MINUTES:g} simulated "
-          "min each, alternated)")
-    for name in scenario_names():
+    print(f"runner / physics per control step, one core (the best of {REPEATS} x "
+          f"{MINUTES:g} simulated min each, alternated; physics: Robot.step replaying the "
+          "run's own motor commands; guidance from the start)")
+    chosen = sys.argv[1:]
+    for name in chosen or scenario_names():
         sc = load_scenario(name).with_overrides(minutes=MINUTES)
+        sc.controller["guidance_start"] = 0.0  # guided from the first step: the stricter case
         steps = int(round(MINUTES * 60 / 0.01))
-        run(sc.with_overrides(minutes=0.05), record=False)  # warm-up
+        motors = run(sc, dtype=np.float64).trajectory.y  # (also the warm-up)
         runner, physics = [], []
-        for _ in range(2):
+        for _ in range(REPEATS):
             runner.append(run(sc, record=False).wall_seconds / steps * 1e6)
-            physics.append(physics_us(sc, steps))
+            physics.append(physics_us(sc, motors))
         r, p = min(runner), min(physics)
         print(f"  {name:28s}: runner {r:6.1f} us  physics {p:6.1f} us  ratio {r / p:4.2f}x "
               f"(target <= 1.3x)  real-time factor {1e4 / r:5.0f}x")
+    if chosen:
+        sys.exit(0)
     workers = os.cpu_count() or 1
     sc = load_scenario("spherical_distal").with_overrides(minutes=10)
     with tempfile.TemporaryDirectory() as d:

@@ -9,6 +9,7 @@ import pytest
 from gso_experiments import sweep as sweep_mod
 from gso_experiments.runner import run
 from gso_experiments.scenario import load_scenario, scenario_names
+from gso_sim_bridge.robots import make_robot
 
 
 def test_every_scenario_of_params_loads_with_its_teacher():
@@ -180,6 +181,37 @@ def test_the_2007_rewards_tell_fast_from_slow_and_spinning_from_straight():
     assert spin.reward(v8, np.array([0, 0, -3.0])) == 0.0  # neutral at 3 rad/s, either way
     assert spin.reward(v8, still) == -1.0
     assert RewardFunction("speed", speed_reference=8.0).reward(v8, still) == 0.0
+
+
+def test_the_reward_from_odometry_is_the_reward_from_world_velocities():
+    """The teacher gets odometry (quaternion, body-frame twist) from a real rolling ball
+    (Robot.odometry, what the bridge publishes); its reward equals the one computed from
+    the world-frame velocities of Robot.ground_truth()."""
+    from gso_controller.guidance import RewardFunction
+    ball = make_robot("spherical", seed=3)
+    rng = np.random.default_rng(0)
+    checked = 0
+    for k in range(600):
+        ball.step(np.sin(0.01 * k * np.array([1.0, 1.7, 2.3])) + 0.1 * rng.normal(size=3))
+        if k % 50:
+            continue
+        gt, odom = ball.ground_truth(), ball.odometry()
+        np.testing.assert_allclose(gt.rotation @ np.array(odom[1]), gt.linear_velocity,
+                                   atol=1e-12)
+        for kind in ("speed", "spin"):
+            fn = RewardFunction(kind, speed_reference=0.5, spin_reference=1.0)
+            assert fn.reward_from_odometry(*odom) == pytest.approx(
+                fn.reward(gt.linear_velocity, gt.angular_velocity), abs=1e-12)
+        checked += 1
+    assert checked == 12 and np.linalg.norm(ball.ground_truth().angular_velocity) > 0.1
+    speed = RewardFunction("speed")
+    for bad in [((1.0, 0, 0, 0), (np.nan, 0, 0), (0, 0, 0)),
+                ((1.0, 0, 0, np.inf), (1.0, 0, 0), (0, 0, 0)),
+                ((1.0, 0, 0, 0), (1.0, 0), (0, 0, 0)), ((1.0, 0, 0, 0), (1.0, 0, 0), "abc")]:
+        with pytest.raises(ValueError, match="odometry"):
+            speed.reward_from_odometry(*bad)
+    # huge but finite numbers are not called non-finite (their sum overflows)
+    assert speed.reward_from_odometry((1.0, 0, 0, 0), (1e308, 1e308, 0.0), (0, 0, 0)) == 1.0
 
 
 def test_spin_share_counts_smoothed_turning_above_the_threshold():

@@ -15,6 +15,8 @@ the state non-finite is rejected without touching the learned state.
 
 from __future__ import annotations
 
+import functools
+
 import numba
 import numpy as np
 
@@ -415,3 +417,22 @@ def _learn(w, p, g, n, m, t, info):
             info[I_TEACHING] = _teaching_update(C, h, Lp, A, g[G_TARGET:G_TARGET + m],
                                                 y_old, gp, x, gamma, eps_c)
             info[I_TEACHING_APPLIED] = 1.0
+
+
+# --- entry points without numba's type dispatch ------------------------------------------
+# Calling a numba function from Python first works out its argument types, which costs
+# about 1 us per call in a simulation loop (the caches are cold after each physics step):
+# as much as a tenth of the controller step. The compiled function itself is callable
+# directly, but it does NOT check its arguments: it reads them as the types it was
+# compiled for. The controller calls these only with the float64 C-contiguous vectors it
+# owns and with input vectors `Homeokinetic._shaped` has made exactly that.
+
+_VEC = numba.float64[::1]
+
+
+@functools.cache
+def entry_points() -> tuple:
+    """(step, set_motor_target, set_sensor_target), compiled or loaded from the cache."""
+    return (step.compile((_VEC,) * 6 + (numba.boolean,)),
+            set_motor_target.compile((_VEC, _VEC)),
+            set_sensor_target.compile((_VEC, _VEC)))

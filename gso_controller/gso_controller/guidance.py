@@ -52,17 +52,25 @@ class CrossMotorTeaching:
 
     def target(self, y_prev: Sequence[float] | np.ndarray) -> np.ndarray:
         """Motor target from the controller's previous outputs y(t-1), shape (m,)."""
-        y = np.asarray(y_prev, dtype=np.float64)
-        if y.shape != (len(self.permutation),):
+        y = y_prev if type(y_prev) is np.ndarray and y_prev.dtype == np.float64 else \
+            np.asarray(y_prev, dtype=np.float64)
+        perm, signs = self._arrays
+        if y.shape != perm.shape:
             raise ValueError(f"previous motor outputs must have shape "
                              f"({len(self.permutation)},), got {y.shape}")
-        if not np.all(np.isfinite(y)):
+        # a sum is finite if every element is (cheap); only then is the full check needed
+        if not math.isfinite(sum(y.tolist())) and not np.all(np.isfinite(y)):
             raise ValueError("previous motor outputs must be finite")
-        src = y[list(self.permutation)]
-        taught = np.asarray(self.signs) * src
+        src = y[perm]
+        taught = signs * src
         if self.threshold > 0:
             taught = np.where(np.abs(src) < self.threshold, y, taught)
         return taught
+
+    @functools.cached_property
+    def _arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The permutation and the signs as arrays (built once: target runs at every step)."""
+        return np.array(self.permutation, dtype=np.intp), np.array(self.signs)
 
 
 @dataclass(frozen=True)
@@ -98,16 +106,15 @@ class SensorTargetRule:
         if xa.shape != (len(self.components),):
             raise ValueError(f"sensor vector must have shape ({len(self.components)},), "
                              f"got {xa.shape}")
-        fixed, values = self._fixed
         out = xa.copy()
-        out[fixed] = values  # (one assignment for all fixed components: run at every step)
+        for i, value in self._fixed:  # (scalar assignments: cheaper than fancy indexing
+            out[i] = value            # for the few fixed components; run at every step)
         return out
 
     @functools.cached_property
-    def _fixed(self) -> tuple[np.ndarray, np.ndarray]:
-        """Indices of the fixed components and their values."""
-        idx = [i for i, c in enumerate(self.components) if c is not None]
-        return np.array(idx, dtype=np.intp), np.array([float(self.components[i]) for i in idx])
+    def _fixed(self) -> tuple[tuple[int, float], ...]:
+        """(index, value) of every fixed component."""
+        return tuple((i, float(c)) for i, c in enumerate(self.components) if c is not None)
 
 
 PATTERNS = ("constant", "sine", "square", "schedule")
@@ -181,34 +188,43 @@ class RewardFunction:
 
     def reward(self, linear_velocity_world: np.ndarray,
                angular_velocity_world: np.ndarray) -> float:
-        return self._reward_of(linear_velocity_world if self.kind == "speed"
-                               else angular_velocity_world)
-
-    def _reward_of(self, world_vector) -> float:
-        """r from the one world-frame vector this kind rewards (velocity or turning)."""
+        """r from world-frame velocities (m/s, rad/s)."""
         if self.kind == "speed":
-            v = np.asarray(world_vector, dtype=np.float64)
-            r = math.tanh(math.sqrt(v.dot(v)) / self.speed_reference - 1.0)  # |v| = sqrt(v.v)
+            v = np.asarray(linear_velocity_world, dtype=np.float64)
+            return self._from_measure(math.sqrt(v.dot(v)))
+        return self._from_measure(float(angular_velocity_world[2]))
+
+    def _from_measure(self, value: float) -> float:
+        """r from the one number this kind rewards: the speed, or the turning rate about
+        the world vertical."""
+        if self.kind == "speed":
+            r = math.tanh(value / self.speed_reference - 1.0)
         else:
-            r = abs(float(world_vector[2])) / self.spin_reference - 1.0
+            r = abs(value) / self.spin_reference - 1.0
         return self.scale * r
 
     def reward_from_odometry(self, quaternion_wxyz, linear_body, angular_body) -> float:
-        """The same reward from odometry as published (pose quaternion, body-frame
-        twist): used by the reward teacher node and the in-process runner alike. Only
-        the vector the reward needs is rotated into the world frame."""
-        used, other = ((linear_body, angular_body) if self.kind == "speed"
-                       else (angular_body, linear_body))
-        world = quaternion_matrix(*quaternion_wxyz) @ np.asarray(used, dtype=np.float64)
-        w = world.tolist()  # (plain floats: cheaper checks at every step)
-        if not (math.isfinite(w[0] + w[1] + w[2]) and math.isfinite(sum(other))):
+        """The same reward from odometry as published (pose quaternion w, x, y, z; twist
+        in the body frame): used by the reward teacher node and the in-process runner
+        alike. The speed is the norm of the body-frame velocity (a rotation keeps it); the
+        world vertical turning rate is the rotation matrix's third row times the
+        body-frame angular velocity. Plain float arithmetic: this runs at every step.
+        Raises ValueError for a non-finite or wrongly sized odometry."""
+        try:
+            qw, qx, qy, qz = quaternion_wxyz
+            vx, vy, vz = linear_body
+            wx, wy, wz = angular_body
+            if self.kind == "speed":
+                value = math.hypot(vx, vy, vz)  # (no overflow of the squares)
+            else:
+                value = (2.0 * (qx * qz - qw * qy) * wx + 2.0 * (qy * qz + qw * qx) * wy
+                         + (1.0 - 2.0 * (qx * qx + qy * qy)) * wz)
+            total = value + qw + qx + qy + qz + vx + vy + vz + wx + wy + wz
+        except (TypeError, ValueError):
+            raise ValueError("odometry must be a quaternion (4 numbers) and a twist (3 + 3 "
+                             "numbers)") from None
+        # a sum is finite if every term is (cheap); only then is the full check needed
+        if not math.isfinite(total) and not all(math.isfinite(v) for v in (
+                value, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz)):
             raise ValueError("odometry with non-finite values")
-        return self._reward_of(world)
-
-
-def quaternion_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
-    """Rotation matrix (body -> world) of a unit quaternion."""
-    return np.array([  # (built flat: half the cost of nested lists, the same numbers)
-        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]).reshape(3, 3)
+        return self._from_measure(value)

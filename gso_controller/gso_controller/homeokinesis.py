@@ -75,9 +75,12 @@ class _ParamsBehaviour:
         return {s.name: getattr(self, s.name) for s in PARAM_SPECS if s.runtime}
 
     def as_vector(self) -> np.ndarray:
-        """The kernel's parameter vector (layout: _kernel.PARAM_NAMES)."""
-        return np.array([float(getattr(self, name)) for name in K.PARAM_NAMES])
+        """The kernel's parameter vector (layout: _kernel.PARAM_NAMES), float64."""
+        return np.array([float(getattr(self, name)) for name in K.PARAM_NAMES],
+                        dtype=np.float64)
 
+
+_F64 = np.dtype(np.float64)  # (`is` against it: the fast path of _shaped, at every step)
 
 # a default that depends on other parameters: None in the dataclass, derived on creation
 DERIVED_DEFAULTS = {"causeaware": lambda p: 0.01 if p.extended_model else 0.0}
@@ -127,6 +130,9 @@ class Homeokinetic:
         self._g = np.zeros(K.G_TARGET + max(self.n, self.m))
         self._y = np.zeros(self.m)
         self._info = np.zeros(K.N_INFO + self.m)
+        # the kernel without type dispatch: every array passed is float64 C-contiguous
+        # (owned here, or checked by _shaped)
+        self._k_step, self._k_motor, self._k_sensor = K.entry_points()
         self.counters = Counters()
         self.reset()
 
@@ -187,7 +193,7 @@ class Homeokinetic:
     # --------------------------------------------------------------- guidance
     def _shaped(self, vec, size: int, what: str) -> np.ndarray:
         """Contiguous float64 vector of shape (size,) or ValueError (counted)."""
-        if type(vec) is np.ndarray and vec.dtype == np.float64 and vec.shape == (size,) \
+        if type(vec) is np.ndarray and vec.dtype is _F64 and vec.shape == (size,) \
                 and vec.flags.c_contiguous:
             return vec  # the common case, without a conversion
         try:
@@ -207,7 +213,7 @@ class Homeokinetic:
     def set_motor_teaching(self, y_target) -> None:
         """Motor target y_G (m,) for the next step; clipped to [-0.95, 0.95]."""
         y_g = self._shaped(y_target, self.m, "motor teaching target")
-        if not K.set_motor_target(self._g, y_g):  # checks and clips in compiled code
+        if not self._k_motor(self._g, y_g):  # checks and clips in compiled code
             raise self._not_finite("motor teaching target", y_g)
 
     def set_sensor_teaching(self, x_target) -> None:
@@ -215,7 +221,7 @@ class Homeokinetic:
         into the motor target clip(A+ (x_G - b), 0.95) with the world model A, b as they
         are now (before that step learns); `last_motor_target` tells the result."""
         x_g = self._shaped(x_target, self.n, "sensor teaching target")
-        if not K.set_sensor_target(self._g, x_g):
+        if not self._k_sensor(self._g, x_g):
             raise self._not_finite("sensor teaching target", x_g)
 
     def set_reward(self, reward: float) -> None:
@@ -251,7 +257,7 @@ class Homeokinetic:
 
     def _step(self, x, learn: bool) -> np.ndarray:
         xa = self._shaped(x, self.n, "sensor vector")  # finiteness is checked in the kernel
-        status = K.step(self._s, self._p, xa, self._g, self._y, self._info, learn)
+        status = self._k_step(self._s, self._p, xa, self._g, self._y, self._info, learn)
         if status == K.BAD_INPUT:
             self.counters.rejected_inputs += 1
             raise ValueError(f"sensor vector must be finite, got {xa.tolist()}")

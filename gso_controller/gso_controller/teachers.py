@@ -218,17 +218,20 @@ class RewardTeacher(Teacher):
                                                 o.angular_body)
 
 
+def teaching_setter(ctl: Homeokinetic, produces: str):
+    """The controller's method that takes this kind of teaching (bound once: the runner
+    calls it at every step)."""
+    setters = {"motor_target": ctl.set_motor_teaching, "sensor_target": ctl.set_sensor_teaching,
+               "reward": ctl.set_reward}
+    if produces not in setters:
+        raise ValueError(f"teaching must be one of {PRODUCES}, got {produces!r}")
+    return setters[produces]
+
+
 def apply_teaching(ctl: Homeokinetic, produces: str, value) -> None:
     """Give the controller one step's teaching (the motor target the step then used:
     `ctl.last_motor_target`). Raises ValueError for a bad value."""
-    if produces == "motor_target":
-        ctl.set_motor_teaching(value)
-    elif produces == "sensor_target":
-        ctl.set_sensor_teaching(value)
-    elif produces == "reward":
-        ctl.set_reward(value)
-    else:
-        raise ValueError(f"teaching must be one of {PRODUCES}, got {produces!r}")
+    teaching_setter(ctl, produces)(value)
 
 
 def make_teacher(kind: str, cfg: dict | None = None) -> Teacher:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gso_controller.homeokinesis import Homeokinetic, HomeokineticParams
-from gso_controller.teachers import Odometry, StepInput, apply_teaching, make_teacher
+from gso_controller.teachers import Odometry, StepInput, make_teacher, teaching_setter
 from gso_sim_bridge.robots import robot_from_params
 
 from . import metrics
@@ -91,21 +91,18 @@ def run(scenario: Scenario, record: bool = True, progress=None,
     wants_odometry = teacher is not None and teacher.listens == "odom"
     teach_from = steps if teacher is None or gamma <= 0 else \
         next((k for k in range(steps) if k * period_ns >= guidance_start_ns), steps)
+    if teach_from < steps:
+        teach, apply = teacher.teach, teaching_setter(ctl, teacher.produces)
     y_prev = None
     for k in range(steps):
         pos[k], vel[k], rot[k] = xpos, qvel, xmat
         if k >= teach_from:
-            odometry = None
-            if wants_odometry:  # as Robot.ground_truth() and the bridge's odometry give it
-                r = xmat.reshape(3, 3)
-                odometry = Odometry(tuple(d.xquat[body].tolist()),  # Python floats, as
-                                    tuple((r.T @ qvel[0:3]).tolist()),  # from a message
-                                    tuple(qvel[3:6].tolist()))
-            value = teacher.teach(StepInput(stamp_ns=k * period_ns, sensors=x,
-                                            previous_motors=y_prev, odometry=odometry))
+            # the bridge publishes the same Robot.odometry() numbers (nav_msgs/Odometry)
+            value = teach(StepInput(k * period_ns, x, y_prev,
+                                    Odometry(*robot.odometry()) if wants_odometry else None))
             taught = value is not None
             if taught:
-                apply_teaching(ctl, teacher.produces, value)
+                apply(value)
         else:
             taught = False
         y = ctl.step(x)

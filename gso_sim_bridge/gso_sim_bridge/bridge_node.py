@@ -175,17 +175,17 @@ class SimBridge(Node):
         return MarkerArray(markers=out)
 
     def _odometry(self, ns: int) -> Odometry:
-        gt = self.robot.ground_truth()
+        quat, lin_b, ang_b = self.robot.odometry()  # the numbers the runner's teachers get
         msg = Odometry()
         msg.header.stamp = contract.time_from_ns(ns)
         msg.header.frame_id = self.cfg["odom_frame"]
         msg.child_frame_id = self.cfg["base_frame"]
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
-        p.x, p.y, p.z = (float(v) for v in gt.position)
-        q.w, q.x, q.y, q.z = (float(v) for v in gt.quaternion)
+        p.x, p.y, p.z = self.robot.data.xpos[self.robot.body_id].tolist()
+        q.w, q.x, q.y, q.z = quat
         lin, ang = msg.twist.twist.linear, msg.twist.twist.angular  # child (body) frame
-        lin.x, lin.y, lin.z = (float(v) for v in gt.linear_velocity_body)
-        ang.x, ang.y, ang.z = (float(v) for v in gt.angular_velocity_body)
+        lin.x, lin.y, lin.z = lin_b
+        ang.x, ang.y, ang.z = ang_b
         return msg
 
     def _realtime_tick(self) -> None:

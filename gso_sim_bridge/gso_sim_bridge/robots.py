@@ -4,6 +4,7 @@
     x = robot.reset(seed=1)        # (n,) sensors
     x = robot.step(y)              # y: (m,) motors in [-1, 1]; one control period
     robot.ground_truth()           # position, orientation, velocities (world and body)
+    robot.odometry()               # orientation and body-frame twist as plain floats
 
 Robots: SPHERICAL (ball with three internal masses; motors = mass target
 positions, sensors = world z-component of each body axis) and TwoWheeled
@@ -172,6 +173,9 @@ class Robot:
         self.model.opt.timestep = self.control_period / self.substeps
         self.data = mujoco.MjData(self.model)
         self.body_id = self.model.body("robot").id
+        # views into MuJoCo's arrays (they live as long as self.data), read at every step
+        self._xquat, self._xmat = self.data.xquat[self.body_id], self.data.xmat[self.body_id]
+        self._qvel = self.data.qvel[0:6]  # free joint: linear (world), angular (body)
         self.m = len(self.motor_names)
         self.n = len(self.sensor_names)
         self.noise = ColouredNoise(self.n, sensor_noise, seed=seed)
@@ -221,14 +225,26 @@ class Robot:
 
     def ground_truth(self) -> GroundTruth:
         d = self.data
-        rot = d.xmat[self.body_id].reshape(3, 3).copy()
-        qvel = d.qvel[:6]  # free joint: linear (world), angular (body)
-        lin_w = qvel[:3].copy()
-        ang_b = qvel[3:6].copy()
+        rot = self._xmat.reshape(3, 3).copy()
+        lin_w = self._qvel[:3].copy()
+        ang_b = self._qvel[3:6].copy()
         return GroundTruth(time=float(d.time), position=d.xpos[self.body_id].copy(),
-                           quaternion=d.xquat[self.body_id].copy(), rotation=rot,
+                           quaternion=self._xquat.copy(), rotation=rot,
                            linear_velocity=lin_w, angular_velocity=rot @ ang_b,
-                           linear_velocity_body=rot.T @ lin_w, angular_velocity_body=ang_b)
+                           linear_velocity_body=np.array(self.odometry()[1]),
+                           angular_velocity_body=ang_b)
+
+    def odometry(self) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+        """(quaternion w, x, y, z; linear velocity in the body frame; angular velocity in
+        the body frame), plain floats: what the bridge publishes as nav_msgs/Odometry and
+        what the in-process runner gives a teacher - one computation for both, so the two
+        agree bit for bit. (Float arithmetic: it runs at every step of a reward run.)"""
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = self._xmat.tolist()
+        vx, vy, vz, wx, wy, wz = self._qvel.tolist()
+        return (tuple(self._xquat.tolist()),  # v_body = R^T v_world
+                (r0 * vx + r3 * vy + r6 * vz, r1 * vx + r4 * vy + r7 * vz,
+                 r2 * vx + r5 * vy + r8 * vz),
+                (wx, wy, wz))
 
     # ------------------------------------------------------------ per robot
     ctrl_scale = 1.0
