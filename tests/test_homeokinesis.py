@@ -296,3 +296,32 @@ def test_sensor_target_rule_keeps_or_fixes_components():
     np.testing.assert_array_equal(rule.target([0.3, 0.4, -0.2]), [0.0, 0.4, -0.2])
     with pytest.raises(ValueError):
         SensorTargetRule.parse(["zero"])
+
+
+def test_the_record_written_by_the_step_is_what_the_step_saw_and_did():
+    """record_into: each step writes x, y and the motor target it used (NaN: none) - the
+    in-process runner's record - and never past the buffer's end."""
+    ctl = Homeokinetic(3, 2, HomeokineticParams(gamma=0.1))
+    buf = np.full((5, 3 + 2 * 2), -7.0)
+    ctl.record_into(buf)
+    rng = np.random.default_rng(2)
+    expected = []
+    for k in range(8):  # 8 steps, 5 rows: the last 3 are not written anywhere
+        x = rng.uniform(-1, 1, 3)
+        if k % 2:
+            ctl.set_motor_teaching([2.0, -0.3])  # clipped to 0.95 by the step
+        elif k == 2:
+            ctl.set_sensor_teaching([0.0, 0.1, 0.2])  # converted by the step
+        y = ctl.step(x)
+        target = ctl.last_motor_target
+        expected.append(np.concatenate([x, y, target if target is not None else [np.nan] * 2]))
+    np.testing.assert_array_equal(buf, np.array(expected[:5]))
+    assert buf[1, 5] == 0.95 and np.isnan(buf[0, 5:]).all() and np.isfinite(buf[2, 5:]).all()
+    ctl.record_into(None)
+    before = buf.copy()
+    ctl.step(np.zeros(3))
+    np.testing.assert_array_equal(buf, before)
+    for bad in (np.zeros((5, 6)), np.zeros((5, 7), dtype=np.float32), np.zeros((7, 5)).T,
+                np.zeros(7), [[0.0] * 7]):
+        with pytest.raises(ValueError, match="record buffer"):
+            ctl.record_into(bad)

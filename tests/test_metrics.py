@@ -40,6 +40,17 @@ def test_box_count_counts_distinct_cells():
     assert metrics.box_count(np.zeros((0, 2))) == 0
 
 
+def test_box_count_equals_the_plain_count_of_distinct_cells_on_random_walks():
+    rng = np.random.default_rng(5)
+    for scale in (0.01, 0.1, 1.0):  # slow walks (long stays in a cell) to jumping ones
+        xy = np.cumsum(rng.normal(scale=scale, size=(5000, 2)), axis=0)
+        xy[2000:2100] = xy[0]  # back to the start: a cell visited again, not counted twice
+        for cell in (0.5, 1.0, 2.0):
+            plain = len({(int(np.floor(a / cell)), int(np.floor(b / cell))) for a, b in xy})
+            assert metrics.box_count(xy, cell) == plain
+    assert metrics.box_count(np.array([[0.2, 0.3]])) == 1
+
+
 def test_box_count_per_window_averages_windows():
     # 2 windows of 60 s: the first stays in one cell, the second crosses 5 cells
     still = np.zeros((6000, 2))

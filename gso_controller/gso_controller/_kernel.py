@@ -70,12 +70,14 @@ def state_layout(n: int, m: int) -> dict[str, tuple[int, tuple[int, ...]]]:
 
 
 @numba.njit(cache=True)
-def _mm(a, b):
-    """Matrix product with plain loops: for these tiny matrices this beats a
-    BLAS call, and summation runs in index order."""
+def _mm(out, a, b):
+    """out = a b with plain loops (into out, (p, r)): for these tiny matrices this beats
+    a BLAS call, and summation runs in index order."""
     p, q = a.shape
     r = b.shape[1]
-    out = np.zeros((p, r))
+    for i in range(p):
+        for j in range(r):
+            out[i, j] = 0.0
     for i in range(p):
         for k in range(q):
             aik = a[i, k]
@@ -85,10 +87,9 @@ def _mm(a, b):
 
 
 @numba.njit(cache=True)
-def _mv(a, x):
-    """Matrix-vector product with plain loops."""
+def _mv(out, a, x):
+    """out = a x with plain loops (into out, (p,))."""
     p, q = a.shape
-    out = np.zeros(p)
     for i in range(p):
         acc = 0.0
         for k in range(q):
@@ -98,12 +99,15 @@ def _mv(a, x):
 
 
 @numba.njit(cache=True)
-def _invert(r):
-    """Gauss-Jordan inverse with partial pivoting; a singular matrix yields
-    non-finite entries (division by a zero pivot), which `pinv` detects."""
+def _invert(inv, a, r):
+    """inv = r^-1 by Gauss-Jordan with partial pivoting (a: scratch of r's shape); a
+    singular matrix yields non-finite entries (division by a zero pivot), which `pinv`
+    detects."""
     k = r.shape[0]
-    a = r.copy()
-    inv = np.eye(k)
+    for i in range(k):
+        for j in range(k):
+            a[i, j] = r[i, j]
+            inv[i, j] = 1.0 if i == j else 0.0
     for col in range(k):
         piv = col
         best = abs(a[col, col])
@@ -142,15 +146,53 @@ def _all_finite(a):
 
 
 @numba.njit(cache=True)
-def pinv(mat):
-    """Pseudo-inverse exactly as the spec defines it (p x q matrix)."""
+def _take(ws, o, size):
+    """The next `size` numbers of the workspace ws from offset o, and the offset after."""
+    return ws[o:o + size], o + size
+
+
+@numba.njit(cache=True)
+def pinv_into(out, mat, ws, o):
+    """out = the pseudo-inverse of mat (p x q) exactly as the spec defines it; scratch
+    from the workspace ws at offset o (3 min(p, q)^2 numbers)."""
     p, q = mat.shape
     tall = p > q
-    r = _mm(mat.T, mat) if tall else _mm(mat, mat.T)
-    rinv = _invert(r)
+    k = q if tall else p
+    flat, o = _take(ws, o, k * k)
+    r = flat.reshape((k, k))
+    flat, o = _take(ws, o, k * k)
+    a = flat.reshape((k, k))
+    flat, o = _take(ws, o, k * k)
+    rinv = flat.reshape((k, k))
+    if tall:
+        _mm(r, mat.T, mat)
+    else:
+        _mm(r, mat, mat.T)
+    _invert(rinv, a, r)
     if not _all_finite(rinv):
-        rinv = _invert(r + 1e-8 * np.eye(r.shape[0]))
-    return _mm(rinv, mat.T) if tall else _mm(mat.T, rinv)
+        for i in range(k):
+            for j in range(k):
+                r[i, j] = r[i, j] + (1e-8 if i == j else 0.0)
+        _invert(rinv, a, r)
+    return _mm(out, rinv, mat.T) if tall else _mm(out, mat.T, rinv)
+
+
+@numba.njit(cache=True)
+def pinv(mat):
+    """The pseudo-inverse of mat (p x q) in a new array (for tests and tools)."""
+    p, q = mat.shape
+    k = min(p, q)
+    return pinv_into(np.empty((q, p)), mat, np.empty(3 * k * k), 0)
+
+
+@numba.njit(cache=True)
+def workspace_size(n, m):
+    """Numbers of scratch one step needs (Homeokinetic allocates them once): the state
+    copy, the temporaries of the learning step, the pinv scratch."""
+    o_c, o_h, o_a, o_b, o_s, o_v, o_xb, o_yb = _offsets(n, m)
+    state = o_yb + BUFFER_SIZE * m
+    k = max(n, m)  # temporaries of _learn, then scratch for pinv (the largest user)
+    return state + 3 * n + 5 * m + 2 * n * n + m * n + 3 * k * k
 
 
 @numba.njit(cache=True)
@@ -179,10 +221,15 @@ def set_sensor_target(g, x_target):
 
 
 @numba.njit(cache=True)
-def _sensor_target_to_motor(g, ap, b, m):
-    """g's sensor target x_G -> motor target clip(ap (x_G - b), 0.95), in place."""
+def _sensor_target_to_motor(g, ap, b, m, ws, o):
+    """g's sensor target x_G -> motor target clip(ap (x_G - b), 0.95), in place
+    (scratch from ws at offset o: n + m numbers)."""
     n = b.shape[0]
-    y_g = _mv(ap, g[G_TARGET:G_TARGET + n] - b)
+    diff, o = _take(ws, o, n)
+    for i in range(n):
+        diff[i] = g[G_TARGET + i] - b[i]
+    y_g, o = _take(ws, o, m)
+    _mv(y_g, ap, diff)
     for i in range(m):
         g[G_TARGET + i] = min(max(y_g[i], -0.95), 0.95)
     g[G_KIND] = TEACH_MOTOR
@@ -200,15 +247,19 @@ def _output_into(y, s, n, m, x, creativity):
 
 
 @numba.njit(cache=True)
-def step(s, p, x, g, y_out, info, learn_enabled):
+def step(s, p, x, g, y_out, info, ws, trace, row, learn_enabled):
     """One controller step. Returns OK, BAD_INPUT (s untouched) or REJECTED
-    (the update would be non-finite: s untouched, y_out still the answer)."""
+    (the update would be non-finite: s untouched, y_out still the answer).
+    ws: scratch of workspace_size(n, m) numbers (nothing is allocated per step).
+    trace: flat (T, n + 2 m) record; unless BAD_INPUT, row `row` (if there is one) gets
+    x, y and the motor target the step was given (NaN: none)."""
     n = x.shape[0]
     m = y_out.shape[0]
     if not _all_finite(x):
         return BAD_INPUT
     o_c, o_h, o_a, o_b, o_s, o_v, o_xb, o_yb = _offsets(n, m)
-    w = s.copy()  # scratch: committed only if everything stays finite
+    w, o = _take(ws, 0, s.shape[0])  # scratch state: committed only if all stays finite
+    w[:] = s
     t = int(w[0])
     slot = t % BUFFER_SIZE
     w[o_xb + slot * n:o_xb + (slot + 1) * n] = x
@@ -219,12 +270,22 @@ def step(s, p, x, g, y_out, info, learn_enabled):
     eps_c = p[P_EPS_C]
     eps_a = p[P_EPS_A]
     if learn_enabled and t >= BUFFER_SIZE and (eps_c != 0.0 or eps_a != 0.0):
-        _learn(w, p, g, n, m, t, info)  # converts a sensor target with its own A+
+        _learn(w, p, g, n, m, t, info, ws, o)  # converts a sensor target with its own A+
     elif g[G_KIND] == TEACH_SENSOR:
-        _sensor_target_to_motor(g, pinv(w[o_a:o_a + n * m].reshape((n, m))),
-                                w[o_b:o_b + n], m)
+        flat, o2 = _take(ws, o, m * n)
+        ap = flat.reshape((m, n))
+        pinv_into(ap, w[o_a:o_a + n * m].reshape((n, m)), ws, o2)
+        _sensor_target_to_motor(g, ap, w[o_b:o_b + n], m, ws, o2)
     info[I_TARGET_GIVEN] = 1.0 if g[G_KIND] == TEACH_MOTOR else 0.0
     info[I_TARGET:I_TARGET + m] = g[G_TARGET:G_TARGET + m]
+    width = n + 2 * m
+    if (row + 1) * width <= trace.shape[0]:
+        o_r = row * width
+        trace[o_r:o_r + n] = x
+        trace[o_r + n:o_r + n + m] = y_out
+        given = info[I_TARGET_GIVEN] != 0.0
+        for i in range(m):
+            trace[o_r + n + m + i] = g[G_TARGET + i] if given else np.nan
     w[0] = t + 1
     g[:] = 0.0  # guidance is for one step only, used or not
     if not _all_finite(w):
@@ -336,19 +397,22 @@ def _controller_update(C, h, mu, v, x, y, epsrel, rate, harmony, damping):
 
 
 @numba.njit(cache=True)
-def _teaching_update(C, h, Lp, A, y_g, y_old, gp, x, gamma, eps_c):
+def _teaching_update(C, h, Lp, A, y_g, y_old, gp, x, gamma, eps_c, ws, o):
     """delta = (y_G - y_old) (.) g'; G = A^T (L+^T L+) A (natural gradient, Box 2, with
     the A just updated); C += clip(gamma eps_c (G delta) x^T, 0.05),
-    h += clip(gamma eps_c G delta, 0.05). Returns |y_G - y_old|^2."""
+    h += clip(gamma eps_c G delta, 0.05). Returns |y_G - y_old|^2.
+    (Scratch from ws at offset o: n m + n + m numbers.)"""
     m, n = C.shape
-    lpa = _mm(Lp, A)
-    delta = np.empty(m)
+    flat, o = _take(ws, o, n * m)
+    lpa = _mm(flat.reshape((n, m)), Lp, A)
+    delta, o = _take(ws, o, m)
     err2 = 0.0
     for i in range(m):
         e = y_g[i] - y_old[i]
         delta[i] = e * gp[i]
         err2 += e * e
-    lpad = _mv(lpa, delta)
+    lpad, o = _take(ws, o, n)
+    _mv(lpad, lpa, delta)
     for i in range(m):
         md = 0.0
         for k in range(n):
@@ -360,9 +424,9 @@ def _teaching_update(C, h, Lp, A, y_g, y_old, gp, x, gamma, eps_c):
 
 
 @numba.njit(cache=True)
-def _learn(w, p, g, n, m, t, info):
+def _learn(w, p, g, n, m, t, info, ws, o):
     """Learning from the transition (x, y_old) -> x_fut: docs/homeokinesis.md, "One
-    call of step(x)", in its order."""
+    call of step(x)", in its order. Temporaries from the workspace ws at offset o."""
     o_c, o_h, o_a, o_b, o_s, o_v, o_xb, o_yb = _offsets(n, m)
     C = w[o_c:o_c + m * n].reshape((m, n))  # views into the scratch state
     h = w[o_h:o_h + m]
@@ -377,21 +441,30 @@ def _learn(w, p, g, n, m, t, info):
     x_fut = w[o_xb + cur * n:o_xb + (cur + 1) * n]  # the input that followed
     eps_c, eps_a, gamma = p[P_EPS_C], p[P_EPS_A], p[P_GAMMA]
 
-    xi = np.empty(n)  # prediction error
+    xi, o = _take(ws, o, n)  # prediction error
     _prediction_error(xi, A, b, S, x, y_old, x_fut)
-    y = np.empty(m)  # output recomputed with the current C, h
-    gp = np.empty(m)  # g'(z)
+    y, o = _take(ws, o, m)  # output recomputed with the current C, h
+    gp, o = _take(ws, o, m)  # g'(z)
     _recomputed_output(y, gp, C, h, x)
-    L = np.empty((n, n))  # Jacobian of the sensorimotor loop
+    flat, o = _take(ws, o, n * n)
+    L = flat.reshape((n, n))  # Jacobian of the sensorimotor loop
     _jacobian(L, A, C, gp, S)
-    Ap = pinv(A)
+    flat, o = _take(ws, o, m * n)
+    Ap = flat.reshape((m, n))
+    flat, o = _take(ws, o, n * n)
+    Lp = flat.reshape((n, n))
+    v, o = _take(ws, o, n)
+    chi, o = _take(ws, o, n)
+    mu, o = _take(ws, o, m)
+    epsrel, o = _take(ws, o, m)
+    eta, o = _take(ws, o, m)
+    # o: the scratch from here on serves each of the calls below in turn
+    pinv_into(Ap, A, ws, o)
     if g[G_KIND] == TEACH_SENSOR:  # distal teaching, with A, b before this step's update
-        _sensor_target_to_motor(g, Ap, b, m)
-    Lp = pinv(L)
-    v = _mv(Lp, xi)  # postdiction error
-    chi = _mv(Lp.T, v)
-    mu = np.empty(m)
-    epsrel = np.empty(m)
+        _sensor_target_to_motor(g, Ap, b, m, ws, o)
+    pinv_into(Lp, L, ws, o)
+    _mv(v, Lp, xi)  # postdiction error
+    _mv(chi, Lp.T, v)
     _postdiction(mu, epsrel, v, chi, A, C, gp, p[P_SENSE])
     v2 = 0.0
     xi2 = 0.0
@@ -408,14 +481,14 @@ def _learn(w, p, g, n, m, t, info):
     info[I_LEARNED] = 1.0
 
     if eps_a > 0.0:
-        _model_update(A, b, S, xi, x, y, _mv(Ap, xi), eps_a, p[P_DAMPING],
+        _model_update(A, b, S, xi, x, y, _mv(eta, Ap, xi), eps_a, p[P_DAMPING],
                       p[P_CAUSEAWARE], p[P_EXTENDED] != 0.0)
     if eps_c > 0.0:
         _controller_update(C, h, mu, v, x, y, epsrel, ee * eps_c * rho, p[P_HARMONY],
                            p[P_DAMPING])
         if g[G_KIND] == TEACH_MOTOR and gamma > 0.0:
             info[I_TEACHING] = _teaching_update(C, h, Lp, A, g[G_TARGET:G_TARGET + m],
-                                                y_old, gp, x, gamma, eps_c)
+                                                y_old, gp, x, gamma, eps_c, ws, o)
             info[I_TEACHING_APPLIED] = 1.0
 
 
@@ -433,6 +506,6 @@ _VEC = numba.float64[::1]
 @functools.cache
 def entry_points() -> tuple:
     """(step, set_motor_target, set_sensor_target), compiled or loaded from the cache."""
-    return (step.compile((_VEC,) * 6 + (numba.boolean,)),
+    return (step.compile((_VEC,) * 8 + (numba.intp, numba.boolean)),
             set_motor_target.compile((_VEC, _VEC)),
             set_sensor_target.compile((_VEC, _VEC)))

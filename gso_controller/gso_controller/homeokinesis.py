@@ -130,6 +130,8 @@ class Homeokinetic:
         self._g = np.zeros(K.G_TARGET + max(self.n, self.m))
         self._y = np.zeros(self.m)
         self._info = np.zeros(K.N_INFO + self.m)
+        self._ws = np.zeros(K.workspace_size(self.n, self.m))  # the step's scratch
+        self._trace, self._trace_row = np.empty(0), 0  # see record_into
         # the kernel without type dispatch: every array passed is float64 C-contiguous
         # (owned here, or checked by _shaped)
         self._k_step, self._k_motor, self._k_sensor = K.entry_points()
@@ -246,6 +248,21 @@ class Homeokinetic:
             return self._info[K.I_TARGET:K.I_TARGET + self.m].copy()
         return None
 
+    def record_into(self, buf: np.ndarray | None) -> None:
+        """From the next step on, each step writes x, y and the motor target it was given
+        (NaN: none) into the next row of buf: float64, C-contiguous, shape (T, n + 2 m);
+        after T steps nothing more is written. None: stop. (The in-process runner's record,
+        written by the compiled step: no per-step copies in Python.)"""
+        if buf is None:
+            self._trace, self._trace_row = np.empty(0), 0
+            return
+        width = self.n + 2 * self.m
+        if not (type(buf) is np.ndarray and buf.dtype is _F64 and buf.ndim == 2
+                and buf.shape[1] == width and buf.flags.c_contiguous and buf.flags.writeable):
+            raise ValueError(f"record buffer must be a writeable C-contiguous float64 array "
+                             f"of shape (T, {width})")
+        self._trace, self._trace_row = buf.reshape(-1), 0
+
     # ------------------------------------------------------------------- step
     def step(self, x) -> np.ndarray:
         """Learn from the last transition and act. x: (n,) sensors. Returns (m,)."""
@@ -257,10 +274,12 @@ class Homeokinetic:
 
     def _step(self, x, learn: bool) -> np.ndarray:
         xa = self._shaped(x, self.n, "sensor vector")  # finiteness is checked in the kernel
-        status = self._k_step(self._s, self._p, xa, self._g, self._y, self._info, learn)
+        status = self._k_step(self._s, self._p, xa, self._g, self._y, self._info, self._ws,
+                              self._trace, self._trace_row, learn)
         if status == K.BAD_INPUT:
             self.counters.rejected_inputs += 1
             raise ValueError(f"sensor vector must be finite, got {xa.tolist()}")
+        self._trace_row += 1
         if status == K.REJECTED:
             self.counters.rejected_steps += 1
         else:

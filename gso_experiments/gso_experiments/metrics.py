@@ -107,7 +107,13 @@ def box_count(xy: np.ndarray, cell: float = COVERAGE_CELL) -> int:
     if len(xy) == 0:
         return 0
     cells = np.floor(np.asarray(xy) / cell).astype(np.int64)
-    return int(len(np.unique(cells, axis=0)))
+    # a trajectory stays in a cell for many samples: drop the repeats first (the set of
+    # cells is the same), then sort what is left - a few hundred rows instead of all
+    moved = np.empty(len(cells), dtype=bool)
+    moved[0] = True
+    cx, cy = cells[:, 0], cells[:, 1]
+    np.logical_or(cx[1:] != cx[:-1], cy[1:] != cy[:-1], out=moved[1:])
+    return int(len(np.unique(cells[moved], axis=0)))
 
 
 def box_count_per_window(xy: np.ndarray, dt: float, window: float = COVERAGE_WINDOW,

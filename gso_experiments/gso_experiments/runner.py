@@ -15,6 +15,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from gso_controller.homeokinesis import Homeokinetic, HomeokineticParams
@@ -76,18 +77,19 @@ def run(scenario: Scenario, record: bool = True, progress=None,
     period_ns = round(period * 1e9)  # as the bridge stamps: steps * period_ns
     steps = int(round(scenario.duration / period))
     n, m = robot.n, robot.m
-    # Per step, the fewest numpy operations (this loop is the sweeps' cost beside the
-    # physics): the body state is copied from MuJoCo's arrays as it is (position; the
-    # free joint's velocity: linear in the world frame, angular in the body frame; the
-    # rotation matrix), in float64, and turned into the record once at the end. The
-    # numbers are those of Robot.ground_truth().
-    pos = np.empty((steps, 3))
-    vel = np.empty((steps, 6))
-    rot = np.empty((steps, 9))
-    xs, ys = np.empty((steps, n), dtype=dtype), np.empty((steps, m), dtype=dtype)
-    targets = np.full((steps, m), np.nan, dtype=dtype)
+    # Per step, the fewest Python-level numpy operations (this loop is the sweeps' cost
+    # beside the physics, and every call between two physics steps also slows the physics
+    # through the caches): the controller's step writes x, y and its motor target into
+    # `trace` itself (Homeokinetic.record_into); the body state is copied from MuJoCo's
+    # arrays as it is (position; the free joint's velocity: linear in the world frame,
+    # angular in the body frame; the rotation matrix) by one compiled call, and turned
+    # into the record once at the end. The numbers are those of Robot.ground_truth().
+    body_state = np.empty((steps, 18))  # position (3), free joint velocity (6), rotation (9)
+    trace = np.empty((steps, n + 2 * m))  # x, y, motor target: written by the step itself
+    ctl.record_into(trace)
     d, body = robot.data, robot.body_id
     xpos, xmat, qvel = d.xpos[body], d.xmat[body], d.qvel[0:6]
+    copy_body, flat = _body_copier(xpos, qvel, xmat), body_state.reshape(-1)
     wants_odometry = teacher is not None and teacher.listens == "odom"
     teach_from = steps if teacher is None or gamma <= 0 else \
         next((k for k in range(steps) if k * period_ns >= guidance_start_ns), steps)
@@ -95,29 +97,27 @@ def run(scenario: Scenario, record: bool = True, progress=None,
         teach, apply = teacher.teach, teaching_setter(ctl, teacher.produces)
     y_prev = None
     for k in range(steps):
-        pos[k], vel[k], rot[k] = xpos, qvel, xmat
+        copy_body(flat, k, xpos, qvel, xmat)
         if k >= teach_from:
             # the bridge publishes the same Robot.odometry() numbers (nav_msgs/Odometry)
             value = teach(StepInput(k * period_ns, x, y_prev,
                                     Odometry(*robot.odometry()) if wants_odometry else None))
-            taught = value is not None
-            if taught:
+            if value is not None:
                 apply(value)
-        else:
-            taught = False
         y = ctl.step(x)
-        if taught and (target := ctl.last_motor_target) is not None:
-            targets[k] = target
-        xs[k], ys[k] = x, y
         x = robot.step(y)
         y_prev = y
         if progress is not None and k % 1000 == 0:
             progress(k, steps)
+    ctl.record_into(None)
+    pos, vel, rot = body_state[:, 0:3], body_state[:, 3:9], body_state[:, 9:18]
     omega_body = vel[:, 3:6]
     omega_world = np.matmul(rot.reshape(-1, 3, 3), omega_body[:, :, None])[:, :, 0]
-    rec = Trajectory(period, xs, ys, targets, pos.astype(dtype), vel[:, 0:3].astype(dtype),
-                     omega_world.astype(dtype), omega_body.astype(dtype))
-    del pos, vel, rot
+    rec = Trajectory(period, trace[:, :n].astype(dtype), trace[:, n:n + m].astype(dtype),
+                     trace[:, n + m:].astype(dtype), pos.astype(dtype),
+                     vel[:, 0:3].astype(dtype), omega_world.astype(dtype),
+                     omega_body.astype(dtype))
+    del pos, vel, rot, body_state, trace
     summary = summarize(scenario, rec, robot.measures)
     summary["controller_state_finite"] = bool(np.all(np.isfinite(ctl.snapshot()["state"])))
     return RunResult(scenario=scenario.name, gamma=gamma, seed=int(scenario.bridge.get("seed", 0)),
@@ -126,6 +126,31 @@ def run(scenario: Scenario, record: bool = True, progress=None,
                      wall_seconds=time.perf_counter() - wall0,
                      counters={"rejected_steps": ctl.counters.rejected_steps,
                                "steps": ctl.counters.steps})
+
+
+@numba.njit(cache=True)
+def _copy_body(out, row, xpos, qvel, xmat):
+    """Row `row` of the flat (T, 18) body record = xpos, qvel, xmat."""
+    o = row * 18
+    for i in range(3):
+        out[o + i] = xpos[i]
+    for i in range(6):
+        out[o + 3 + i] = qvel[i]
+    for i in range(9):
+        out[o + 9 + i] = xmat[i]
+
+
+_VEC = numba.float64[::1]
+
+
+def _body_copier(xpos, qvel, xmat):
+    """_copy_body, called without numba's type dispatch (it costs as much as the copy):
+    the arguments are checked here, once - MuJoCo's arrays are float64 and contiguous,
+    the record is made for them."""
+    for a, size in ((xpos, 3), (qvel, 6), (xmat, 9)):
+        if not (a.dtype == np.float64 and a.shape == (size,) and a.flags.c_contiguous):
+            raise ValueError("the body state is not a contiguous float64 vector")
+    return _copy_body.compile((_VEC, numba.intp, _VEC, _VEC, _VEC))
 
 
 def summarize(scenario: Scenario, rec: Trajectory, measures: tuple[str, ...] = ()) -> dict:
