@@ -16,11 +16,11 @@ from pathlib import Path
 
 import yaml
 from ament_index_python.packages import get_package_share_directory
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 
 from gso_msgs_py import drain
 
-from .common import CliError, CliNode, get_interface, hidden, qos_for_topic
+from .common import CliError, CliNode, get_interface, hidden, matching_qos, qos_for_topic
 
 NS_PER_S = 1_000_000_000
 
@@ -165,15 +165,11 @@ def main(args) -> int:
 
 def recorded_qos(profiles: list) -> QoSProfile:
     """The QoS a player offers: the recorded publishers' (a latched topic replays
-    latched: transient local if every recorded publisher was; reliable likewise)."""
-    def every(key, value):
-        return bool(profiles) and all(q.get(key) == value for q in profiles)
-    return QoSProfile(
-        depth=max([10] + [int(q.get("depth", 0)) for q in profiles]),
-        reliability=ReliabilityPolicy.RELIABLE if every("reliability", "reliable")
-        else ReliabilityPolicy.BEST_EFFORT if profiles else ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if every("durability", "transient_local")
-        else DurabilityPolicy.VOLATILE)
+    latched: transient local if every recorded publisher was; reliable likewise; none
+    recorded: reliable)."""
+    return matching_qos([(q.get("reliability") == "reliable",
+                          q.get("durability") == "transient_local") for q in profiles],
+                        max([10] + [int(q.get("depth", 0)) for q in profiles]), True)
 
 
 def play(args) -> int:

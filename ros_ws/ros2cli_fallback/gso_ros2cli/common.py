@@ -302,17 +302,27 @@ def fill(msg, values, now=None) -> None:
                 raise CliError(f"Failed to populate field '{key}': {exc}") from None
 
 
-def qos_for_topic(node, topic: str, depth: int = 10) -> QoSProfile:
-    """A QoS that matches every publisher (as ros2cli adapts it)."""
-    infos = node.get_publishers_info_by_topic(topic)
-    reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
-    latched = bool(infos) and all(
-        i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+def matching_qos(publishers: list[tuple[bool, bool]], depth: int,
+                 reliable_if_none: bool) -> QoSProfile:
+    """The QoS that matches every publisher, from each one's (reliable, transient local):
+    reliable only if every publisher is, transient local (latched) likewise; with no
+    publisher, reliable_if_none decides (volatile). Used for live endpoints (ros2cli's
+    rule) and for a bag's recorded offers (rosbag2 play's)."""
+    every = bool(publishers)
+    reliable = all(r for r, _ in publishers) if every else reliable_if_none
+    latched = every and all(t for _, t in publishers)
     return QoSProfile(depth=depth,
-                      reliability=ReliabilityPolicy.RELIABLE if reliable and infos
+                      reliability=ReliabilityPolicy.RELIABLE if reliable
                       else ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
                       else DurabilityPolicy.VOLATILE)
+
+
+def qos_for_topic(node, topic: str, depth: int = 10) -> QoSProfile:
+    """A QoS that matches every publisher (as ros2cli adapts it; none: best effort)."""
+    return matching_qos([(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE,
+                          i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL)
+                         for i in node.get_publishers_info_by_topic(topic)], depth, False)
 
 
 def topic_type(cli: CliNode, topic: str, timeout: float = 2.0):
