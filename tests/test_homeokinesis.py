@@ -185,6 +185,30 @@ def test_bad_teaching_raises_and_changes_nothing(setter, bad):
     assert np.array_equal(ctl.snapshot()["state"], before)
 
 
+def test_every_array_form_of_the_same_numbers_gives_the_same_step():
+    """The compiled step is called without numba's type checks: whatever a caller passes
+    (list, ints, float32, a strided view, big-endian) must reach it as the contiguous
+    float64 vector of the same numbers - same answer, same learned state."""
+    x64 = np.array([0.25, -0.5, 0.75])
+    strided = np.zeros(6)
+    strided[::2] = x64
+    forms = [x64, x64.tolist(), x64.astype(np.float32), strided[::2], x64.astype(">f8"),
+             np.array([0.25, -0.5, 0.75], dtype=np.longdouble)]
+    outcomes = []
+    for form in forms:
+        ctl = warmed()
+        ctl.set_motor_teaching(form)
+        outcomes.append([ctl.step(form)])
+        ctl.set_sensor_teaching(form)
+        outcomes[-1] += [ctl.step(form), ctl.snapshot()["state"]]
+    for outcome in outcomes[1:]:
+        for got, expected in zip(outcome, outcomes[0], strict=True):
+            np.testing.assert_array_equal(got, expected)
+    ctl = warmed()
+    with pytest.raises(ValueError):
+        ctl.step(np.array([1, 2, 3], dtype=np.int64)[:, None])  # (3, 1): not reinterpreted
+
+
 def test_step_whose_update_is_non_finite_is_rejected_and_counted():
     ctl = warmed(2, 2)
     before = ctl.snapshot()["state"]

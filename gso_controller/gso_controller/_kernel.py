@@ -8,9 +8,12 @@ class.
 Why a flat state vector: a numba call costs roughly 100-300 ns per array
 argument for type dispatch, so the whole controller state (C, h, A, b, S,
 v_avg, ring buffers, step counter) lives in one float64 vector `s` and the
-kernel takes views into it. The step is computed on a scratch copy and only
-committed when every number is finite, which is how a step that would turn
-the state non-finite is rejected without touching the learned state.
+kernel takes views into it (and the controller calls the compiled entry points
+without type dispatch: `entry_points` at the end). The step is computed on a
+scratch copy and only committed when every number is finite, which is how a step
+that would turn the state non-finite is rejected without touching the learned
+state. Nothing is allocated per step: the scratch copy and every temporary are
+views into one workspace vector the controller allocates once.
 """
 
 from __future__ import annotations
