@@ -24,6 +24,7 @@ import csv
 import json
 import multiprocessing as mp
 import os
+import signal
 import tempfile
 import time
 import traceback
@@ -124,6 +125,9 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
     t0 = time.perf_counter()
     if todo:
         from tqdm import tqdm
+        # no monitor thread: the local backend forks its workers after this line, and a
+        # thread (holding a lock at the fork) is what makes a forked child hang
+        tqdm.monitor_interval = 0
         bar = tqdm(total=len(todo), desc=f"{scenario.name}", unit="run",
                    disable=not show_progress)
         results = (_local_results(todo, workers) if backend == "local"
@@ -146,8 +150,20 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
 
 def _local_results(todo, workers):
     ctx = mp.get_context("spawn" if os.environ.get("GSO_SPAWN") else "fork")
-    with ctx.Pool(min(workers, len(todo))) as pool:
+    with ctx.Pool(min(workers, len(todo)), initializer=_worker_signals) as pool:
         yield from pool.imap_unordered(compute, todo)
+
+
+def _worker_signals() -> None:
+    """At a pool worker's start: only the driver handles a stop. Ctrl-C and a closed
+    terminal (SIGINT, SIGHUP to the whole process group) are ignored here - the driver
+    then ends the pool - and SIGTERM, with which the pool ends its workers, ends a worker
+    at once. (Inherited, the driver's handler raised KeyboardInterrupt, which a worker
+    can swallow - in a finalizer - and then wait for a task for ever: a sweep hung so
+    after its last run, the driver joining that worker.)"""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 RAY_MAX_RETRIES = 3  # a task whose worker or node dies is run again, up to this often

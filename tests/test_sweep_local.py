@@ -1,0 +1,56 @@
+"""The local sweep backend's worker processes leave stopping to the driver: real
+processes, a real (short) sweep."""
+from __future__ import annotations
+
+import signal
+import time
+from pathlib import Path
+
+import pytest
+from test_sweep_ray import cli, finished
+
+pytestmark = pytest.mark.timeout(180)
+SIG_BIT = {name: 1 << (int(getattr(signal, name)) - 1) for name in ("SIGHUP", "SIGINT", "SIGTERM")}
+
+
+def children(pid: int) -> list[int]:
+    out = []
+    for d in Path("/proc").iterdir():
+        try:
+            stat = (d / "stat").read_text()
+        except (OSError, ValueError):
+            continue
+        if d.name.isdigit() and int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+            out.append(int(d.name))
+    return out
+
+
+def signal_masks(pid: int) -> dict[str, int]:
+    fields = dict(line.split(":\t", 1) for line in
+                  Path(f"/proc/{pid}/status").read_text().splitlines() if ":\t" in line)
+    return {k: int(fields[k], 16) for k in ("SigIgn", "SigCgt")}
+
+
+def test_workers_ignore_ctrl_c_and_die_by_the_pools_sigterm(tmp_path):
+    """A worker that inherited the driver's SIGTERM handler could swallow the
+    KeyboardInterrupt it raises and wait for a task for ever: a finished sweep then hung
+    in the pool's join. Workers now ignore SIGINT/SIGHUP (the driver handles a stop) and
+    keep SIGTERM's default action."""
+    proc = cli(tmp_path, minutes=1.0, seeds=3)  # 6 runs on 2 workers
+    workers, deadline = [], time.monotonic() + 90
+    while len(workers) < 2 and time.monotonic() < deadline:
+        workers = children(proc.pid)
+        time.sleep(0.05)
+    assert len(workers) == 2, workers
+    for pid in workers:
+        masks = signal_masks(pid)
+        assert masks["SigIgn"] & SIG_BIT["SIGINT"] and masks["SigIgn"] & SIG_BIT["SIGHUP"]
+        assert not masks["SigCgt"] & SIG_BIT["SIGTERM"], "a worker must not catch SIGTERM"
+    while not finished(tmp_path) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)  # Ctrl-C, to the driver only: it ends the pool
+    log, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "run the same command again" in log, log
+    assert 1 <= len(finished(tmp_path)) < 6
+    assert not [pid for pid in workers if Path(f"/proc/{pid}").exists()
+                and "Z" not in Path(f"/proc/{pid}/stat").read_text().split()[2]]
