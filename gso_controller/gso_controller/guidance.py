@@ -102,7 +102,8 @@ class SensorTargetRule:
         return cls(tuple(out))
 
     def target(self, x: Sequence[float] | np.ndarray) -> np.ndarray:
-        xa = np.asarray(x, dtype=np.float64)
+        xa = x if type(x) is np.ndarray and x.dtype == np.float64 else \
+            np.asarray(x, dtype=np.float64)
         if xa.shape != (len(self.components),):
             raise ValueError(f"sensor vector must have shape ({len(self.components)},), "
                              f"got {xa.shape}")

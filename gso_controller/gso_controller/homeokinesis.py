@@ -123,6 +123,7 @@ class Homeokinetic:
         if int(n_sensors) < 1 or int(n_motors) < 1:
             raise ValueError(f"need n_sensors, n_motors >= 1, got {n_sensors}, {n_motors}")
         self.n, self.m = int(n_sensors), int(n_motors)
+        self._n_shape = (self.n,)
         self._params = params if params is not None else HomeokineticParams()
         self._p = self._params.as_vector()
         self._layout = K.state_layout(self.n, self.m)
@@ -273,7 +274,10 @@ class Homeokinetic:
         return self._step(x, False)
 
     def _step(self, x, learn: bool) -> np.ndarray:
-        xa = self._shaped(x, self.n, "sensor vector")  # finiteness is checked in the kernel
+        # finiteness is checked in the kernel; the common case (a float64 vector of the
+        # right size) without a call of _shaped
+        xa = x if type(x) is np.ndarray and x.dtype is _F64 and x.shape == self._n_shape \
+            and x.flags.c_contiguous else self._shaped(x, self.n, "sensor vector")
         status = self._k_step(self._s, self._p, xa, self._g, self._y, self._info, self._ws,
                               self._trace, self._trace_row, learn)
         if status == K.BAD_INPUT:
