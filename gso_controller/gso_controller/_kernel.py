@@ -33,8 +33,8 @@ PARAM_NAMES = ("eps_c", "eps_a", "gamma", "sense", "creativity", "harmony", "cau
  P_LOGARITHMIC, P_EXTENDED) = range(len(PARAM_NAMES))
 N_PARAMS = len(PARAM_NAMES)
 
-# guidance vector layout: [kind, has_reward, reward, target (max(n, m))...]
-G_KIND, G_HAS_REWARD, G_REWARD, G_TARGET = 0, 1, 2, 3
+# guidance vector layout: [kind, target (max(n, m))...] (a reward is a scalar argument)
+G_KIND, G_TARGET = 0, 1
 TEACH_NONE, TEACH_MOTOR, TEACH_SENSOR = 0, 1, 2  # a sensor target is converted in the step
 
 # info vector layout (errors of the last learning step; then the motor target the step
@@ -250,12 +250,13 @@ def _output_into(y, s, n, m, x, creativity):
 
 
 @numba.njit(cache=True)
-def step(s, p, x, g, y_out, info, ws, trace, row, learn_enabled):
+def step(s, p, x, g, y_out, info, ws, trace, row, reward, learn_enabled):
     """One controller step. Returns OK, BAD_INPUT (s untouched) or REJECTED
     (the update would be non-finite: s untouched, y_out still the answer).
     ws: scratch of workspace_size(n, m) numbers (nothing is allocated per step).
     trace: flat (T, n + 2 m) record; unless BAD_INPUT, row `row` (if there is one) gets
-    x, y and the motor target the step was given (NaN: none)."""
+    x, y and the motor target the step was given (NaN: none).
+    reward: this step's reward r, NaN for none."""
     n = x.shape[0]
     m = y_out.shape[0]
     if not _all_finite(x):
@@ -273,7 +274,7 @@ def step(s, p, x, g, y_out, info, ws, trace, row, learn_enabled):
     eps_c = p[P_EPS_C]
     eps_a = p[P_EPS_A]
     if learn_enabled and t >= BUFFER_SIZE and (eps_c != 0.0 or eps_a != 0.0):
-        _learn(w, p, g, n, m, t, info, ws, o)  # converts a sensor target with its own A+
+        _learn(w, p, g, reward, n, m, t, info, ws, o)  # converts a sensor target with its A+
     elif g[G_KIND] == TEACH_SENSOR:
         flat, o2 = _take(ws, o, m * n)
         ap = flat.reshape((m, n))
@@ -427,7 +428,7 @@ def _teaching_update(C, h, Lp, A, y_g, y_old, gp, x, gamma, eps_c, ws, o):
 
 
 @numba.njit(cache=True)
-def _learn(w, p, g, n, m, t, info, ws, o):
+def _learn(w, p, g, reward, n, m, t, info, ws, o):
     """Learning from the transition (x, y_old) -> x_fut: docs/homeokinesis.md, "One
     call of step(x)", in its order. Temporaries from the workspace ws at offset o."""
     o_c, o_h, o_a, o_b, o_s, o_v, o_xb, o_yb = _offsets(n, m)
@@ -477,8 +478,8 @@ def _learn(w, p, g, n, m, t, info, ws, o):
         xi2 += xi[i] * xi[i]
     ee = 0.1 / (v2 + 0.001) if p[P_LOGARITHMIC] != 0.0 else 1.0
     rho = 1.0  # reward factor: clip(1 - gamma tanh(r), 0.01, 2)
-    if g[G_HAS_REWARD] != 0.0:
-        rho = min(max(1.0 - gamma * np.tanh(g[G_REWARD]), 0.01), 2.0)
+    if reward == reward:  # (NaN: no reward this step)
+        rho = min(max(1.0 - gamma * np.tanh(reward), 0.01), 2.0)
     info[I_PREDICTION] = xi2
     info[I_POSTDICTION] = v2
     info[I_LEARNED] = 1.0
@@ -509,6 +510,6 @@ _VEC = numba.float64[::1]
 @functools.cache
 def entry_points() -> tuple:
     """(step, set_motor_target, set_sensor_target), compiled or loaded from the cache."""
-    return (step.compile((_VEC,) * 8 + (numba.intp, numba.boolean)),
+    return (step.compile((_VEC,) * 8 + (numba.intp, numba.float64, numba.boolean)),
             set_motor_target.compile((_VEC, _VEC)),
             set_sensor_target.compile((_VEC, _VEC)))

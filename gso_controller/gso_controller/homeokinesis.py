@@ -133,6 +133,7 @@ class Homeokinetic:
         self._info = np.zeros(K.N_INFO + self.m)
         self._ws = np.zeros(K.workspace_size(self.n, self.m))  # the step's scratch
         self._trace, self._trace_row = np.empty(0), 0  # see record_into
+        self._reward = math.nan  # the next step's reward (NaN: none), see set_reward
         # the kernel without type dispatch: every array passed is float64 C-contiguous
         # (owned here, or checked by _shaped)
         self._k_step, self._k_motor, self._k_sensor = K.entry_points()
@@ -148,6 +149,7 @@ class Homeokinetic:
         self.A[:] = np.eye(n, m)
         self.S[:] = 0.05 * np.eye(n)
         self._g[:] = 0.0
+        self._reward = math.nan
         self._info[:] = 0.0
         self.counters = Counters()
 
@@ -234,7 +236,7 @@ class Homeokinetic:
         if not math.isfinite(r):
             self.counters.rejected_inputs += 1
             raise ValueError(f"reward must be finite, got {r}")
-        self._g[K.G_HAS_REWARD], self._g[K.G_REWARD] = 1.0, r
+        self._reward = r
 
     @property
     def teaching_pending(self) -> bool:
@@ -279,11 +281,12 @@ class Homeokinetic:
         xa = x if type(x) is np.ndarray and x.dtype is _F64 and x.shape == self._n_shape \
             and x.flags.c_contiguous else self._shaped(x, self.n, "sensor vector")
         status = self._k_step(self._s, self._p, xa, self._g, self._y, self._info, self._ws,
-                              self._trace, self._trace_row, learn)
-        if status == K.BAD_INPUT:
+                              self._trace, self._trace_row, self._reward, learn)
+        if status == K.BAD_INPUT:  # (the teaching stays for the next step)
             self.counters.rejected_inputs += 1
             raise ValueError(f"sensor vector must be finite, got {xa.tolist()}")
         self._trace_row += 1
+        self._reward = math.nan  # guidance is for one step only, used or not
         if status == K.REJECTED:
             self.counters.rejected_steps += 1
         else:
@@ -315,6 +318,7 @@ class Homeokinetic:
         self._params, self._p = params, params.as_vector()
         self.counters = Counters(**counters)
         self._g[:] = 0.0
+        self._reward = math.nan
 
     def save(self, path: str | os.PathLike) -> Path:
         """Atomic save (see state_file.write); returns the file written."""
