@@ -34,7 +34,10 @@ $(WS)/install/.stamp: $(STAMP) $(BUILD_INPUTS)
 		--event-handlers console_direct- --base-paths src >/dev/null
 	@# compile the numba kernels once (cached): nodes must not compile in their first step
 	$(ACTIVATE) && python -c "from gso_controller.homeokinesis import warm_up; warm_up(); \
-		from gso_experiments.metrics import smoothed; import numpy; smoothed(numpy.ones((3, 2)), 0.01, 1.0)"
+		from gso_experiments.metrics import smoothed; import numpy; smoothed(numpy.ones((3, 2)), 0.01, 1.0); \
+		from gso_sim_bridge.robots import make_robot; make_robot('spherical').odometry(); \
+		from gso_experiments.runner import run; from gso_experiments.scenario import load_scenario; \
+		run(load_scenario('spherical_free').with_overrides(minutes=0.01), record=False)"
 	touch $@
 
 # The ros2 command-line fallback goes into the venv only where no real ros2 exists.

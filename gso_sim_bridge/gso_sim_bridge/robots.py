@@ -15,11 +15,13 @@ to the model's world at the `<!-- ARENA -->` marker.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
+import numba
 import numpy as np
 
 MODEL_DIR = Path(__file__).resolve().parent / "models"
@@ -142,6 +144,28 @@ class GroundTruth:
     angular_velocity_body: np.ndarray  # (3,) body frame
 
 
+@numba.njit(cache=True)
+def _odometry_into(out, xquat, xmat, qvel):
+    """out = quaternion (4), R^T v_world (3, the body-frame linear velocity), the free
+    joint's angular velocity (3, body frame), in this order of operations."""
+    for i in range(4):
+        out[i] = xquat[i]
+    vx, vy, vz = qvel[0], qvel[1], qvel[2]
+    out[4] = xmat[0] * vx + xmat[3] * vy + xmat[6] * vz
+    out[5] = xmat[1] * vx + xmat[4] * vy + xmat[7] * vz
+    out[6] = xmat[2] * vx + xmat[5] * vy + xmat[8] * vz
+    for i in range(3):
+        out[7 + i] = qvel[3 + i]
+
+
+@functools.cache
+def _odometry_entry():
+    """_odometry_into without numba's type dispatch (its arguments are checked once, in
+    Robot.__init__: MuJoCo's arrays, float64 and contiguous, and a 10-vector)."""
+    vec = numba.float64[::1]
+    return _odometry_into.compile((vec, vec, vec, vec))
+
+
 class Robot:
     """A MuJoCo robot stepped one control period at a time."""
 
@@ -176,6 +200,10 @@ class Robot:
         # views into MuJoCo's arrays (they live as long as self.data), read at every step
         self._xquat, self._xmat = self.data.xquat[self.body_id], self.data.xmat[self.body_id]
         self._qvel = self.data.qvel[0:6]  # free joint: linear (world), angular (body)
+        for a in (self._xquat, self._xmat, self._qvel):  # as _odometry_entry reads them
+            if not (a.dtype == np.float64 and a.ndim == 1 and a.flags.c_contiguous):
+                raise ValueError("MuJoCo's body state is not a contiguous float64 vector")
+        self._odometry_out = np.empty(10)
         self.m = len(self.motor_names)
         self.n = len(self.sensor_names)
         self.noise = ColouredNoise(self.n, sensor_noise, seed=seed)
@@ -238,13 +266,12 @@ class Robot:
         """(quaternion w, x, y, z; linear velocity in the body frame; angular velocity in
         the body frame), plain floats: what the bridge publishes as nav_msgs/Odometry and
         what the in-process runner gives a teacher - one computation for both, so the two
-        agree bit for bit. (Float arithmetic: it runs at every step of a reward run.)"""
-        r0, r1, r2, r3, r4, r5, r6, r7, r8 = self._xmat.tolist()
-        vx, vy, vz, wx, wy, wz = self._qvel.tolist()
-        return (tuple(self._xquat.tolist()),  # v_body = R^T v_world
-                (r0 * vx + r3 * vy + r6 * vz, r1 * vx + r4 * vy + r7 * vz,
-                 r2 * vx + r5 * vy + r8 * vz),
-                (wx, wy, wz))
+        agree bit for bit. (Compiled: it runs at every step of a reward run, where three
+        tolist() calls and the float arithmetic in Python cost 1.7 us, this 1.1 us.)"""
+        out = self._odometry_out
+        _odometry_entry()(out, self._xquat, self._xmat, self._qvel)
+        o = out.tolist()
+        return tuple(o[0:4]), tuple(o[4:7]), tuple(o[7:10])
 
     # ------------------------------------------------------------ per robot
     ctrl_scale = 1.0
