@@ -31,8 +31,12 @@ def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario
     node = ros.probe.node
     sub, received, keep = sensor_recorder(node)
     # controller and teacher first, so that no early sensor reading is missed
+    # teaching_wait: how long a step waits for its teaching before the teacher counts as
+    # absent; the default 1 s is for robots, a loaded test machine needs more to stay
+    # deterministic (a plain-clone run once parted at step 10, cause not captured)
     ros.start("gso_controller", "homeokinetic",
-              {"mode": "lockstep", "gamma": 0.05, "guidance_start": 0.0}, extra=common)
+              {"mode": "lockstep", "gamma": 0.05, "guidance_start": 0.0,
+               "teaching_wait": 20.0}, extra=common)
     ros.start("gso_controller", teacher, {"mode": "lockstep"}, extra=common)
     listeners = 2 if teacher == "reward_teacher" else 3  # the reward teacher reads odom
     assert ros.probe.spin_until(lambda: node.count_subscribers("sensors") >= listeners, 30)
@@ -45,7 +49,7 @@ def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario
     assert ros.probe.spin_until(lambda: node.count_publishers("sensors") >= 1, 30)
     ros.probe.spin_for(0.5)
     assert ros.probe.call(SetBool, "/sim_bridge/pause", SetBool.Request(data=False)).success
-    compare_with_in_process_run(scenario, teacher, sub, received, keep)
+    compare_with_in_process_run(scenario, teacher, sub, received, keep, ros.procs)
 
 
 def sensor_recorder(node):
@@ -58,7 +62,7 @@ def sensor_recorder(node):
     return sub, received, keep
 
 
-def compare_with_in_process_run(scenario, teacher, sub, received, keep):
+def compare_with_in_process_run(scenario, teacher, sub, received, keep, procs):
     end = time.monotonic() + 120  # drain, not spin: the executor would eat the messages
     while len(received) < STEPS and time.monotonic() < end:
         if not contract.drain([sub], keep):
@@ -76,7 +80,10 @@ def compare_with_in_process_run(scenario, teacher, sub, received, keep):
     local = res.trajectory.x[steps]
     assert local.shape == ros_x.shape
     diff = [k for k, a, b in zip(steps, local, ros_x, strict=True) if not np.array_equal(a, b)]
-    assert not diff, (diff[0], local[steps.index(diff[0])], ros_x[steps.index(diff[0])])
+    # (with what the nodes warned of - a teaching timeout, a clock reset - if the runs part)
+    assert not diff, (diff[0], local[steps.index(diff[0])], ros_x[steps.index(diff[0])],
+                      [line for p in procs for line in p.output().splitlines()
+                       if "WARN" in line or "ERROR" in line][:20])
     assert np.ptp(ros_x, axis=0).max() > 0.01  # the run is not trivially still
     if teacher != "reward_teacher":  # teaching was applied in the run compared
         assert np.isfinite(res.trajectory.target[STEPS // 2:]).all()
@@ -97,7 +104,7 @@ def test_the_one_process_stack_gives_the_same_trajectory(ros):
         node.get_node_names()), 30)
     ros.probe.spin_for(0.5)
     assert ros.probe.call(SetBool, "/sim_bridge/pause", SetBool.Request(data=False)).success
-    compare_with_in_process_run(scenario, teacher, sub, received, keep)
+    compare_with_in_process_run(scenario, teacher, sub, received, keep, ros.procs)
 
 
 def test_the_one_process_stack_runs_in_real_time_too(ros):
