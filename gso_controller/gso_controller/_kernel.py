@@ -181,14 +181,6 @@ def pinv_into(out, mat, ws, o):
 
 
 @numba.njit(cache=True)
-def pinv(mat):
-    """The pseudo-inverse of mat (p x q) in a new array (for tests and tools)."""
-    p, q = mat.shape
-    k = min(p, q)
-    return pinv_into(np.empty((q, p)), mat, np.empty(3 * k * k), 0)
-
-
-@numba.njit(cache=True)
 def workspace_size(n, m):
     """Numbers of scratch one step needs (Homeokinetic allocates them once): the state
     copy, the temporaries of the learning step, the pinv scratch."""
