@@ -2,6 +2,7 @@
 processes, a real (short) sweep."""
 from __future__ import annotations
 
+import os
 import signal
 import time
 from pathlib import Path
@@ -54,3 +55,32 @@ def test_workers_ignore_ctrl_c_and_die_by_the_pools_sigterm(tmp_path):
     assert 1 <= len(finished(tmp_path)) < 6
     assert not [pid for pid in workers if Path(f"/proc/{pid}").exists()
                 and "Z" not in Path(f"/proc/{pid}/stat").read_text().split()[2]]
+
+
+def test_a_stop_during_a_deferred_block_takes_effect_after_it():
+    """Ray's shutdown runs in such a block: a Ctrl-C (or SIGTERM, SIGHUP) in the middle
+    waited for its end (a KeyboardInterrupt inside left Ray half shut down: exit 1)."""
+    from gso_experiments.sweep import _stops_deferred
+    steps = []
+    with pytest.raises(KeyboardInterrupt):
+        with _stops_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler would have run by now
+            steps.append("block ended")
+    assert steps == ["block ended"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
+
+
+def test_a_file_is_written_whole_or_not_at_all(tmp_path):
+    from gso_experiments.sweep import atomic_file
+    target = tmp_path / "runs.csv"
+    target.write_text("old\n")
+    with pytest.raises(KeyboardInterrupt):
+        with atomic_file(target) as f:
+            f.write("half of the new")
+            raise KeyboardInterrupt  # Ctrl-C mid-write
+    assert target.read_text() == "old\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["runs.csv"]  # no temporary left
+    with atomic_file(target) as f:
+        f.write("new\n")
+    assert target.read_text() == "new\n" and len(list(tmp_path.iterdir())) == 1

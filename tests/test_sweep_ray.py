@@ -51,6 +51,23 @@ def ray_processes() -> dict[int, str]:
     return found
 
 
+def tasks_running() -> list[int]:
+    return [pid for pid, cmd in ray_processes().items() if cmd.startswith("ray::compute")]
+
+
+def interrupt_after_two_runs(proc: subprocess.Popen, out: Path) -> dict[str, float]:
+    """Ctrl-C once two runs are written: the sweep stops (exit 130), the runs kept."""
+    deadline = time.monotonic() + 150
+    while len(finished(out)) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    log, _ = proc.communicate(timeout=60)
+    kept = finished(out)
+    assert proc.returncode == 130 and "run the same command again" in log, log
+    assert 2 <= len(kept) < 6, kept  # some runs done, not all
+    return kept
+
+
 @pytest.fixture(scope="module")
 def local_reference(tmp_path_factory) -> Path:
     """The sweep on the default local backend: the files every Ray run must match."""
@@ -79,14 +96,7 @@ def test_ray_backend_writes_the_same_files_bit_for_bit(local_reference, tmp_path
 
 def test_interrupted_ray_sweep_resumes_without_recomputing(local_reference, tmp_path):
     proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
-    deadline = time.monotonic() + 150
-    while len(finished(tmp_path)) < 2 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)  # Ctrl-C
-    log, _ = proc.communicate(timeout=60)
-    first = finished(tmp_path)
-    assert proc.returncode == 130 and "run the same command again" in log, log
-    assert 2 <= len(first) < 6, first  # some runs done, not all
+    first = interrupt_after_two_runs(proc, tmp_path)
     assert not ray_processes()
     proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
     log, _ = proc.communicate(timeout=200)
@@ -101,7 +111,7 @@ def test_a_killed_ray_worker_is_retried_and_the_sweep_completes(local_reference,
     proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
     victim, deadline = None, time.monotonic() + 150
     while victim is None and time.monotonic() < deadline:
-        busy = [pid for pid, cmd in ray_processes().items() if cmd.startswith("ray::compute")]
+        busy = tasks_running()
         victim = busy[0] if busy else None
         time.sleep(0.05)
     assert victim is not None, "no Ray task process seen"
@@ -132,8 +142,15 @@ def test_a_sweep_joins_a_running_cluster_of_a_head_and_a_worker_node(local_refer
                        timeout=120)
         subprocess.run([ray_cli, "start", "--address", f"127.0.0.1:{port}", *common], env=env,
                        check=True, capture_output=True, timeout=120)
-        proc = cli(tmp_path, "--backend", "ray", "--address", f"127.0.0.1:{port}",
-                   minutes=1.0, seeds=3, env=env)
+        join = ("--backend", "ray", "--address", f"127.0.0.1:{port}")
+        # Ctrl-C first: the driver leaves, and the cluster (still up) ends the job's tasks
+        proc = cli(tmp_path, *join, minutes=1.0, seeds=3, env=env)
+        interrupt_after_two_runs(proc, tmp_path)
+        deadline = time.monotonic() + 30
+        while tasks_running() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not tasks_running(), "the interrupted sweep's tasks still run on the cluster"
+        proc = cli(tmp_path, *join, minutes=1.0, seeds=3, env=env)  # then the rest
         log, _ = proc.communicate(timeout=200)
         assert proc.returncode == 0, log
         same_results(local_reference, tmp_path)

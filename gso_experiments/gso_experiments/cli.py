@@ -88,6 +88,7 @@ def sweep_main(argv=None) -> int:
             raise ValueError("--address needs --backend ray")
         doc = sweep(sc, a.gammas, a.seeds, out, workers=a.workers, backend=a.backend,
                     address=a.address)
+        figure = plot_sweep(out, sc)
     except ValueError as exc:
         print(f"sweep: {exc}", file=sys.stderr)
         return 2
@@ -95,7 +96,6 @@ def sweep_main(argv=None) -> int:
         print(f"sweep: interrupted; the finished runs are kept in {out}: run the same "
               "command again to do the rest", file=sys.stderr)
         return 130
-    figure = plot_sweep(out, sc)
     print(f"{doc['total_runs']} runs ({doc['simulated_hours']:.1f} simulated h) in {out}; "
           f"table {out / 'runs.csv'}, summary {out / 'sweep.json'}, figure {figure}")
     for f in doc["failed"]:

@@ -273,6 +273,7 @@ def plot(rec, switch, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     from . import metrics
+    from .figures import save_figure
     t = np.array(rec["t"])
     w = np.array(rec["w_body"])
     fig, ax = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
@@ -293,8 +294,7 @@ def plot(rec, switch, path: Path) -> Path:
     ax[1].set_xlabel("simulated time, s (dashed: gamma raised)")
     fig.suptitle("SPHERICAL, distal teaching toward rolling about axis 1")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path
 
 

@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .scenario import Scenario  # noqa: E402
-from .sweep import run_id  # noqa: E402
+from .sweep import atomic_file, run_id  # noqa: E402
 
 
 def coloured_noise_level(sigma: float = 0.05, tau: float = 0.1, m: int = 2) -> float:
@@ -153,6 +153,14 @@ def plot_sweep(out: Path, scenario: Scenario) -> Path:
                            "spin_share": "share of time spinning (|ω_z| ≥ 1 rad/s)"}[key])
         fig.suptitle(f"{scenario.name}; {protocol(doc)}", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path
+
+
+def save_figure(fig, path: Path) -> None:
+    """PNG, written whole or not at all (see atomic_file); the figure is closed."""
+    try:
+        with atomic_file(path, "wb") as f:
+            fig.savefig(f, format="png", dpi=110)
+    finally:
+        plt.close(fig)

@@ -26,8 +26,10 @@ import multiprocessing as mp
 import os
 import signal
 import tempfile
+import threading
 import time
 import traceback
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -48,13 +50,25 @@ def run_id(gamma: float, seed: int) -> str:
     return f"g{gamma_key(gamma)}_s{int(seed)}"
 
 
-def write_json(path: Path, doc: dict) -> None:
-    """Atomic: a crash mid-write never leaves a broken file."""
+@contextmanager
+def atomic_file(path: Path, mode: str = "w"):
+    """A file that appears at `path` whole or not at all: written to a temporary file
+    beside it, moved in place at the end; a crash or Ctrl-C mid-write leaves the old
+    file (if any) and no temporary one."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, mode) as f:
+            yield f
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
+def write_json(path: Path, doc: dict) -> None:
+    with atomic_file(path) as f:
         json.dump(doc, f, indent=1)
-    os.replace(tmp, path)
 
 
 def compute(job) -> dict:
@@ -91,10 +105,8 @@ def store(runs_dir: Path, result: dict) -> None:
         write_json(runs_dir / f"{rid}.error.json", result["error"])
         return
     if result["example"] is not None:
-        fd, tmp = tempfile.mkstemp(dir=runs_dir, suffix=".npz.tmp")
-        with os.fdopen(fd, "wb") as f:
+        with atomic_file(runs_dir / f"{rid}.npz", "wb") as f:
             np.savez_compressed(f, **result["example"])
-        os.replace(tmp, runs_dir / f"{rid}.npz")
     write_json(runs_dir / f"{rid}.json", result["run"])
     (runs_dir / f"{rid}.error.json").unlink(missing_ok=True)
 
@@ -195,10 +207,42 @@ def _ray_results(todo, workers, address):
                 yield failure(job[1], job[2], f"lost on the Ray cluster after "
                               f"{RAY_MAX_RETRIES} retries: {type(exc).__name__}: {exc}")
     finally:
-        for ref in list(pending):  # an interrupted sweep: nothing left running
-            ray.cancel(ref, force=True)
+        # An interrupted sweep leaves nothing running. The driver's disconnect ends its
+        # Ray job, and the cluster ends the job's workers, so a Ray connection of our own
+        # is only shut down: ray.cancel() of a task whose reply is just arriving can abort
+        # the driver inside Ray (a RAY_CHECK on the owner's task table, ray-project/ray
+        # #54260, #54846; seen once in CI with Ray 2.60). Only in a caller's own Ray
+        # session, which must go on, are the tasks cancelled one by one.
         if started_here:
-            ray.shutdown()
+            with _stops_deferred():
+                ray.shutdown()
+        else:
+            for ref in list(pending):
+                ray.cancel(ref, force=True)
+
+
+STOPS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+@contextmanager
+def _stops_deferred():
+    """A stop (Ctrl-C, SIGTERM, SIGHUP) that comes while this block runs waits for its
+    end, then takes effect as usual. For ray.shutdown(): a KeyboardInterrupt inside it
+    left Ray half shut down, and the driver then exited with 1 (seen when Ctrl-C came
+    at a sweep's end)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers belong to the main thread; nothing to defer here
+        return
+    came = []
+    before = {sig: signal.signal(sig, lambda signum, _frame: came.append(signum))
+              for sig in STOPS}
+    try:
+        yield
+    finally:
+        for sig, handler in before.items():
+            signal.signal(sig, handler)
+        for sig in dict.fromkeys(came):  # each kind once, in order
+            signal.raise_signal(sig)  # to the handler that is back in place
 
 
 OTHER_SET = "a run of another scenario or parameter set"
