@@ -11,7 +11,9 @@ Run: source ros_ws/activate && python benchmarks/stress_sweep_stop.py [--rounds 
      [--backend ray|local]
 Not part of `make test` (about 10 s per round on this machine).
 Measured (session 5): Ray backend, 40 rounds: with ray.cancel() at the stop 29 x 130,
-9 x a Ray abort (exit 1), 2 x exit 1 after a Ctrl-C inside ray.shutdown(); now 40 x 130.
+9 x a Ray abort (exit 1), 2 x exit 1 after a Ctrl-C inside ray.shutdown(); now 40 x 130,
+and 25 more rounds: 25 x 130, no Ray process left after any of them. Local backend, 15
+rounds: 14 x 130, once done (exit 0) before the stop came.
 """
 import argparse
 import collections
@@ -29,6 +31,20 @@ def finished_runs(out: Path) -> int:
     runs = out / "runs"
     return len([p for p in runs.glob("g*_s*.json") if not p.name.endswith(".error.json")]) \
         if runs.is_dir() else 0
+
+
+def ray_processes() -> list[str]:
+    """Ray's processes still on this machine (raylet, GCS, workers)."""
+    found = []
+    for d in Path("/proc").iterdir():
+        try:
+            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if d.name.isdigit() and ("raylet" in cmd or "gcs_server" in cmd
+                                 or cmd.startswith("ray::")):
+            found.append(cmd[:60])
+    return found
 
 
 def one_round(out: Path, backend: str, delay: float) -> tuple[int, str]:
@@ -55,18 +71,23 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=7)
     a = ap.parse_args()
     rng = random.Random(a.seed)
-    codes = collections.Counter()
+    codes, leftovers = collections.Counter(), 0
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(a.rounds):
             out = Path(tmp) / f"round{i}"
             code, log = one_round(out, a.backend, rng.uniform(0.0, 2.0))
             codes[code] += 1
+            left = ray_processes()
+            if left:
+                leftovers += 1
+                print(f"round {i}: Ray processes left after the driver's exit: {left}")
             if code != 130 and not (code == 0 and " runs (" in log):
                 tail = log.replace("\r", "\n").strip().splitlines()[-6:]
                 print(f"round {i}: exit {code}\n  " + "\n  ".join(tail), flush=True)
             shutil.rmtree(out, ignore_errors=True)
     print(f"{a.backend} backend, {a.rounds} rounds: exit codes "
-          + ", ".join(f"{c}: {n}" for c, n in sorted(codes.items())))
+          + ", ".join(f"{c}: {n}" for c, n in sorted(codes.items()))
+          + f"; rounds that left Ray processes behind: {leftovers}")
     return 0
 
 
