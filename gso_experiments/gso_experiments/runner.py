@@ -87,9 +87,8 @@ def run(scenario: Scenario, record: bool = True, progress=None,
     body_state = np.empty((steps, 18))  # position (3), free joint velocity (6), rotation (9)
     trace = np.empty((steps, n + 2 * m))  # x, y, motor target: written by the step itself
     ctl.record_into(trace)
-    d, body = robot.data, robot.body_id
-    xpos, xmat, qvel = d.xpos[body], d.xmat[body], d.qvel[0:6]
-    copy_body, flat = _body_copier(xpos, qvel, xmat), body_state.reshape(-1)
+    xpos, _, xmat, qvel = robot.body_views  # (checked by the robot)
+    copy_body, flat = _body_copier(), body_state.reshape(-1)
     wants_odometry = teacher is not None and teacher.listens == "odom"
     teach_from = steps if teacher is None or gamma <= 0 else \
         next((k for k in range(steps) if k * period_ns >= guidance_start_ns), steps)
@@ -140,17 +139,11 @@ def _copy_body(out, row, xpos, qvel, xmat):
         out[o + 9 + i] = xmat[i]
 
 
-_VEC = numba.float64[::1]
-
-
-def _body_copier(xpos, qvel, xmat):
+def _body_copier():
     """_copy_body, called without numba's type dispatch (it costs as much as the copy):
-    the arguments are checked here, once - MuJoCo's arrays are float64 and contiguous,
-    the record is made for them."""
-    for a, size in ((xpos, 3), (qvel, 6), (xmat, 9)):
-        if not (a.dtype == np.float64 and a.shape == (size,) and a.flags.c_contiguous):
-            raise ValueError("the body state is not a contiguous float64 vector")
-    return _copy_body.compile((_VEC, numba.intp, _VEC, _VEC, _VEC))
+    for the robot's body views (checked when it is built) and the record made for them."""
+    vec = numba.float64[::1]
+    return _copy_body.compile((vec, numba.intp, vec, vec, vec))
 
 
 def summarize(scenario: Scenario, rec: Trajectory, measures: tuple[str, ...] = ()) -> dict:

@@ -19,6 +19,7 @@ import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import mujoco
 import numba
@@ -144,6 +145,17 @@ class GroundTruth:
     angular_velocity_body: np.ndarray  # (3,) body frame
 
 
+class BodyViews(NamedTuple):
+    """The robot body's state in MuJoCo's own arrays (views, float64, contiguous: checked
+    when the robot is built): position (3, world), orientation quaternion w, x, y, z (4),
+    rotation matrix body -> world row by row (9), free joint velocity (6: linear in the
+    world frame, angular in the body frame)."""
+    xpos: np.ndarray
+    xquat: np.ndarray
+    xmat: np.ndarray
+    qvel: np.ndarray
+
+
 @numba.njit(cache=True)
 def _odometry_into(out, xquat, xmat, qvel):
     """out = quaternion (4), R^T v_world (3, the body-frame linear velocity), the free
@@ -161,7 +173,7 @@ def _odometry_into(out, xquat, xmat, qvel):
 @functools.cache
 def _odometry_entry():
     """_odometry_into without numba's type dispatch (its arguments are checked once, in
-    Robot.__init__: MuJoCo's arrays, float64 and contiguous, and a 10-vector)."""
+    Robot.__init__: the body views and a 10-vector)."""
     vec = numba.float64[::1]
     return _odometry_into.compile((vec, vec, vec, vec))
 
@@ -198,11 +210,13 @@ class Robot:
         self.data = mujoco.MjData(self.model)
         self.body_id = self.model.body("robot").id
         # views into MuJoCo's arrays (they live as long as self.data), read at every step
-        self._xquat, self._xmat = self.data.xquat[self.body_id], self.data.xmat[self.body_id]
-        self._qvel = self.data.qvel[0:6]  # free joint: linear (world), angular (body)
-        for a in (self._xquat, self._xmat, self._qvel):  # as _odometry_entry reads them
-            if not (a.dtype == np.float64 and a.ndim == 1 and a.flags.c_contiguous):
+        # by compiled code called without numba's type dispatch: checked here, once
+        d, b = self.data, self.body_id
+        self.body_views = BodyViews(d.xpos[b], d.xquat[b], d.xmat[b], d.qvel[0:6])
+        for a, size in zip(self.body_views, (3, 4, 9, 6), strict=True):
+            if not (a.dtype == np.float64 and a.shape == (size,) and a.flags.c_contiguous):
                 raise ValueError("MuJoCo's body state is not a contiguous float64 vector")
+        _, self._xquat, self._xmat, self._qvel = self.body_views
         self._odometry_out = np.empty(10)
         self.m = len(self.motor_names)
         self.n = len(self.sensor_names)
