@@ -32,8 +32,8 @@ def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario
     sub, received, keep = sensor_recorder(node)
     # controller and teacher first, so that no early sensor reading is missed
     # teaching_wait: how long a step waits for its teaching before the teacher counts as
-    # absent; the default 1 s is for robots, a loaded test machine needs more to stay
-    # deterministic (a plain-clone run once parted at step 10, cause not captured)
+    # absent (default 5 s; it was 1 s when a loaded plain-clone run once parted at step
+    # 10, cause not captured); a loaded test machine gets more to stay deterministic
     ros.start("gso_controller", "homeokinetic",
               {"mode": "lockstep", "gamma": 0.05, "guidance_start": 0.0,
                "teaching_wait": 20.0}, extra=common)

@@ -92,7 +92,7 @@ NODE_PARAMS = (
           "applied", 0.01, 3600.0),
     Param("wait_for_teaching", False, "lockstep: wait for the teaching stamped for each "
           "step (deterministic guided runs)", read_only=True),
-    Param("teaching_wait", 1.0, "lockstep: longest wait for a step's teaching, wall s from "
+    Param("teaching_wait", 5.0, "lockstep: longest wait for a step's teaching, wall s from "
           "the first time that step was seen; after one expired wait the teacher counts as "
           "absent (no more waiting) until it publishes again", 0.0, 60.0),
     Param("guidance_start", 0.0, "sim time (s) from which gamma applies; before: gamma "
