@@ -166,8 +166,16 @@ def test_markers_show_the_arena_latched_and_the_robot_as_it_moves(ros):
                                        contract.LATCHED_QOS)
     ros.probe.node.create_subscription(MarkerArray, "/sim_bridge/markers", robot.append, 10)
     drive = contract.vector_msg([0.8, 0.8], ["l", "r"], 0)
-    end = ros.probe.node.get_clock().now().nanoseconds + 3_000_000_000
-    while ros.probe.node.get_clock().now().nanoseconds < end:
+
+    def moved() -> float:
+        if not robot:
+            return 0.0
+        start, now = ({m.ns: m.pose.position.x for m in r.markers} for r in (robot[0], robot[-1]))
+        return now.get("body", 0.0) - start.get("body", 0.0)
+    # drive until it has gone 0.3 m (about 3 s; a loaded machine's realtime bridge once
+    # made 0.16 m in 3 s), at most 30 s
+    end = ros.probe.node.get_clock().now().nanoseconds + 30_000_000_000
+    while ros.probe.node.get_clock().now().nanoseconds < end and moved() <= 0.3:
         pub.publish(drive)
         ros.probe.spin_for(0.05)
     assert arena and len(robot) > 5
@@ -179,5 +187,4 @@ def test_markers_show_the_arena_latched_and_the_robot_as_it_moves(ros):
             "body_axes"} <= set(shapes)
     assert shapes["wheel_left"].type == Marker.SPHERE and shapes["wheel_left"].scale.x == 0.5
     assert shapes["body"].type == Marker.CYLINDER
-    first = {m.ns: m.pose.position.x for m in robot[0].markers}
-    assert shapes["body"].pose.position.x - first["body"] > 0.3  # it drove forward
+    assert moved() > 0.3  # it drove forward
