@@ -230,8 +230,10 @@ def _stops_deferred():
     end, then takes effect as usual. For ray.shutdown(): a KeyboardInterrupt inside it
     left Ray half shut down, and the driver then exited with 1 (seen when Ctrl-C came
     at a sweep's end)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield  # signal handlers belong to the main thread; nothing to defer here
+    if threading.current_thread() is not threading.main_thread() or \
+            any(signal.getsignal(sig) is None for sig in STOPS):
+        # handlers belong to the main thread; one set outside Python could not be put back
+        yield
         return
     came = []
     before = {sig: signal.signal(sig, lambda signum, _frame: came.append(signum))
