@@ -11,6 +11,7 @@ steps the physics to x_(k+1).
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -139,6 +140,7 @@ def _copy_body(out, row, xpos, qvel, xmat):
         out[o + 9 + i] = xmat[i]
 
 
+@functools.cache
 def _body_copier():
     """_copy_body, called without numba's type dispatch (it costs as much as the copy):
     for the robot's body views (checked when it is built) and the record made for them."""

@@ -216,7 +216,6 @@ class Robot:
         for a, size in zip(self.body_views, (3, 4, 9, 6), strict=True):
             if not (a.dtype == np.float64 and a.shape == (size,) and a.flags.c_contiguous):
                 raise ValueError("MuJoCo's body state is not a contiguous float64 vector")
-        _, self._xquat, self._xmat, self._qvel = self.body_views
         self._odometry_out = np.empty(10)
         self.m = len(self.motor_names)
         self.n = len(self.sensor_names)
@@ -266,12 +265,12 @@ class Robot:
         return self._motors.copy()
 
     def ground_truth(self) -> GroundTruth:
-        d = self.data
-        rot = self._xmat.reshape(3, 3).copy()
-        lin_w = self._qvel[:3].copy()
-        ang_b = self._qvel[3:6].copy()
-        return GroundTruth(time=float(d.time), position=d.xpos[self.body_id].copy(),
-                           quaternion=self._xquat.copy(), rotation=rot,
+        xpos, xquat, xmat, qvel = self.body_views
+        rot = xmat.reshape(3, 3).copy()
+        lin_w = qvel[:3].copy()
+        ang_b = qvel[3:6].copy()
+        return GroundTruth(time=float(self.data.time), position=xpos.copy(),
+                           quaternion=xquat.copy(), rotation=rot,
                            linear_velocity=lin_w, angular_velocity=rot @ ang_b,
                            linear_velocity_body=np.array(self.odometry()[1]),
                            angular_velocity_body=ang_b)
@@ -282,8 +281,8 @@ class Robot:
         what the in-process runner gives a teacher - one computation for both, so the two
         agree bit for bit. (Compiled: it runs at every step of a reward run, where three
         tolist() calls and the float arithmetic in Python cost 1.7 us, this 1.1 us.)"""
-        out = self._odometry_out
-        _odometry_entry()(out, self._xquat, self._xmat, self._qvel)
+        out, (_, xquat, xmat, qvel) = self._odometry_out, self.body_views
+        _odometry_entry()(out, xquat, xmat, qvel)
         o = out.tolist()
         return tuple(o[0:4]), tuple(o[4:7]), tuple(o[7:10])
 
