@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 import pytest
-from test_sweep_ray import cli, finished
+from test_sweep_ray import cli, interrupt_after_runs
 
 pytestmark = pytest.mark.timeout(180)
 SIG_BIT = {name: 1 << (int(getattr(signal, name)) - 1) for name in ("SIGHUP", "SIGINT", "SIGTERM")}
@@ -47,12 +47,7 @@ def test_workers_ignore_ctrl_c_and_die_by_the_pools_sigterm(tmp_path):
         masks = signal_masks(pid)
         assert masks["SigIgn"] & SIG_BIT["SIGINT"] and masks["SigIgn"] & SIG_BIT["SIGHUP"]
         assert not masks["SigCgt"] & SIG_BIT["SIGTERM"], "a worker must not catch SIGTERM"
-    while not finished(tmp_path) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)  # Ctrl-C, to the driver only: it ends the pool
-    log, _ = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and "run the same command again" in log, log
-    assert 1 <= len(finished(tmp_path)) < 6
+    interrupt_after_runs(proc, tmp_path, runs=1)  # Ctrl-C, to the driver only: it ends the pool
     assert not [pid for pid in workers if Path(f"/proc/{pid}").exists()
                 and "Z" not in Path(f"/proc/{pid}/stat").read_text().split()[2]]
 

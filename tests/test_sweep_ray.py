@@ -55,16 +55,17 @@ def tasks_running() -> list[int]:
     return [pid for pid, cmd in ray_processes().items() if cmd.startswith("ray::compute")]
 
 
-def interrupt_after_two_runs(proc: subprocess.Popen, out: Path) -> dict[str, float]:
-    """Ctrl-C once two runs are written: the sweep stops (exit 130), the runs kept."""
+def interrupt_after_runs(proc: subprocess.Popen, out: Path, runs: int = 2) -> dict[str, float]:
+    """Ctrl-C (to the driver) once `runs` runs are written: the sweep stops (exit 130),
+    the runs kept."""
     deadline = time.monotonic() + 150
-    while len(finished(out)) < 2 and time.monotonic() < deadline:
+    while len(finished(out)) < runs and time.monotonic() < deadline:
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     log, _ = proc.communicate(timeout=60)
     kept = finished(out)
     assert proc.returncode == 130 and "run the same command again" in log, log
-    assert 2 <= len(kept) < 6, kept  # some runs done, not all
+    assert runs <= len(kept) < 6, kept  # some runs done, not all
     return kept
 
 
@@ -96,7 +97,7 @@ def test_ray_backend_writes_the_same_files_bit_for_bit(local_reference, tmp_path
 
 def test_interrupted_ray_sweep_resumes_without_recomputing(local_reference, tmp_path):
     proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
-    first = interrupt_after_two_runs(proc, tmp_path)
+    first = interrupt_after_runs(proc, tmp_path)
     assert not ray_processes()
     proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
     log, _ = proc.communicate(timeout=200)
@@ -145,7 +146,7 @@ def test_a_sweep_joins_a_running_cluster_of_a_head_and_a_worker_node(local_refer
         join = ("--backend", "ray", "--address", f"127.0.0.1:{port}")
         # Ctrl-C first: the driver leaves, and the cluster (still up) ends the job's tasks
         proc = cli(tmp_path, *join, minutes=1.0, seeds=3, env=env)
-        interrupt_after_two_runs(proc, tmp_path)
+        interrupt_after_runs(proc, tmp_path)
         deadline = time.monotonic() + 30
         while tasks_running() and time.monotonic() < deadline:
             time.sleep(0.1)
