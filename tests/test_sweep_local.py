@@ -67,15 +67,16 @@ def test_a_stop_during_a_deferred_block_takes_effect_after_it():
 
 
 def test_a_file_is_written_whole_or_not_at_all(tmp_path):
-    from gso_experiments.sweep import atomic_file
+    from gso_controller.state_file import atomic_file  # (sweep files, figures, state files)
     target = tmp_path / "runs.csv"
     target.write_text("old\n")
     with pytest.raises(KeyboardInterrupt):
-        with atomic_file(target) as f:
+        with atomic_file(target, "w") as f:
             f.write("half of the new")
             raise KeyboardInterrupt  # Ctrl-C mid-write
     assert target.read_text() == "old\n"
     assert [p.name for p in tmp_path.iterdir()] == ["runs.csv"]  # no temporary left
-    with atomic_file(target) as f:
+    with atomic_file(target, "w") as f:
         f.write("new\n")
     assert target.read_text() == "new\n" and len(list(tmp_path.iterdir())) == 1
+    assert target.stat().st_mode & 0o777 == 0o644  # readable as any file (not mkstemp's 0600)

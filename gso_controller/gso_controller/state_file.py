@@ -21,6 +21,7 @@ import os
 import stat
 import tempfile
 import zipfile
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -163,18 +164,19 @@ def _check_meta(meta) -> tuple[int, int]:
     return n, m
 
 
-def write(path: str | os.PathLike, n: int, m: int, params: dict, counters: dict,
-          state: np.ndarray) -> Path:
-    """Atomic save; a symlink is followed (its target is replaced). Returns the
-    file written. Raises OSError (nothing replaced) if it cannot be written."""
+@contextmanager
+def atomic_file(path: str | os.PathLike, mode: str = "wb"):
+    """A file that appears at `path` whole or not at all, yielded open for writing: it is
+    written to a temporary file in the target's folder (see clean_temps), synced, made
+    0644 and renamed over the target at the end; a symlink is followed (its target is
+    replaced). An error or Ctrl-C mid-write leaves the old file (if any) and no temporary
+    one. Raises OSError (nothing replaced) if it cannot be written."""
     target = Path(os.path.realpath(path))
     target.parent.mkdir(parents=True, exist_ok=True)
-    meta = json.dumps({"format": FORMAT, "n": n, "m": m, "params": params,
-                       "counters": counters})
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=target.name + ".", suffix=".tmp")
     try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, state=np.asarray(state, dtype=np.float64), meta=np.array(meta))
+        with os.fdopen(fd, mode) as f:
+            yield f
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, 0o644)
@@ -182,7 +184,17 @@ def write(path: str | os.PathLike, n: int, m: int, params: dict, counters: dict,
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    return target
+
+
+def write(path: str | os.PathLike, n: int, m: int, params: dict, counters: dict,
+          state: np.ndarray) -> Path:
+    """Atomic save (atomic_file). Returns the file written. Raises OSError (nothing
+    replaced) if it cannot be written."""
+    meta = json.dumps({"format": FORMAT, "n": n, "m": m, "params": params,
+                       "counters": counters})
+    with atomic_file(path) as f:
+        np.savez(f, state=np.asarray(state, dtype=np.float64), meta=np.array(meta))
+    return Path(os.path.realpath(path))
 
 
 def clean_temps(path: str | os.PathLike) -> list[Path]:

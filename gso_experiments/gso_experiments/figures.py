@@ -11,8 +11,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from gso_controller.state_file import atomic_file  # noqa: E402
+
 from .scenario import Scenario  # noqa: E402
-from .sweep import atomic_file, run_id  # noqa: E402
+from .sweep import run_id  # noqa: E402
 
 
 def coloured_noise_level(sigma: float = 0.05, tau: float = 0.1, m: int = 2) -> float:

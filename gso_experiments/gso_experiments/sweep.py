@@ -25,7 +25,6 @@ import json
 import multiprocessing as mp
 import os
 import signal
-import tempfile
 import threading
 import time
 import traceback
@@ -33,6 +32,8 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
+
+from gso_controller.state_file import atomic_file
 
 from .runner import run
 from .scenario import Scenario
@@ -50,24 +51,9 @@ def run_id(gamma: float, seed: int) -> str:
     return f"g{gamma_key(gamma)}_s{int(seed)}"
 
 
-@contextmanager
-def atomic_file(path: Path, mode: str = "w"):
-    """A file that appears at `path` whole or not at all: written to a temporary file
-    beside it, moved in place at the end; a crash or Ctrl-C mid-write leaves the old
-    file (if any) and no temporary one."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, mode) as f:
-            yield f
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-
-
 def write_json(path: Path, doc: dict) -> None:
-    with atomic_file(path) as f:
+    """Whole or not at all (state_file.atomic_file, as the controller's state file)."""
+    with atomic_file(path, "w") as f:
         json.dump(doc, f, indent=1)
 
 
