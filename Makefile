@@ -15,8 +15,22 @@ BUILD_INPUTS := $(foreach p,$(PKGS),$(p)/package.xml $(p)/setup.py $(p)/setup.cf
 ACTIVATE := source $(WS)/activate
 PYTEST_ARGS ?=
 
-.PHONY: setup test demo bench lint clean
-setup: $(STAMP) $(WS)/install/.stamp $(VENV)/.ros2-stamp
+.PHONY: setup test demo bench lint clean libode
+setup: libode $(STAMP) $(WS)/install/.stamp $(VENV)/.ros2-stamp
+
+# libode (ODE 0.16, LpzRobots' engine: physics ode) from the system's packages: installed
+# here when missing and we may (root, apt-get); else setup goes on with MuJoCo only
+libode:
+	@if ! ldconfig -p | grep -q 'libode\.so\.8 '; then \
+		if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+			echo "installing libode8 (physics ode)"; \
+			apt-get install -y -q libode8 >/dev/null 2>&1 \
+				|| { apt-get update -q >/dev/null && apt-get install -y -q libode8 >/dev/null; } \
+				|| echo "make setup: could not install libode8; physics ode unavailable"; \
+		else \
+			echo "make setup: libode is not installed, physics ode unavailable (add it: sudo apt-get install libode8)"; \
+		fi; \
+	fi
 
 $(STAMP): requirements.txt
 	@command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON) on PATH"; exit 1; }
@@ -36,6 +50,8 @@ $(WS)/install/.stamp: $(STAMP) $(BUILD_INPUTS)
 	$(ACTIVATE) && python -c "from gso_controller.homeokinesis import warm_up; warm_up(); \
 		from gso_experiments.metrics import smoothed; import numpy; smoothed(numpy.ones((3, 2)), 0.01, 1.0); \
 		from gso_sim_bridge.robots import make_robot; make_robot('spherical').odometry(); \
+		from gso_sim_bridge import ode_lib, ode_robots; ode_lib.available() and ode_robots.warm_up(); \
+		[make_robot(k).step([0.0, 0.0, 0.0][:n]) for k, n in (('spherical', 3), ('twowheeled', 2))]; \
 		from gso_experiments.runner import run; from gso_experiments.scenario import load_scenario; \
 		run(load_scenario('spherical_free').with_overrides(minutes=0.01), record=False)"
 	touch $@
@@ -51,9 +67,11 @@ $(VENV)/.ros2-stamp: $(STAMP) ros_ws/ros2cli_fallback/ros2
 	fi
 	touch $@
 
+# where setup could install libode (CI runs as root), the ODE tests must run, not skip
 test: setup
 	$(ACTIVATE) && ruff check --quiet .
-	$(ACTIVATE) && python -m pytest -q tests $(PYTEST_ARGS)
+	$(ACTIVATE) && if [ "$$(id -u)" = 0 ]; then export GSO_REQUIRE_ODE=1; fi \
+		&& python -m pytest -q tests $(PYTEST_ARGS)
 
 demo: setup
 	$(ACTIVATE) && python -m gso_experiments.demo

@@ -13,6 +13,15 @@
   <exec_depend>gso_controller</exec_depend>
   <exec_depend>gso_sim_bridge</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <!-- its launch files, and the ros2 verbs the demo calls (a real ROS 2 install; here the
+       project's fallback ros2 stands in) -->
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>launch_yaml</exec_depend>
+  <exec_depend>ros2launch</exec_depend>
+  <exec_depend>ros2bag</exec_depend>
+  <exec_depend>ros2param</exec_depend>
+  <exec_depend>ros2service</exec_depend>
+  <exec_depend>rosbag2_storage_mcap</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
@@ -23,7 +32,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <exec_depend>python3-mujoco</exec_depend>
+  <exec_depend>python3-mujoco-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
   <export>

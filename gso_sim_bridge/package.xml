@@ -3,7 +3,7 @@
 <package format="3">
   <name>gso_sim_bridge</name>
   <version>0.1.0</version>
-  <description>MuJoCo robot models, the physics core (no ROS) and the simulator bridge node.</description>
+  <description>The robots on MuJoCo and on ODE (libode, as LpzRobots builds them), the physics core (no ROS) and the simulator bridge node.</description>
   <maintainer email="gso@example.org">GSO team</maintainer>
   <license>Apache-2.0</license>
   <!-- what this package imports (rosdep keys; python3-mujoco, python3-numba: rosdep.yaml
@@ -18,9 +18,12 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-mujoco</exec_depend>
+  <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-imageio</exec_depend>
+  <!-- libode (ODE 0.16, LpzRobots' engine) for physics ode; rosdistro's key installs
+       libode-dev on Debian/Ubuntu (which brings libode8) -->
+  <exec_depend>opende</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
   <export>

@@ -11,7 +11,6 @@
     arena: none
     sensor_noise: 0.05
     control_period: 0.01
-    physics_substeps: 4
 /**/homeokinetic:
   ros__parameters:
     n_sensors: 3  # the robot's; the controller's size never comes from a message

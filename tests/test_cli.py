@@ -210,6 +210,7 @@ def assert_mcap_as_rosbag2_writes_it(path, meta: dict) -> None:
 
 
 @pytest.mark.ros  # the whole node stack through `ros2 launch`
+@pytest.mark.timeout(600)  # (a hang guard: ~1.5 min idle, four times that seen under load)
 def test_demo_runs_shortened_and_writes_all_outputs(ros, tmp_path):
     out = tmp_path / "demo"
     res = subprocess.run([sys.executable, "-m", "gso_experiments.demo", "--minutes", "2.0",

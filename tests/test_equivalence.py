@@ -19,13 +19,16 @@ STEPS = 600
 PERIOD = 10_000_000
 
 
-@pytest.mark.parametrize("scenario, teacher", [
-    ("spherical_distal", "sensor_teacher"),
-    ("twowheeled_motor_teaching", "motor_teacher"),
-    ("twowheeled_cross_motor", "cross_motor_teacher"),
-    ("spherical_reward_spin", "reward_teacher"),
+@pytest.mark.parametrize("scenario, teacher, physics", [
+    ("spherical_distal", "sensor_teacher", "mujoco"),
+    ("twowheeled_motor_teaching", "motor_teacher", "mujoco"),
+    ("twowheeled_cross_motor", "cross_motor_teacher", "mujoco"),
+    ("spherical_reward_spin", "reward_teacher", "mujoco"),
+    pytest.param("spherical_distal", "sensor_teacher", "ode", marks=pytest.mark.ode),
+    pytest.param("twowheeled_cross_motor", "cross_motor_teacher", "ode", marks=pytest.mark.ode),
 ])
-def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario, teacher):
+def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario, teacher,
+                                                                   physics):
     params = str(REPO / "params" / f"{scenario}.yaml")
     common = ["--params-file", params]
     node = ros.probe.node
@@ -45,11 +48,12 @@ def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario
     ros.probe.spin_for(0.5)
     # paused until the probe hears the bridge too, so that it sees every step
     ros.start("gso_sim_bridge", "sim_bridge", {"mode": "lockstep", "seed": 3,
-                                               "start_paused": True}, extra=common)
+                                               "start_paused": True, "physics": physics},
+              extra=common)
     assert ros.probe.spin_until(lambda: node.count_publishers("sensors") >= 1, 30)
     ros.probe.spin_for(0.5)
     assert ros.probe.call(SetBool, "/sim_bridge/pause", SetBool.Request(data=False)).success
-    compare_with_in_process_run(scenario, teacher, sub, received, keep, ros.procs)
+    compare_with_in_process_run(scenario, teacher, sub, received, keep, ros.procs, physics)
 
 
 def sensor_recorder(node):
@@ -62,7 +66,8 @@ def sensor_recorder(node):
     return sub, received, keep
 
 
-def compare_with_in_process_run(scenario, teacher, sub, received, keep, procs):
+def compare_with_in_process_run(scenario, teacher, sub, received, keep, procs,
+                                physics="mujoco"):
     end = time.monotonic() + 120  # drain, not spin: the executor would eat the messages
     while len(received) < STEPS and time.monotonic() < end:
         if not contract.drain([sub], keep):
@@ -73,7 +78,7 @@ def compare_with_in_process_run(scenario, teacher, sub, received, keep, procs):
     assert len(steps) > 0.95 * STEPS
     ros_x = np.array([received[k * PERIOD] for k in steps])
 
-    sc = load_scenario(scenario).with_overrides(gamma=0.05, seed=3)
+    sc = load_scenario(scenario).with_overrides(gamma=0.05, seed=3, physics=physics)
     sc.controller["guidance_start"] = 0.0
     sc.duration, sc.measure_from = STEPS * 0.01, 0.0
     res = run(sc, dtype=np.float64)

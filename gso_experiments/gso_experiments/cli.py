@@ -16,6 +16,9 @@ import signal
 import sys
 from pathlib import Path
 
+from gso_sim_bridge import ode_lib
+from gso_sim_bridge.ode_lib import OdeUnavailable
+
 from .scenario import check_overrides, load_scenario, scenario_names
 
 DEFAULT_OUT = Path("out")
@@ -24,6 +27,9 @@ DEFAULT_OUT = Path("out")
 def _scenario_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help=f"name in params/ ({', '.join(scenario_names())}) "
                                     "or a path to a params file")
+    p.add_argument("--physics", choices=("mujoco", "ode"),
+                   help="physics engine (default: the params file's, else mujoco); ode: "
+                   "libode, the robots as LpzRobots builds them")
 
 
 def experiment_main(argv=None) -> int:
@@ -38,11 +44,11 @@ def experiment_main(argv=None) -> int:
     from .sweep import run_id, write_json
     try:
         sc = load_scenario(a.scenario).with_overrides(gamma=a.gamma, minutes=a.minutes,
-                                                      seed=a.seed)
-    except (FileNotFoundError, ValueError) as exc:
+                                                      seed=a.seed, physics=a.physics)
+        res = run(sc, record=False)
+    except (FileNotFoundError, ValueError, OdeUnavailable) as exc:
         print(f"experiment: {exc}", file=sys.stderr)
         return 2
-    res = run(sc, record=False)
     path = a.out / f"{sc.name}_{run_id(res.gamma, res.seed)}.json"
     write_json(path, {"scenario": sc.name, "gamma": res.gamma, "seed": res.seed,
                       "minutes": res.minutes, "wall_seconds": res.wall_seconds,
@@ -73,11 +79,14 @@ def sweep_main(argv=None) -> int:
             raise ValueError(f"--seeds and --workers must be >= 1, got {a.seeds}, {a.workers}")
         for g in a.gammas:
             check_overrides(gamma=g)
-        sc = load_scenario(a.scenario).with_overrides(minutes=a.minutes)
-    except (FileNotFoundError, ValueError) as exc:
+        sc = load_scenario(a.scenario).with_overrides(minutes=a.minutes, physics=a.physics)
+        if sc.physics == "ode":
+            ode_lib.load()  # one line naming the package where libode is missing
+    except (FileNotFoundError, ValueError, OdeUnavailable) as exc:
         print(f"sweep: {exc}", file=sys.stderr)
         return 2
-    out = a.out or DEFAULT_OUT / "sweeps" / sc.name
+    out = a.out or DEFAULT_OUT / "sweeps" / (sc.name + ("" if sc.physics == "mujoco"
+                                                         else f"_{sc.physics}"))
 
     def stop(signum, _frame):  # SIGTERM, SIGHUP (a closed terminal): as Ctrl-C
         raise KeyboardInterrupt

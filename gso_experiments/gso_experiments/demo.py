@@ -317,7 +317,8 @@ def render_video(rec, path: Path, seconds: float, switch: float) -> Path | None:
         robot.data.qpos[3:7] = rec["quat"][k]
         y = rec["y"].get(round(t[k] * 1e9))
         if y is not None:
-            robot.data.qpos[sliders] = np.asarray(y) * robot.ctrl_scale
+            # (the servo's target: LpzRobots' slider puts the mass at -y * range)
+            robot.data.qpos[sliders] = -np.asarray(y) * robot.config.pendular_range
         mujoco.mj_forward(robot.model, robot.data)
         vid.capture()
     return vid.close() if vid.frames else None

@@ -57,12 +57,22 @@ class Scenario:
         text = json.dumps(doc, sort_keys=True, default=repr)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
+    @property
+    def physics(self) -> str:
+        return self.bridge.get("physics", "mujoco")
+
     def with_overrides(self, gamma: float | None = None, minutes: float | None = None,
-                       seed: int | None = None) -> Scenario:
-        """A copy with gamma, length or seed changed; ValueError for values a run
-        cannot have (gamma outside [0, 100] or not finite, minutes not > 0, seed < 0)."""
+                       seed: int | None = None, physics: str | None = None) -> Scenario:
+        """A copy with gamma, length, seed or physics engine changed; ValueError for values
+        a run cannot have (gamma outside [0, 100] or not finite, minutes not > 0, seed < 0,
+        an unknown engine)."""
         check_overrides(gamma, minutes, seed)
         s = copy.deepcopy(self)
+        if physics is not None:
+            from gso_sim_bridge.robots import PHYSICS
+            if physics not in PHYSICS:
+                raise ValueError(f"physics must be one of {', '.join(PHYSICS)}, got {physics!r}")
+            s.bridge["physics"] = physics
         if gamma is not None:
             s.controller["gamma"] = float(gamma) + 0.0
         if minutes is not None:

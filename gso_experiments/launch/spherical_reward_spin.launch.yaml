@@ -3,6 +3,7 @@
 launch:
 - arg: {name: gamma, default: "0.99", description: "guidance factor gamma (>= 0)"}
 - arg: {name: mode, default: "realtime", description: "realtime | lockstep"}
+- arg: {name: physics, default: "mujoco", description: "physics engine: mujoco | ode"}
 - arg: {name: seed, default: "0", description: "seed of the sensor noise"}
 - arg: {name: duration, default: "0.0", description: "pause the simulation at this sim time, s (0: run on)"}
 - arg: {name: real_time_factor, default: "1.0", description: "realtime mode: sim s per wall s"}
@@ -16,6 +17,7 @@ launch:
     - {name: params_file, value: $(var params_file)}
     - {name: gamma, value: $(var gamma)}
     - {name: mode, value: $(var mode)}
+    - {name: physics, value: $(var physics)}
     - {name: seed, value: $(var seed)}
     - {name: duration, value: $(var duration)}
     - {name: real_time_factor, value: $(var real_time_factor)}

@@ -1,4 +1,4 @@
-"""`ros2 run gso_sim_bridge sim_bridge`: the MuJoCo robot as a ROS 2 node.
+"""`ros2 run gso_sim_bridge sim_bridge`: the simulated robot (MuJoCo or ODE) as a ROS 2 node.
 
 A thin shell around `robots.Robot`: publishes `sensors`, `odom` and `/clock`
 (state before the clock tick of the same time), applies `motors`.
@@ -27,14 +27,25 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
-from gso_msgs_py.node_params import Param, declare
+from gso_msgs_py.node_params import Param, StartupError, declare
 
 from . import scene
-from .robots import ARENA_SIZE_RANGE, ARENAS, BRIDGE_DEFAULTS, ROBOTS, robot_from_params
+from .ode_lib import OdeUnavailable
+from .robots import (
+    ARENA_SIZE_RANGE,
+    ARENAS,
+    BRIDGE_DEFAULTS,
+    PHYSICS,
+    ROBOTS,
+    SUBSTANCES,
+    robot_from_params,
+)
 
 D = BRIDGE_DEFAULTS  # the physics core owns the defaults
 PARAMS = (
     Param("robot", D["robot"], "robot model", choices=tuple(ROBOTS), read_only=True),
+    Param("physics", D["physics"], "physics engine: mujoco | ode (libode, LpzRobots' engine, "
+          "its robots built as LpzRobots builds them)", choices=PHYSICS, read_only=True),
     Param("arena", D["arena"], "arena: none | walls | cluttered", choices=ARENAS,
           read_only=True),
     Param("arena_size", D["arena_size"], "half side length of the square arena, m",
@@ -47,10 +58,19 @@ PARAMS = (
           2**31 - 1),
     Param("control_period", D["control_period"], "control period, s (one sensor message "
           "each)", 1e-4, 1.0, read_only=True),
-    Param("physics_substeps", D["physics_substeps"], "physics steps per control period", 1,
-          1000, read_only=True),
+    Param("physics_substeps", D["physics_substeps"], "physics steps per control period (0: "
+          "the engine's step: MuJoCo 2.5 ms, ODE 10 ms as LpzRobots)", 0, 1000, read_only=True),
     Param("sensor_noise", D["sensor_noise"], "sigma of the coloured uniform sensor noise",
           0.0, 1.0, read_only=True),
+    Param("noise_tau", D["noise_tau"], "tau of the coloured noise (LpzRobots: 0.1; the 2007 "
+          "reward runs: 0.25)", 1e-3, 1.0, read_only=True),
+    Param("pendular_range", D["pendular_range"], "spherical: reach of each mass along its "
+          "axis, in diameters (LpzRobots' pendularrange)", 0.01, 0.4, read_only=True),
+    Param("motor_power", D["motor_power"], "spherical: servo gain per kg of mass, N/m, also "
+          "its force limit per kg (LpzRobots' motorpowerfactor)", 1.0, 1000.0, read_only=True),
+    Param("substance", D["substance"], "spherical: the shell's surface, plastic (LpzRobots' "
+          "default) | foam (the 2007 reward runs; physics ode)", choices=SUBSTANCES,
+          read_only=True),
     Param("mode", "realtime", "realtime | lockstep", choices=contract.MODES, read_only=True),
     Param("real_time_factor", 1.0, "realtime mode: simulated seconds per wall second",
           0.01, 1000.0),
@@ -73,7 +93,10 @@ class SimBridge(Node):
         super().__init__("sim_bridge", **kwargs)
         cfg = declare(self, PARAMS, apply=self._on_param_change)
         self.cfg = cfg
-        self.robot = robot_from_params(cfg)
+        try:
+            self.robot = robot_from_params(cfg)
+        except (ValueError, OdeUnavailable) as exc:
+            raise StartupError(str(exc)) from None
         self.period_ns = round(cfg["control_period"] * contract.NS_PER_S)
         self.mode = cfg["mode"]
         qos = contract.stream_qos(self.mode)
@@ -99,8 +122,7 @@ class SimBridge(Node):
         self._motor_wall = -1e9  # wall time of the newest motor command
         self._wall_start = time.monotonic()
         self._x = self.robot.reset()
-        self.pub_arena.publish(self._marker_array(scene.shapes(self.robot.model,
-                                                               self.robot.data, True), []))
+        self.pub_arena.publish(self._marker_array(self.robot.shapes(True), []))
         self._publish_state()
         self._last_publish_wall = time.monotonic()
         if self.mode == "realtime":
@@ -111,7 +133,7 @@ class SimBridge(Node):
                               clock=self.steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
         self.get_logger().info(
-            f"{cfg['robot']} in arena '{cfg['arena']}', mode {self.mode}, "
+            f"{cfg['robot']} ({cfg['physics']}) in arena '{cfg['arena']}', mode {self.mode}, "
             f"sensors {list(self.robot.sensor_names)}, motors {list(self.robot.motor_names)}")
 
     # ----------------------------------------------------------- stepping
@@ -144,9 +166,8 @@ class SimBridge(Node):
             self.pub_clock.publish(ClockMsg(clock=contract.time_from_ns(ns)))
         if ns >= self._next_marker_ns and self.pub_markers.get_subscription_count():
             self._next_marker_ns = ns + round(self.cfg["marker_period"] * contract.NS_PER_S)
-            m, d = self.robot.model, self.robot.data
-            self.pub_markers.publish(self._marker_array(scene.shapes(m, d, False),
-                                                        scene.body_axes(m, d), ns))
+            self.pub_markers.publish(self._marker_array(self.robot.shapes(False),
+                                                        self.robot.body_axes(), ns))
         self._last_publish_wall = time.monotonic()
 
     def _marker_array(self, shapes, axes, ns: int = 0) -> MarkerArray:
@@ -154,7 +175,8 @@ class SimBridge(Node):
         kinds = {"sphere": Marker.SPHERE, "box": Marker.CUBE, "cylinder": Marker.CYLINDER}
         stamp = contract.time_from_ns(ns)
         out = []
-        for i, sh in enumerate(shapes):
+        drawn = [part for sh in shapes for part in scene.split_capsule(sh)]
+        for i, sh in enumerate(drawn):
             mk = Marker(type=kinds[sh.kind], action=Marker.ADD, id=i, ns=sh.name)
             mk.header.frame_id, mk.header.stamp = self.cfg["odom_frame"], stamp
             p, q = mk.pose.position, mk.pose.orientation
@@ -181,7 +203,7 @@ class SimBridge(Node):
         msg.header.frame_id = self.cfg["odom_frame"]
         msg.child_frame_id = self.cfg["base_frame"]
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
-        p.x, p.y, p.z = self.robot.data.xpos[self.robot.body_id].tolist()
+        p.x, p.y, p.z = self.robot.body_views.xpos.tolist()
         q.w, q.x, q.y, q.z = quat
         lin, ang = msg.twist.twist.linear, msg.twist.twist.angular  # child (body) frame
         lin.x, lin.y, lin.z = lin_b
@@ -253,7 +275,8 @@ class SimBridge(Node):
 
     def _publish_diagnostics(self) -> None:
         wall = time.monotonic() - self._wall_start
-        status = DiagnosticStatus(name="sim_bridge", hardware_id=self.cfg["robot"])
+        status = DiagnosticStatus(name="sim_bridge",
+                                  hardware_id=f"{self.cfg['robot']} ({self.cfg['physics']})")
         bad = self.counters["rejected_motor_messages"]
         status.level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
         status.message = "paused" if self.paused else f"running ({self.mode})"

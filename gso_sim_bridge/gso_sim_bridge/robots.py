@@ -1,36 +1,38 @@
-"""MuJoCo robots shaped like simulation environments (no ROS import).
+"""The robots, shaped like simulation environments, on either physics engine (no ROS).
 
-    robot = make_robot("spherical", arena="none", seed=1)
+    robot = make_robot("spherical", physics="ode", arena="none", seed=1)
     x = robot.reset(seed=1)        # (n,) sensors
     x = robot.step(y)              # y: (m,) motors in [-1, 1]; one control period
     robot.ground_truth()           # position, orientation, velocities (world and body)
     robot.odometry()               # orientation and body-frame twist as plain floats
 
-Robots: SPHERICAL (ball with three internal masses; motors = mass target
-positions, sensors = world z-component of each body axis) and TwoWheeled
-(differential drive; motors = desired wheel speeds, sensors = measured wheel
-speeds). Models live in `models/*.xml`; the arena (walls, obstacles) is added
-to the model's world at the `<!-- ARENA -->` marker.
+Robots: SPHERICAL (LpzRobots' Sphererobot3Masses: a ball with three internal masses;
+motors = mass target positions, sensors = world z-component of each body axis) and
+TwoWheeled (LpzRobots' Nimm2: differential drive; motors = desired wheel speeds, sensors
+= measured wheel speeds). Engines: `ode` (libode, built as LpzRobots builds them:
+ode_robots.py) and `mujoco` (MJCF models in models/, calibrated against the ODE ones:
+mujoco_robots.py). Both give the same sensors, motors, odometry and measures, from the
+same seeds; the arena (walls, obstacles) is one description for both (ArenaConfig.boxes).
 """
 
 from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
-from pathlib import Path
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
-import mujoco
 import numba
 import numpy as np
 
-MODEL_DIR = Path(__file__).resolve().parent / "models"
-ARENA_MARKER = "<!-- ARENA -->"
+from . import scene
+
 ARENAS = ("none", "walls", "cluttered")
-
-
 ARENA_SIZE_RANGE = (2.5, 100.0)  # m, half side length
+PHYSICS = ("mujoco", "ode")
+SUBSTANCES = ("plastic", "foam")
+WALL_RGBA = (0.55, 0.45, 0.35, 1.0)
+OBSTACLE_RGBA = (0.45, 0.55, 0.65, 1.0)
 
 
 @dataclass(frozen=True)
@@ -56,24 +58,23 @@ class ArenaConfig:
         if self.obstacles < 0:
             raise ValueError(f"obstacles must be >= 0, got {self.obstacles}")
 
-    def geoms_xml(self) -> str:
+    def boxes(self) -> list[tuple[str, str, tuple, tuple, float, tuple]]:
+        """The arena's static boxes, the one description both engines build and every
+        viewer draws: (name, "box", full extents x y z, centre, yaw, rgba)."""
         if self.kind == "none":
-            return ""
+            return []
         s, t, hgt = self.half_size, 0.1, self.wall_height
-        common = 'contype="2" conaffinity="2" material="wall"'
-        out = [
-            f'<geom name="wall_n" type="box" pos="0 {s + t} {hgt / 2}" size="{s + 2 * t} {t} {hgt / 2}" {common}/>',  # noqa: E501
-            f'<geom name="wall_s" type="box" pos="0 {-s - t} {hgt / 2}" size="{s + 2 * t} {t} {hgt / 2}" {common}/>',  # noqa: E501
-            f'<geom name="wall_e" type="box" pos="{s + t} 0 {hgt / 2}" size="{t} {s} {hgt / 2}" {common}/>',  # noqa: E501
-            f'<geom name="wall_w" type="box" pos="{-s - t} 0 {hgt / 2}" size="{t} {s} {hgt / 2}" {common}/>',  # noqa: E501
-        ]
+        out = [("wall_n", "box", (2 * s + 4 * t, 2 * t, hgt), (0.0, s + t, hgt / 2), 0.0,
+                WALL_RGBA),
+               ("wall_s", "box", (2 * s + 4 * t, 2 * t, hgt), (0.0, -s - t, hgt / 2), 0.0,
+                WALL_RGBA),
+               ("wall_e", "box", (2 * t, 2 * s, hgt), (s + t, 0.0, hgt / 2), 0.0, WALL_RGBA),
+               ("wall_w", "box", (2 * t, 2 * s, hgt), (-s - t, 0.0, hgt / 2), 0.0, WALL_RGBA)]
         if self.kind == "cluttered":
             for i, (x, y, sx, sy, yaw) in enumerate(self.obstacle_layout()):
-                out.append(
-                    f'<geom name="obstacle{i}" type="box" pos="{x:.4f} {y:.4f} {hgt / 2}" '
-                    f'size="{sx:.4f} {sy:.4f} {hgt / 2}" euler="0 0 {yaw:.4f}" '
-                    f'contype="2" conaffinity="2" material="obstacle"/>')
-        return "\n    ".join(out)
+                out.append((f"obstacle{i}", "box", (2 * sx, 2 * sy, hgt), (x, y, hgt / 2), yaw,
+                            OBSTACLE_RGBA))
+        return out
 
     def obstacle_layout(self) -> list[tuple[float, float, float, float, float]]:
         """(x, y, half-size x, half-size y, yaw) per obstacle, from layout_seed."""
@@ -146,10 +147,10 @@ class GroundTruth:
 
 
 class BodyViews(NamedTuple):
-    """The robot body's state in MuJoCo's own arrays (views, float64, contiguous: checked
+    """The robot body's state as the engine keeps it (views, float64, contiguous: checked
     when the robot is built): position (3, world), orientation quaternion w, x, y, z (4),
-    rotation matrix body -> world row by row (9), free joint velocity (6: linear in the
-    world frame, angular in the body frame)."""
+    rotation matrix body -> world row by row (9), velocity (6: linear in the world frame,
+    angular in the body frame). MuJoCo's own arrays, or the ODE robot's pose vector."""
     xpos: np.ndarray
     xquat: np.ndarray
     xmat: np.ndarray
@@ -158,8 +159,8 @@ class BodyViews(NamedTuple):
 
 @numba.njit(cache=True)
 def _odometry_into(out, xquat, xmat, qvel):
-    """out = quaternion (4), R^T v_world (3, the body-frame linear velocity), the free
-    joint's angular velocity (3, body frame), in this order of operations."""
+    """out = quaternion (4), R^T v_world (3, the body-frame linear velocity), the
+    angular velocity (3, body frame), in this order of operations."""
     for i in range(4):
         out[i] = xquat[i]
     vx, vy, vz = qvel[0], qvel[1], qvel[2]
@@ -178,11 +179,60 @@ def _odometry_entry():
     return _odometry_into.compile((vec, vec, vec, vec))
 
 
+@dataclass(frozen=True)
+class RobotConfig:
+    """Everything that defines a simulated robot, validated once (ValueError with the
+    reason). physics_substeps 0: the engine's own step (MuJoCo: the model's 2.5 ms; ODE:
+    LpzRobots' 10 ms). pendular_range, motor_power and substance are SPHERICAL's
+    (Sphererobot3Masses' pendularrange, motorpowerfactor and its surface: plastic, as in
+    2012, or foam, as in the 2007 reward runs)."""
+
+    robot: str = "spherical"
+    physics: str = "mujoco"
+    arena: ArenaConfig = field(default_factory=ArenaConfig)
+    seed: int = 0
+    control_period: float = 0.01
+    physics_substeps: int = 0
+    sensor_noise: float = 0.05
+    noise_tau: float = 0.1
+    pendular_range: float = 0.2
+    motor_power: float = 100.0
+    substance: str = "plastic"
+
+    def __post_init__(self):
+        if self.robot not in ROBOT_KINDS:
+            raise ValueError(f"robot must be one of {sorted(ROBOT_KINDS)}, got {self.robot!r}")
+        if self.physics not in PHYSICS:
+            raise ValueError(f"physics must be one of {', '.join(PHYSICS)}, got "
+                             f"{self.physics!r}")
+        if isinstance(self.arena, str):
+            object.__setattr__(self, "arena", ArenaConfig(kind=self.arena))
+        if not (math.isfinite(self.control_period) and self.control_period > 0):
+            raise ValueError(f"control_period must be > 0, got {self.control_period}")
+        if int(self.physics_substeps) < 0:
+            raise ValueError(f"physics_substeps must be >= 1 (0: the engine's step), got "
+                             f"{self.physics_substeps}")
+        if not (math.isfinite(self.sensor_noise) and self.sensor_noise >= 0):
+            raise ValueError(f"sensor_noise must be >= 0, got {self.sensor_noise}")
+        if not (0 < self.noise_tau <= 1):
+            raise ValueError(f"noise tau must be in (0, 1], got {self.noise_tau}")
+        if not (0 < self.pendular_range <= 0.4):
+            raise ValueError(f"pendular_range must be in (0, 0.4], got {self.pendular_range}")
+        if not (math.isfinite(self.motor_power) and self.motor_power > 0):
+            raise ValueError(f"motor_power must be > 0, got {self.motor_power}")
+        if self.substance not in SUBSTANCES:
+            raise ValueError(f"substance must be one of {', '.join(SUBSTANCES)}, got "
+                             f"{self.substance!r}")
+
+
 class Robot:
-    """A MuJoCo robot stepped one control period at a time."""
+    """A simulated robot stepped one control period at a time. The engine classes
+    (mujoco_robots, ode_robots) provide _advance (apply the clipped motors for one
+    control period), _reset_physics, _moving_shapes and time; the robot classes (below)
+    the sensors."""
 
     kind = ""
-    model_file = ""
+    physics = ""
     # the behaviour measures that make sense for this robot (gso_experiments.metrics):
     # "rolling_axis" = share of time per body axis of rotation (a rolling robot);
     # "coverage" = the coverage count at several cell sizes and windows (a driving robot)
@@ -190,47 +240,29 @@ class Robot:
     sensor_names: tuple[str, ...] = ()
     motor_names: tuple[str, ...] = ()
 
-    def __init__(self, arena: str | ArenaConfig = "none", seed: int = 0,
-                 control_period: float = 0.01, physics_substeps: int | None = None,
-                 sensor_noise: float = 0.05):
-        self.arena = arena if isinstance(arena, ArenaConfig) else ArenaConfig(kind=arena)
-        xml = (MODEL_DIR / self.model_file).read_text()
-        self.model = mujoco.MjModel.from_xml_string(
-            xml.replace(ARENA_MARKER, self.arena.geoms_xml()))
-        if not (math.isfinite(control_period) and control_period > 0):
-            raise ValueError(f"control_period must be > 0, got {control_period}")
-        if physics_substeps is None:
-            physics_substeps = max(1, round(control_period / self.model.opt.timestep))
-        if int(physics_substeps) < 1:
-            raise ValueError(f"physics_substeps must be >= 1, got {physics_substeps}")
-        self.control_period = float(control_period)
-        self.substeps = int(physics_substeps)
-        # physics step follows from the control period: substeps * timestep == period
-        self.model.opt.timestep = self.control_period / self.substeps
-        self.data = mujoco.MjData(self.model)
-        self.body_id = self.model.body("robot").id
-        # views into MuJoCo's arrays (they live as long as self.data), read at every step
-        # by compiled code called without numba's type dispatch: checked here, once
-        d, b = self.data, self.body_id
-        self.body_views = BodyViews(d.xpos[b], d.xquat[b], d.xmat[b], d.qvel[0:6])
-        for a, size in zip(self.body_views, (3, 4, 9, 6), strict=True):
-            if not (a.dtype == np.float64 and a.shape == (size,) and a.flags.c_contiguous):
-                raise ValueError("MuJoCo's body state is not a contiguous float64 vector")
-        self._odometry_out = np.empty(10)
+    def __init__(self, config: RobotConfig):
+        self.config = config
+        self.arena = config.arena
+        self.control_period = float(config.control_period)
         self.m = len(self.motor_names)
         self.n = len(self.sensor_names)
-        self.noise = ColouredNoise(self.n, sensor_noise, seed=seed)
-        self.seed = int(seed)
+        self._build()  # the engine's world; sets self.body_views
+        for a, size in zip(self.body_views, (3, 4, 9, 6), strict=True):
+            if not (a.dtype == np.float64 and a.shape == (size,) and a.flags.c_contiguous):
+                raise ValueError("the engine's body state is not a contiguous float64 vector")
+        self._odometry_out = np.empty(10)
+        self.noise = ColouredNoise(self.n, config.sensor_noise, config.noise_tau,
+                                   seed=config.seed)
+        self.seed = int(config.seed)
         self.steps = 0
-        self.reset(seed)
+        self.reset(self.seed)
 
     # -------------------------------------------------------------- interface
     def reset(self, seed: int | None = None) -> np.ndarray:
         """Back to the start pose at rest; reseeds the sensor noise."""
         if seed is not None:
             self.seed = int(seed)
-        mujoco.mj_resetData(self.model, self.data)
-        mujoco.mj_forward(self.model, self.data)
+        self._reset_physics()
         self.noise.reset(self.seed)
         self.steps = 0
         self._motors = np.zeros(self.m)
@@ -246,18 +278,13 @@ class Robot:
         if not math.isfinite(ya.sum()) and not np.all(np.isfinite(ya)):
             raise ValueError(f"motor vector must be finite, got {ya.tolist()}")
         self._motors = np.minimum(np.maximum(ya, -1.0), 1.0)  # = np.clip, without its wrapper
-        np.multiply(self._motors, self.ctrl_scale, out=self.data.ctrl)
-        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+        self._advance(self._motors)
         self.steps += 1
         return self.sensors()
 
     def sensors(self) -> np.ndarray:
         """Current sensor values (n,) with noise (advances the noise process)."""
         return self.clean_sensors() + self.noise.sample()
-
-    @property
-    def time(self) -> float:
-        return float(self.data.time)
 
     @property
     def motors(self) -> np.ndarray:
@@ -269,7 +296,7 @@ class Robot:
         rot = xmat.reshape(3, 3).copy()
         lin_w = qvel[:3].copy()
         ang_b = qvel[3:6].copy()
-        return GroundTruth(time=float(self.data.time), position=xpos.copy(),
+        return GroundTruth(time=self.time, position=xpos.copy(),
                            quaternion=xquat.copy(), rotation=rot,
                            linear_velocity=lin_w, angular_velocity=rot @ ang_b,
                            linear_velocity_body=np.array(self.odometry()[1]),
@@ -279,91 +306,138 @@ class Robot:
         """(quaternion w, x, y, z; linear velocity in the body frame; angular velocity in
         the body frame), plain floats: what the bridge publishes as nav_msgs/Odometry and
         what the in-process runner gives a teacher - one computation for both, so the two
-        agree bit for bit. (Compiled: it runs at every step of a reward run, where three
-        tolist() calls and the float arithmetic in Python cost 1.7 us, this 1.1 us.)"""
+        agree bit for bit. (Compiled: it runs at every step of a reward run.)"""
         out, (_, xquat, xmat, qvel) = self._odometry_out, self.body_views
         _odometry_entry()(out, xquat, xmat, qvel)
         o = out.tolist()
         return tuple(o[0:4]), tuple(o[4:7]), tuple(o[7:10])
 
-    # ------------------------------------------------------------ per robot
-    ctrl_scale = 1.0
+    def shapes(self, static: bool) -> list[scene.Shape]:
+        """What a viewer draws: the arena's boxes (static) or the robot's parts where
+        they are now, from the one scene description of both engines."""
+        if static:
+            return [scene.Shape(name, kind, pos, scene.yaw_quaternion(yaw), size, rgba)
+                    for name, kind, size, pos, yaw, rgba in self.arena.boxes()]
+        return self._moving_shapes()
+
+    def body_axes(self, length: float = 0.6):
+        """(start, end, rgba) of the robot body's three axes (red x, green y, blue z)."""
+        xpos, _, xmat, _ = self.body_views
+        return scene.axes(xpos, xmat.reshape(3, 3), length)
+
+    # ------------------------------------------------------------ per engine
+    time: float
+
+    def _build(self) -> None:
+        raise NotImplementedError
+
+    def _reset_physics(self) -> None:
+        raise NotImplementedError
+
+    def _advance(self, motors: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _moving_shapes(self) -> list[scene.Shape]:
+        raise NotImplementedError
 
     def clean_sensors(self) -> np.ndarray:
         raise NotImplementedError
 
 
-class Spherical(Robot):
-    """Ball with three internal masses. Motor i: target position of mass i,
-    y_i * 0.2 m. Sensor i: world z-component of body axis i, in [-1, 1]."""
+class SphericalRobot(Robot):
+    """Ball with three internal masses (Sphererobot3Masses). Motor i: target position of
+    mass i on body axis i, -y_i * pendular_range * diameter (LpzRobots' slider servo: the
+    slider position is the shell's offset from the mass, so a positive command moves the
+    mass towards -axis i). Sensor i: world z-component of body axis i, in [-1, 1]."""
 
     kind = "spherical"
-    model_file = "spherical.xml"
     measures = ("rolling_axis",)
     sensor_names = ("axis1_z", "axis2_z", "axis3_z")
     motor_names = ("mass1", "mass2", "mass3")
-    ctrl_scale = 0.2  # slider range: 0.2 * diameter (1 m)
 
     def clean_sensors(self) -> np.ndarray:
-        return self.data.xmat[self.body_id].reshape(3, 3)[2, :].copy()
+        return self.body_views.xmat[6:9].copy()
 
     def sensors(self) -> np.ndarray:
         # = clean_sensors() + noise, without the copy (the sum is a new array)
-        return self.data.xmat[self.body_id, 6:9] + self.noise.sample()
+        return self.body_views.xmat[6:9] + self.noise.sample()
 
 
-class TwoWheeled(Robot):
-    """Differential drive. Motor i: desired wheel angular velocity y_i * 12 rad/s.
+class TwoWheeledRobot(Robot):
+    """Differential drive (Nimm2). Motor i: desired wheel angular velocity y_i * 12 rad/s.
     Sensor i: measured wheel angular velocity / 12 rad/s."""
 
     kind = "twowheeled"
-    model_file = "twowheeled.xml"
     measures = ("coverage",)
     sensor_names = ("wheel_left_speed", "wheel_right_speed")
     motor_names = ("wheel_left", "wheel_right")
-    ctrl_scale = 12.0  # rad/s at |y| = 1
-    max_speed = 12.0
-
-    def __init__(self, *args, **kwargs):
-        self._wheel_dofs = None
-        super().__init__(*args, **kwargs)
+    max_speed = 12.0  # rad/s at |y| = 1
 
     def clean_sensors(self) -> np.ndarray:
-        if self._wheel_dofs is None:
-            self._wheel_dofs = np.array([self.model.joint(j).dofadr[0]
-                                         for j in ("wheel_left", "wheel_right")])
-        return self.data.qvel[self._wheel_dofs] / self.max_speed
+        return self.wheel_speeds() / self.max_speed
+
+    def wheel_speeds(self) -> np.ndarray:
+        """(2,) measured wheel angular velocities, rad/s (engine)."""
+        raise NotImplementedError
 
 
-ROBOTS = {"spherical": Spherical, "twowheeled": TwoWheeled}
+ROBOT_KINDS = {"spherical": SphericalRobot, "twowheeled": TwoWheeledRobot}
+ROBOTS = ROBOT_KINDS  # (the kinds, by name)
 
 
-def make_robot(kind: str, **kwargs) -> Robot:
-    """Robot by name ('spherical' | 'twowheeled'); kwargs go to Robot()."""
-    try:
-        cls = ROBOTS[kind]
-    except KeyError:
-        raise ValueError(f"robot must be one of {sorted(ROBOTS)}, got {kind!r}") from None
-    return cls(**kwargs)
+def robot_class(kind: str, physics: str) -> type[Robot]:
+    """The class of a robot kind on an engine; ODE's raises ode_lib.OdeUnavailable (one
+    line naming the package to install) where libode is missing."""
+    if physics == "ode":
+        from . import ode_robots
+        return ode_robots.ROBOTS[kind]
+    from . import mujoco_robots
+    return mujoco_robots.ROBOTS[kind]
+
+
+def make_robot(kind: str, physics: str = "mujoco", **kwargs) -> Robot:
+    """Robot by name ('spherical' | 'twowheeled') on an engine ('mujoco' | 'ode');
+    kwargs: the fields of RobotConfig (arena: a kind or an ArenaConfig)."""
+    config = RobotConfig(robot=kind, physics=physics, **kwargs)
+    return robot_class(kind, physics)(config)
 
 
 # The defaults of the bridge's parameters, defined once here (the sim_bridge node's
 # parameter table takes its defaults from this dict, the in-process runner fills
 # missing keys from it).
+_D = RobotConfig()
 BRIDGE_DEFAULTS = {
-    "robot": "spherical", "arena": ArenaConfig.kind, "arena_size": ArenaConfig.half_size,
-    "obstacles": ArenaConfig.obstacles, "arena_seed": ArenaConfig.layout_seed, "seed": 0,
-    "control_period": 0.01, "physics_substeps": 4, "sensor_noise": 0.05,
+    "robot": _D.robot, "physics": _D.physics, "arena": ArenaConfig.kind,
+    "arena_size": ArenaConfig.half_size, "obstacles": ArenaConfig.obstacles,
+    "arena_seed": ArenaConfig.layout_seed, "seed": _D.seed,
+    "control_period": _D.control_period, "physics_substeps": _D.physics_substeps,
+    "sensor_noise": _D.sensor_noise, "noise_tau": _D.noise_tau,
+    "pendular_range": _D.pendular_range, "motor_power": _D.motor_power,
+    "substance": _D.substance,
 }
 
 
-def robot_from_params(cfg: dict, seed: int | None = None) -> Robot:
-    """The robot the sim_bridge node builds from its parameters (missing keys:
-    BRIDGE_DEFAULTS). Shared by the node and the in-process runner."""
+def config_from_params(cfg: dict, seed: int | None = None) -> RobotConfig:
+    """The RobotConfig of the sim_bridge node's parameters (missing keys:
+    BRIDGE_DEFAULTS)."""
     c = {**BRIDGE_DEFAULTS, **cfg}
     arena = ArenaConfig(kind=c["arena"], half_size=c["arena_size"], obstacles=c["obstacles"],
                         layout_seed=c["arena_seed"])
-    return make_robot(c["robot"], seed=c["seed"] if seed is None else seed,
-                      control_period=c["control_period"],
-                      physics_substeps=c["physics_substeps"], sensor_noise=c["sensor_noise"],
-                      arena=arena)
+    return RobotConfig(robot=c["robot"], physics=c["physics"], arena=arena,
+                       seed=c["seed"] if seed is None else seed,
+                       control_period=c["control_period"],
+                       physics_substeps=c["physics_substeps"], sensor_noise=c["sensor_noise"],
+                       noise_tau=c["noise_tau"], pendular_range=c["pendular_range"],
+                       motor_power=c["motor_power"], substance=c["substance"])
+
+
+def robot_from_params(cfg: dict, seed: int | None = None) -> Robot:
+    """The robot the sim_bridge node builds from its parameters. Shared by the node and
+    the in-process runner."""
+    config = config_from_params(cfg, seed)
+    return robot_class(config.robot, config.physics)(config)
+
+
+__all__ = ["ArenaConfig", "BodyViews", "ColouredNoise", "GroundTruth", "Robot", "RobotConfig",
+           "SphericalRobot", "TwoWheeledRobot", "make_robot", "robot_from_params",
+           "config_from_params", "BRIDGE_DEFAULTS", "PHYSICS", "replace"]

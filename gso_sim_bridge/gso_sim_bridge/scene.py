@@ -1,27 +1,23 @@
-"""What a viewer needs to draw the simulation, from the MuJoCo model itself (no ROS):
-every geom but the floor as a primitive shape with its world pose, size and colour,
-split into the static arena (walls, obstacles: the world body's geoms) and the moving
-robot; plus the robot's body axes. The bridge turns these into a
-visualization_msgs/MarkerArray (Foxglove, RViz)."""
+"""What a viewer needs to draw the simulation, engine-neutral (no ROS, no engine): every
+part as a primitive shape with its world pose, size and colour. Both engines describe
+their robots so (Robot.shapes), the arena is ArenaConfig.boxes; the bridge turns shapes
+into visualization_msgs/MarkerArray (Foxglove, RViz), render.py into video frames."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
-# MuJoCo geom type -> the shape a viewer draws (a capsule: a cylinder and two caps)
-KINDS = {int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere", int(mujoco.mjtGeom.mjGEOM_BOX): "box",
-         int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
-         int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
-         int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): "sphere"}
+KINDS = ("sphere", "box", "cylinder", "capsule")
 
 
 @dataclass(frozen=True)
 class Shape:
-    """One primitive: kind (sphere | box | cylinder), centre and orientation in the world
-    (quaternion w, x, y, z), full extent along its own x, y, z (m), colour RGBA."""
+    """One primitive: kind (sphere | box | cylinder | capsule), centre and orientation in
+    the world (quaternion w, x, y, z), size: full extents along its own x, y, z (a capsule:
+    2 r, 2 r and the length of its cylinder, along its z), colour RGBA."""
 
     name: str
     kind: str
@@ -31,47 +27,64 @@ class Shape:
     rgba: tuple[float, float, float, float]
 
 
-def _rgba(model: mujoco.MjModel, g: int) -> tuple[float, ...]:
-    mat = int(model.geom_matid[g])
-    rgba = model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[g]
-    return tuple(float(v) for v in rgba)
+def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
 
 
-def shapes(model: mujoco.MjModel, data: mujoco.MjData, static: bool) -> list[Shape]:
-    """The arena's geoms (static=True: those of the world body, the floor left out) or
-    the robot's (static=False), where they are now."""
-    out = []
-    quat = np.zeros(4)
-    for g in range(model.ngeom):
-        kind = KINDS.get(int(model.geom_type[g]))
-        if kind is None or (int(model.geom_bodyid[g]) == 0) != static:
-            continue  # planes and meshes are not drawn; the other half of the scene
-        mujoco.mju_mat2Quat(quat, data.geom_xmat[g])
-        size = model.geom_size[g]
-        name = model.geom(g).name or f"geom{g}"
-        pos, q, rgba = tuple(map(float, data.geom_xpos[g])), tuple(map(float, quat)), \
-            _rgba(model, g)
-        if kind == "sphere":
-            out.append(Shape(name, "sphere", pos, q, (2 * size[0],) * 3, rgba))
-        elif kind == "box":
-            out.append(Shape(name, "box", pos, q, tuple(2 * float(s) for s in size), rgba))
-        else:  # cylinder, capsule: radius size[0], half length size[1], along local z
-            r, half = float(size[0]), float(size[1])
-            out.append(Shape(name, "cylinder", pos, q, (2 * r, 2 * r, 2 * half), rgba))
-            if kind == "capsule":
-                axis = data.geom_xmat[g].reshape(3, 3)[:, 2]
-                for sign, end in ((1, "cap_a"), (-1, "cap_b")):
-                    c = tuple(float(v) for v in data.geom_xpos[g] + sign * half * axis)
-                    out.append(Shape(f"{name}_{end}", "sphere", c, q, (2 * r,) * 3, rgba))
-    return out
+def quaternion_of(rot: np.ndarray) -> tuple[float, float, float, float]:
+    """(w, x, y, z) of a 3 x 3 rotation matrix (Shepperd's method)."""
+    r = np.asarray(rot, dtype=np.float64).reshape(3, 3)
+    tr = r[0, 0] + r[1, 1] + r[2, 2]
+    if tr > 0:
+        s = 2.0 * math.sqrt(1.0 + tr)
+        q = (0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s)
+    else:
+        i = int(np.argmax(np.diag(r)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
+        v = [0.0, 0.0, 0.0]
+        v[i] = 0.25 * s
+        v[j] = (r[j, i] + r[i, j]) / s
+        v[k] = (r[k, i] + r[i, k]) / s
+        q = ((r[k, j] - r[j, k]) / s, *v)
+    q = np.array(q)
+    q /= np.linalg.norm(q)
+    return tuple(float(v) for v in (q if q[0] >= 0 else -q))
 
 
-def body_axes(model: mujoco.MjModel, data: mujoco.MjData, length: float = 0.6
-              ) -> list[tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]]:
-    """(start, end, rgba) of the robot body's three axes (red x, green y, blue z)."""
-    body = model.body("robot").id
-    start = data.xpos[body]
-    rot = data.xmat[body].reshape(3, 3)
+def primitive(name: str, kind: str, position, rotation, size, rgba) -> Shape:
+    """A Shape from a world pose (rotation: 3 x 3) and an engine-neutral size: sphere
+    radius; box full extents; cylinder and capsule (radius, cylinder length)."""
+    size = tuple(float(s) for s in np.atleast_1d(size))
+    if kind == "sphere":
+        scale = (2 * size[0],) * 3
+    elif kind == "box":
+        scale = size
+    else:
+        scale = (2 * size[0], 2 * size[0], size[1])
+    return Shape(name, kind, tuple(float(v) for v in position), quaternion_of(rotation), scale,
+                 tuple(float(v) for v in rgba))
+
+
+def axes(position, rotation: np.ndarray, length: float = 0.6):
+    """(start, end, rgba) of a body's three axes (red x, green y, blue z)."""
     colours = ((0.9, 0.1, 0.1, 1.0), (0.1, 0.8, 0.1, 1.0), (0.1, 0.2, 0.9, 1.0))
-    return [(tuple(map(float, start)), tuple(map(float, start + length * rot[:, i])), colours[i])
-            for i in range(3)]
+    start = np.asarray(position, dtype=np.float64)
+    return [(tuple(map(float, start)), tuple(map(float, start + length * rotation[:, i])),
+             colours[i]) for i in range(3)]
+
+
+def split_capsule(shape: Shape) -> list[Shape]:
+    """A capsule as viewers without one draw it: a cylinder and two sphere caps."""
+    if shape.kind != "capsule":
+        return [shape]
+    d, length = shape.scale[0], shape.scale[2]
+    w, x, y, z = shape.quaternion
+    axis = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+    out = [Shape(shape.name, "cylinder", shape.position, shape.quaternion, shape.scale,
+                 shape.rgba)]
+    for sign, end in ((1, "cap_a"), (-1, "cap_b")):
+        c = tuple(float(v) for v in np.add(shape.position, sign * length / 2 * axis))
+        out.append(Shape(f"{shape.name}_{end}", "sphere", c, shape.quaternion, (d, d, d),
+                         shape.rgba))
+    return out

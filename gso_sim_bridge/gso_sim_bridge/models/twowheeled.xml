@@ -4,16 +4,20 @@
      it touches the floor and drags (plastic on plastic: mu 0.8 * 0.8 = 0.64); wheels:
      spheres radius 0.25 m, 0.2 kg, at y = +-0.35 m (track 0.70 m), rubber on plastic
      mu 3 * 0.8 = 2.4; velocity motors, target y * 12 rad/s, torque limit 5 N m.
+     Friction: every contact of the robot is normal-only here (condim 1); its friction is
+     ODE's law with LpzRobots' surfaces (Coulomb with force-dependent slip, ODE's box
+     approximation), computed by our code at every physics step (mujoco_robots.py). With
+     MuJoCo's own soft friction the dragging capsule made the robot hop (no floor contact
+     in a third of the steps) and moved its load onto the body while driving (76/12/12 %),
+     and it drove (1, 1) at 1.0 m/s where ODE drives 2.9 m/s (docs/physics.md).
      Where MuJoCo needs something else, the reason is written at the number. -->
 <mujoco model="twowheeled">
   <compiler angle="radian" autolimits="true"/>
-  <!-- 2.5 ms physics step, 4 substeps per 10 ms control period (see spherical.xml).
-       cone="elliptic": with MuJoCo's default pyramidal cone every contact row mixes the
-       normal with the tangential directions, and a freely spinning wheel is almost
-       massless tangentially, so its contact rows become very soft and the capsule takes
-       ~99 % of the weight at rest (measured: 42.9 N of 43.2 N). The elliptic cone keeps
-       the normal row separate. -->
-  <option timestep="0.0025" integrator="implicitfast" cone="elliptic"/>
+  <!-- 1 ms physics step, 10 substeps per 10 ms control period: the explicit friction of
+       a wheel (slip 0.01 m/(s N) on a wheel whose rim weighs 0.08 kg) needs steps below
+       1.6 ms to be stable, and a turn with one slow wheel still changed from 2 ms to 1 ms
+       (docs/physics.md). -->
+  <option timestep="0.001" integrator="implicitfast"/>
   <visual><global offwidth="1280" offheight="720"/><quality shadowsize="2048"/></visual>
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1=".82 .84 .86" rgb2=".68 .70 .72"
@@ -36,25 +40,24 @@
            MuJoCo's solref is a time constant scaled by each contact's effective mass, not
            a spring in N/m, so the two time constants below were chosen to give the same
            rest state, measured: sinking 5.1 mm, capsule 22.3 N, wheels 10.4 N each of
-           43.2 N (tests/test_robots.py checks the split). priority="1" makes the robot's
-           friction and softness win over the floor's (MuJoCo otherwise takes the larger
-           friction of the pair, 1.0 from the floor). -->
+           43.2 N (tests/test_robots.py checks the split, at rest and driving).
+           priority="1" makes the robot's condim and softness win over the floor's. -->
       <geom name="body" type="capsule" fromto="-0.25 0 0 0.25 0 0" size="0.25" mass="4"
-            rgba=".2 .4 .8 1" contype="3" conaffinity="3" priority="1"
-            friction="0.64 0.005 0.0001" solref="0.2 1"/>
+            rgba=".2 .4 .8 1" contype="3" conaffinity="3" priority="1" condim="1"
+            solref="0.2 1"/>
       <site name="heading" type="box" pos="0.45 0 0.12" size="0.06 0.04 0.04" rgba=".95 .95 .95 1"/>
       <!-- sphere wheels (Nimm2's default, sphereWheels); they overlap the capsule, which
            MuJoCo, as ODE's robot space, does not collide (parent and child bodies). -->
       <body name="wheel_left" pos="0 0.35 0">
         <joint name="wheel_left" type="hinge" axis="0 1 0"/>
-        <geom name="wheel_left" type="sphere" size="0.25" mass="0.2" priority="1"
-              friction="2.4 0.005 0.0001" solref="0.13 1"
+        <geom name="wheel_left" type="sphere" size="0.25" mass="0.2" priority="1" condim="1"
+              solref="0.13 1"
               rgba=".15 .15 .15 1" contype="3" conaffinity="3"/>
       </body>
       <body name="wheel_right" pos="0 -0.35 0">
         <joint name="wheel_right" type="hinge" axis="0 1 0"/>
-        <geom name="wheel_right" type="sphere" size="0.25" mass="0.2" priority="1"
-              friction="2.4 0.005 0.0001" solref="0.13 1"
+        <geom name="wheel_right" type="sphere" size="0.25" mass="0.2" priority="1" condim="1"
+              solref="0.13 1"
               rgba=".15 .15 .15 1" contype="3" conaffinity="3"/>
       </body>
     </body>
