@@ -1,5 +1,8 @@
 # Martius, Herrmann & Der 2007: SPHERICAL, reward = speed, r = tanh(|v|/4 - 1): 'about twice the speed'.
-# gamma 0.99 as in 2007; guidance from minute 5, measured from minute 5.
+# The 2007 protocol (LpzRobots simulations/reinforcement): control every second physics step
+# (50 Hz), sensor noise 0.05 with tau 0.25, pendularrange 0.15, motorpowerfactor 150, a foam
+# shell; gamma 0.99 as in 2007 (the update is scaled by 1 - 0.99 tanh r); guidance from
+# minute 5, measured from minute 5.
 /**/scenario:
   ros__parameters:
     teacher: reward_teacher
@@ -10,11 +13,16 @@
     robot: spherical
     arena: none
     sensor_noise: 0.05
-    control_period: 0.01
+    noise_tau: 0.25
+    control_period: 0.02
+    pendular_range: 0.15
+    motor_power: 150.0
+    substance: foam
 /**/homeokinetic:
   ros__parameters:
     n_sensors: 3  # the robot's; the controller's size never comes from a message
     n_motors: 3
+    rate_hz: 50.0
     eps_c: 0.1
     eps_a: 0.1
     gamma: 0.99
