@@ -2,9 +2,13 @@
 from __future__ import annotations
 
 import os
+import secrets
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
+from processes import VAR, end_owned
 
 from gso_msgs_py.dds import use_loopback_profile
 
@@ -60,18 +64,27 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.ros)
 
 
-def pytest_sessionfinish(session, exitstatus):
-    """The `ros2` fallback's daemons (one per test domain) end with the test session."""
-    import signal as _signal
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit():
-            continue
-        try:
-            cmd = (d / "cmdline").read_bytes()
-        except OSError:
-            continue
-        if b"gso_ros2cli.daemon" in cmd:
-            try:
-                os.kill(int(d.name), _signal.SIGTERM)
-            except OSError:
-                pass
+def pytest_configure(config):
+    """This run's token, inherited by every process it starts (a nested run's begins with
+    its parent's), and the reaper that ends them when the run ends, however it ends."""
+    parent = os.environ.get(VAR)
+    token = (parent + "/" if parent else "") + f"{os.getpid()}-{secrets.token_hex(4)}"
+    os.environ[VAR] = token
+    config._gso_token = token
+    config._gso_reaper = subprocess.Popen(
+        [sys.executable, str(Path(__file__).with_name("processes.py")), str(os.getpid()),
+         token], env={k: v for k, v in os.environ.items() if k != VAR},
+        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True)
+
+
+def pytest_unconfigure(config):
+    """What the tests left running (the CLI's daemons, a process a failed test did not
+    stop) ends with the run; the reaper, with nothing left to do, ends itself."""
+    token = getattr(config, "_gso_token", None)
+    if token is None:
+        return
+    left = end_owned(token)
+    if left:
+        print(f"\n[test run] ended {len(left)} process(es) the tests left: {left}",
+              file=sys.stderr)

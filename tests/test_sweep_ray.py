@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from processes import VAR, end, owned
 
 from gso_experiments.scenario import load_scenario
 from gso_experiments.sweep import sweep
@@ -37,17 +38,17 @@ def finished(out: Path) -> dict[str, float]:
 
 
 def ray_processes() -> dict[int, str]:
-    """pid -> command line of every Ray process on this machine (raylet, GCS, workers)."""
+    """pid -> command line of every Ray process of this test run (raylet, GCS, workers:
+    they carry the run's token; another user's Ray on the machine is not looked at)."""
     found = {}
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit() or int(d.name) == os.getpid():
-            continue
+    for pid in owned(os.environ[VAR], exclude=(os.getpid(),)):
         try:
-            text = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            text = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(
+                errors="replace")
         except OSError:
             continue
         if "raylet" in text or "gcs_server" in text or text.startswith("ray::"):
-            found[int(d.name)] = text
+            found[pid] = text
     return found
 
 
@@ -156,5 +157,6 @@ def test_a_sweep_joins_a_running_cluster_of_a_head_and_a_worker_node(local_refer
         assert proc.returncode == 0, log
         same_results(local_reference, tmp_path)
     finally:
-        subprocess.run([ray_cli, "stop", "--force"], env=env, capture_output=True, timeout=120)
+        # (not `ray stop`: it ends every Ray of the user on the machine, ours or not)
+        end(list(ray_processes()))
     assert not ray_processes()
