@@ -1,8 +1,9 @@
 # Martius, Herrmann & Der 2007: SPHERICAL, reward = speed, r = tanh(|v|/4 - 1): 'about twice the speed'.
-# The 2007 protocol (LpzRobots simulations/reinforcement): control every second physics step
-# (50 Hz), sensor noise 0.05 with tau 0.25, pendularrange 0.15, motorpowerfactor 150, a foam
-# shell; gamma 0.99 as in 2007 (the update is scaled by 1 - 0.99 tanh r); guidance from
-# minute 5, measured from minute 5.
+# The 2007 protocol (LpzRobots simulations/reinforcement): the controller InvertMotorNStep
+# (eps_C = eps_A = 0.1, root error, the sensors' derivatives in the model), control every
+# second physics step (50 Hz), sensor noise 0.05 with tau 0.25, pendularrange 0.15,
+# motorpowerfactor 150, a foam shell; gamma 0.99 as in 2007 (the controller's update is
+# scaled by 1 - 0.99 tanh r); guidance from minute 5, measured from minute 5.
 /**/scenario:
   ros__parameters:
     teacher: reward_teacher
@@ -23,6 +24,9 @@
     n_sensors: 3  # the robot's; the controller's size never comes from a message
     n_motors: 3
     rate_hz: 50.0
+    controller: invertmotornstep
+    root_error: 3
+    use_sd: true
     eps_c: 0.1
     eps_a: 0.1
     gamma: 0.99

@@ -155,9 +155,10 @@ def _take(ws, o, size):
 
 
 @numba.njit(cache=True)
-def pinv_into(out, mat, ws, o):
-    """out = the pseudo-inverse of mat (p x q) exactly as the spec defines it; scratch
-    from the workspace ws at offset o (3 min(p, q)^2 numbers)."""
+def pinv_into(out, mat, ws, o, lam=1e-8):
+    """out = the pseudo-inverse of mat (p x q) exactly as the spec defines it (lam: the
+    regularization added when the plain inverse is not finite); scratch from the
+    workspace ws at offset o (3 min(p, q)^2 numbers)."""
     p, q = mat.shape
     tall = p > q
     k = q if tall else p
@@ -175,7 +176,7 @@ def pinv_into(out, mat, ws, o):
     if not _all_finite(rinv):
         for i in range(k):
             for j in range(k):
-                r[i, j] = r[i, j] + (1e-8 if i == j else 0.0)
+                r[i, j] = r[i, j] + (lam if i == j else 0.0)
         _invert(rinv, a, r)
     return _mm(out, rinv, mat.T) if tall else _mm(out, mat.T, rinv)
 

@@ -37,75 +37,12 @@ from std_srvs.srv import Trigger
 
 import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
-from gso_msgs_py.node_params import Param, StartupError, declare
+from gso_msgs_py.node_params import StartupError, declare
 
-from . import state_file
-from .homeokinesis import (
-    PARAM_SPECS,
-    Homeokinetic,
-    HomeokineticParams,
-    warm_up,
-)
+from . import controller_params, state_file
+from .homeokinesis import CONTROLLERS, Controller, params_from_saved, warm_up
 from .teachers import apply_teaching
 
-CORE_PARAMS = tuple(s for s in PARAM_SPECS if s.name != "causeaware") + (
-    Param("causeaware", -1.0, "model update uses y + causeaware*pinv(A) xi; -1: the "
-          "default (0.01 with extended model, else 0)", -1.0, 1.0),)
-NODE_PARAMS = (
-    Param("mode", "realtime", "realtime (timer) | lockstep (answer each sensor message)",
-          choices=contract.MODES, read_only=True),
-    Param("rate_hz", 100.0, "realtime: control rate on the node clock, Hz", 1.0, 10000.0,
-          read_only=True),
-    Param("n_sensors", 0, "number of sensors (the robot's); 0: from state_file", 0,
-          state_file.MAX_SIZE, read_only=True),
-    Param("n_motors", 0, "number of motors; 0: as many as sensors", 0, state_file.MAX_SIZE,
-          read_only=True),
-    Param("motor_names", [""], "names in the motor message ([''] : y0, y1, ...)",
-          read_only=True),
-    # a robot through ros2_control (README "Running on your robot")
-    Param("sensor_joints", [""], "joints to read, in this order, by name from the sensor "
-          "message (joint_state_broadcaster: any order, more joints; one missing: the "
-          "message is rejected and counted). [''] : the values in message order, exactly "
-          "n_sensors of them", read_only=True),
-    Param("sensor_field", "position", "the JointState field read with sensor_joints",
-          choices=contract.JOINT_FIELDS, read_only=True),
-    Param("sensor_scale", [1.0], "x_i = sensor_scale_i * (value_i - sensor_offset_i): maps "
-          "the robot's units into about [-1, 1] (one value: for all sensors)",
-          read_only=True),
-    Param("sensor_offset", [0.0], "see sensor_scale (one value: for all sensors)",
-          read_only=True),
-    Param("motor_interface", "joint_state", "joint_state: y on `motors` (our bridge); "
-          "float64_multi_array: also motor_scale * y as std_msgs/Float64MultiArray on "
-          "`commands` (a forward_command_controller: remap commands:=/<name>/commands)",
-          choices=("joint_state", "float64_multi_array"), read_only=True),
-    Param("motor_scale", [1.0], "float64_multi_array: command_i = motor_scale_i * y_i, the "
-          "robot's units (one value: for all motors)", read_only=True),
-    Param("command_reliability", "reliable", "QoS of `commands`: reliable (what a "
-          "forward_command_controller subscribes with) | best_effort (sensor data)",
-          choices=("reliable", "best_effort"), read_only=True),
-    Param("sensor_timeout", 0.5, "wall s without usable sensors before learning stops and "
-          "the motors are zeroed", 0.01, 3600.0),
-    Param("stamp_tolerance", 5.0, "a reading stamped further ahead of the node clock "
-          "than this (s) is rejected (raise it for a robot whose clock runs ahead)", 0.0,
-          1e6),
-    Param("teaching_timeout", 0.5, "realtime: teaching older than this (wall s) is not "
-          "applied", 0.01, 3600.0),
-    Param("wait_for_teaching", False, "lockstep: wait for the teaching stamped for each "
-          "step (deterministic guided runs)", read_only=True),
-    Param("teaching_wait", 5.0, "lockstep: longest wait for a step's teaching, wall s from "
-          "the first time that step was seen; after one expired wait the teacher counts as "
-          "absent (no more waiting) until it publishes again", 0.0, 60.0),
-    Param("guidance_start", 0.0, "sim time (s) from which gamma applies; before: gamma "
-          "counts as 0", 0.0, 1e9),
-    Param("state_file", "", "learned state: loaded at start if it exists, saved on "
-          "shutdown, every save_period and on ~/save ('' : none)", read_only=True),
-    Param("monitor_every", 1, "publish ~/errors, ~/C and ~/A every this many steps, each "
-          "only while someone subscribes (heavy at lock-step speed; LpzRobots samples its "
-          "inspectables at an interval too)", 1,
-          1_000_000),
-    Param("save_period", 30.0, "seconds (wall) between automatic saves (a failed save is "
-          "retried at the next period); 0: only on shutdown and ~/save", 0.0, 1e6),
-)
 MAX_TAKE = 5000  # sensor messages taken per realtime tick at most (the reader keeps 200)
 TEACHING_TOPICS = {"motor_target": contract.MOTOR_TARGET,
                    "sensor_target": contract.SENSOR_TARGET, "reward": contract.REWARD}
@@ -119,18 +56,25 @@ class Teaching:
     wall: float  # monotonic time of receipt
 
 
-def core_params(cfg: dict) -> HomeokineticParams:
+def core_params(cfg: dict):
     """The core's parameters from the node's (ValueError with the reason)."""
-    return HomeokineticParams.from_dict(cfg)
+    return CONTROLLERS[cfg["controller"]].params_class.from_dict(cfg)
 
 
 class HomeokineticNode(Node):
     def __init__(self, **kwargs):
         super().__init__("homeokinetic", **kwargs)
+        # the table follows the controller kind and the values given (a derived default);
         # every change (and the start configuration) is validated through the core's
         # parameter class, whether or not a step has been taken yet
-        self.cfg = declare(self, CORE_PARAMS + NODE_PARAMS,
-                           validate=lambda cfg, changes: core_params(cfg),
+        given = {k: p.value for k, p in getattr(self, "_parameter_overrides", {}).items()}
+        try:
+            self.core_specs = controller_params.core_specs(
+                given.get("controller", controller_params.CONTROLLER.default), given)
+        except ValueError as exc:
+            raise StartupError(f"parameter {exc}") from None
+        table = (controller_params.CONTROLLER, *self.core_specs, *controller_params.NODE_PARAMS)
+        self.cfg = declare(self, table, validate=lambda cfg, changes: core_params(cfg),
                            apply=self._apply_params)
         self.mode = self.cfg["mode"]
         self.throttled = contract.Throttled(self.get_logger())
@@ -223,11 +167,11 @@ class HomeokineticNode(Node):
 
     # ------------------------------------------------------------ parameters
     def _apply_params(self, changes: dict) -> None:
-        if any(s.name in changes for s in PARAM_SPECS):
+        if any(s.name in changes for s in self.core_specs):
             self.ctl.update_params(**core_params(self.cfg).runtime_values())
 
     # ------------------------------------------------------------ state file
-    def _create_controller(self) -> Homeokinetic:
+    def _create_controller(self) -> Controller:
         """The controller from the parameters, with the learned state of
         `state_file` when there is a usable one. StartupError (the node does not
         start, the file is left as it is) for a file that is not ours or a size
@@ -242,12 +186,16 @@ class HomeokineticNode(Node):
                                    "(e.g. -p n_sensors:=3) or a state_file to continue from")
             n, m = saved.n, m or saved.m
         m = m or n
+        if saved is not None and saved.kind != self.cfg["controller"]:
+            raise StartupError(
+                f"state file {path} was written by the {saved.kind} controller, the node runs "
+                f"{self.cfg['controller']} (parameter controller); it is left untouched")
         if saved is not None and (saved.n, saved.m) != (n, m):
             raise StartupError(
                 f"state file {path} is for {saved.n} sensors x {saved.m} motors, the node is "
                 f"set to {n} x {m} (n_sensors, n_motors): another robot's state? Choose "
                 "another state_file or fix the sizes")
-        ctl = Homeokinetic(n, m, params)
+        ctl = CONTROLLERS[self.cfg["controller"]](n, m, params)
         if saved is not None:
             self._restore(ctl, saved, path)
         self.get_logger().info(f"controller: {n} sensors, {m} motors")
@@ -272,21 +220,22 @@ class HomeokineticNode(Node):
             log.error(f"state file damaged ({exc}): kept as {kept}, starting fresh")
             return None
 
-    def _restore(self, ctl: Homeokinetic, saved: state_file.Saved, path: str) -> None:
+    def _restore(self, ctl: Controller, saved: state_file.Saved, path: str) -> None:
         """Learned state from the file, parameters from the node (reported where the
         file's start-only parameters differ)."""
         mine = core_params(self.cfg)
         try:
-            ctl.restore({"n": saved.n, "m": saved.m, "state": saved.state,
+            params_from_saved(saved.params, type(ctl))
+            ctl.restore({"kind": saved.kind, "n": saved.n, "m": saved.m, "state": saved.state,
                          "params": saved.params, "counters": saved.counters}, params=mine)
         except ValueError as exc:
             kept = state_file.quarantine(path)
             self.get_logger().error(f"state file damaged ({exc}): kept as {kept}, "
                                     "starting fresh")
             return
-        differ = [f"{name}: file {saved.params.get(name)}, node {getattr(mine, name)}"
-                  for name in ("extended_model", "init_feedback_strength")
-                  if saved.params.get(name) != getattr(mine, name)]
+        differ = [f"{s.name}: file {saved.params.get(s.name)}, node {getattr(mine, s.name)}"
+                  for s in self.core_specs
+                  if not s.runtime and saved.params.get(s.name) != getattr(mine, s.name)]
         if differ:
             self.get_logger().warning(
                 "state file start-only parameters differ from the node's; the node's are "

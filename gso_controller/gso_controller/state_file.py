@@ -28,7 +28,10 @@ from pathlib import Path
 import numpy as np
 from numpy.lib import format as npy_format
 
-FORMAT = "gso_homeokinetic_state/1"
+# the file format of each controller kind (homeokinesis.CONTROLLERS)
+FORMATS = {"homeokinetic": "gso_homeokinetic_state/1",
+           "invertmotornstep": "gso_invertmotornstep_state/1"}
+FORMAT = FORMATS["homeokinetic"]
 ENTRIES = ("state.npy", "meta.npy")
 META_KEYS = {"format", "n", "m", "params", "counters"}
 MAX_SIZE = 1000  # sensors or motors: the node's parameter range
@@ -51,6 +54,7 @@ class Saved:
     params: dict
     counters: dict
     state: np.ndarray
+    kind: str = "homeokinetic"  # the controller that wrote it
 
 
 def _looks_ours(head: bytes) -> bool:
@@ -97,9 +101,11 @@ def _read_npy_header(f) -> tuple[tuple[int, ...], np.dtype]:
     return shape, dtype
 
 
-def state_size(n: int, m: int) -> int:
+def state_size(n: int, m: int, kind: str = "homeokinetic") -> int:
     from ._kernel import state_layout
-    return state_layout(n, m)["size"][0]
+    from ._kernel_imn import state_layout as imn_layout
+    layout = imn_layout if kind == "invertmotornstep" else state_layout
+    return layout(n, m)["size"][0]
 
 
 def read(path: str | os.PathLike) -> Saved:
@@ -122,8 +128,8 @@ def read(path: str | os.PathLike) -> Saved:
             if text.shape != () or text.dtype.kind != "U":
                 raise Damaged("metadata is not a string")
             meta = json.loads(str(text))
-            n, m = _check_meta(meta)
-            expected = state_size(n, m)
+            n, m, kind = _check_meta(meta)
+            expected = state_size(n, m, kind)
             info = z.getinfo("state.npy")
             if info.file_size > 8 * expected + 4096:
                 raise Damaged(f"state entry of {info.file_size} bytes for {n}x{m}")
@@ -140,17 +146,19 @@ def read(path: str | os.PathLike) -> Saved:
         raise Damaged(f"cannot read {path}: {type(exc).__name__}: {exc}") from None
     if state.shape != (expected,) or not np.all(np.isfinite(state)):
         raise Damaged("state is truncated or has non-finite values")
-    return Saved(n, m, dict(meta["params"]), dict(meta.get("counters") or {}), state)
+    return Saved(n, m, dict(meta["params"]), dict(meta.get("counters") or {}), state, kind)
 
 
-def _check_meta(meta) -> tuple[int, int]:
+def _check_meta(meta) -> tuple[int, int, str]:
     if not isinstance(meta, dict):
         raise Damaged("metadata is not a JSON object")
     extra = set(meta) - META_KEYS
     if extra or not {"n", "m", "params"} <= set(meta):
         raise Damaged(f"metadata keys {sorted(meta)}, expected {sorted(META_KEYS)}")
-    if meta.get("format", FORMAT) != FORMAT:
-        raise Damaged(f"format {meta['format']!r}, expected {FORMAT!r}")
+    kinds = {f: k for k, f in FORMATS.items()}
+    if meta.get("format", FORMAT) not in kinds:
+        raise Damaged(f"format {meta['format']!r}, expected one of {sorted(kinds)}")
+    kind = kinds[meta.get("format", FORMAT)]
     n, m = meta["n"], meta["m"]
     for name, v in (("n", n), ("m", m)):
         if not isinstance(v, int) or isinstance(v, bool) or not 1 <= v <= MAX_SIZE:
@@ -161,7 +169,7 @@ def _check_meta(meta) -> tuple[int, int]:
     if counters is not None and not (isinstance(counters, dict) and all(
             isinstance(v, int) and not isinstance(v, bool) for v in counters.values())):
         raise Damaged("metadata counters are not integers")
-    return n, m
+    return n, m, kind
 
 
 @contextmanager
@@ -187,10 +195,10 @@ def atomic_file(path: str | os.PathLike, mode: str = "wb"):
 
 
 def write(path: str | os.PathLike, n: int, m: int, params: dict, counters: dict,
-          state: np.ndarray) -> Path:
+          state: np.ndarray, kind: str = "homeokinetic") -> Path:
     """Atomic save (atomic_file). Returns the file written. Raises OSError (nothing
     replaced) if it cannot be written."""
-    meta = json.dumps({"format": FORMAT, "n": n, "m": m, "params": params,
+    meta = json.dumps({"format": FORMATS[kind], "n": n, "m": m, "params": params,
                        "counters": counters})
     with atomic_file(path) as f:
         np.savez(f, state=np.asarray(state, dtype=np.float64), meta=np.array(meta))

@@ -22,23 +22,15 @@ from sensor_msgs.msg import JointState
 
 import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
-from gso_msgs_py.node_params import Param, StartupError, declare
+from gso_msgs_py.node_params import StartupError, declare
 
 from . import teachers
 from .teachers import StepInput
 
-MODE = Param("mode", "realtime", "QoS of the sensor/motor streams: realtime | lockstep",
-             choices=contract.MODES, read_only=True)
-KIND = Param("kind", "", "the teacher: " + ", ".join(teachers.TEACHERS), read_only=True,
-             choices=tuple(teachers.TEACHERS))
 TOPICS = {"motor_target": contract.MOTOR_TARGET, "sensor_target": contract.SENSOR_TARGET,
           "reward": contract.REWARD}
 NAMES = {"motor_target": "y", "sensor_target": "x", "reward": "reward"}
-
-
-def node_params(cls: type[teachers.Teacher]) -> tuple[Param, ...]:
-    """The node's parameters: the mode, then the teacher's own specs."""
-    return (MODE, *cls.params)
+KIND, node_params = teachers.KIND, teachers.node_params
 
 
 class TeacherNode(Node):

@@ -22,6 +22,8 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
+from gso_msgs_py.spec import MODES, Param
+
 from .guidance import (
     PATTERNS,
     REWARDS,
@@ -30,7 +32,7 @@ from .guidance import (
     RewardFunction,
     SensorTargetRule,
 )
-from .homeokinesis import Homeokinetic, ParamSpec
+from .homeokinesis import Controller, ParamSpec
 
 NS_PER_S = 1_000_000_000
 PRODUCES = ("motor_target", "sensor_target", "reward")
@@ -218,7 +220,20 @@ class RewardTeacher(Teacher):
                                                 o.angular_body)
 
 
-def teaching_setter(ctl: Homeokinetic, produces: str):
+# --- the teacher node's parameters (ROS-free: params files are checked against them) ------
+
+MODE = Param("mode", "realtime", "QoS of the sensor/motor streams: realtime | lockstep",
+             choices=MODES, read_only=True)
+KIND = Param("kind", "", "the teacher: " + ", ".join(TEACHERS), read_only=True,
+             choices=tuple(TEACHERS))
+
+
+def node_params(cls: type[Teacher]) -> tuple[ParamSpec, ...]:
+    """A teacher node's parameters: the mode, then the teacher's own specs."""
+    return (MODE, *cls.params)
+
+
+def teaching_setter(ctl: Controller, produces: str):
     """The controller's method that takes this kind of teaching (bound once: the runner
     calls it at every step)."""
     setters = {"motor_target": ctl.set_motor_teaching, "sensor_target": ctl.set_sensor_teaching,
@@ -228,7 +243,7 @@ def teaching_setter(ctl: Homeokinetic, produces: str):
     return setters[produces]
 
 
-def apply_teaching(ctl: Homeokinetic, produces: str, value) -> None:
+def apply_teaching(ctl: Controller, produces: str, value) -> None:
     """Give the controller one step's teaching (the motor target the step then used:
     `ctl.last_motor_target`). Raises ValueError for a bad value."""
     teaching_setter(ctl, produces)(value)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from gso_controller.homeokinesis import Homeokinetic, HomeokineticParams
+from gso_controller.homeokinesis import make_controller
 from gso_controller.teachers import Odometry, StepInput, make_teacher, teaching_setter
 from gso_sim_bridge.robots import robot_from_params
 
@@ -69,7 +69,8 @@ def run(scenario: Scenario, record: bool = True, progress=None,
         raise ValueError(f"{scenario.name}: the controller is set to {sizes[0]} sensors x "
                          f"{sizes[1]} motors, the robot has {robot.n} x {robot.m}")
     x = robot.reset()  # as the bridge does after building the robot
-    ctl = Homeokinetic(robot.n, robot.m, HomeokineticParams.from_dict(scenario.controller))
+    ctl = make_controller(scenario.controller.get("controller", "homeokinetic"), robot.n, robot.m,
+                          scenario.controller)
     period = robot.control_period
     teacher = None if scenario.teacher == "none" else make_teacher(scenario.teacher,
                                                                     scenario.teacher_params)

@@ -102,13 +102,20 @@ def check_overrides(gamma=None, minutes=None, seed=None) -> None:
         raise ValueError(f"seed must be an integer in 0..{MAX_SEED}, got {seed}")
 
 
-def node_parameters() -> dict[str, dict]:
-    """The parameter table (name -> Param) of each node a params file may configure."""
-    from gso_controller.controller_node import CORE_PARAMS, NODE_PARAMS
-    from gso_controller.teacher_nodes import node_params as teacher_params
-    from gso_controller.teachers import TEACHERS as REGISTRY
-    from gso_sim_bridge.bridge_node import PARAMS as BRIDGE
-    tables = {"homeokinetic": CORE_PARAMS + NODE_PARAMS, "sim_bridge": BRIDGE}
+def node_parameters(sections: dict | None = None) -> dict[str, dict]:
+    """The parameter table (name -> Param) of each node a params file may configure, from
+    the nodes' ROS-free schemas (no rclpy here); sections: the file's values by node (the
+    controller's table follows its `controller` and a derived default)."""
+    from gso_controller import controller_params
+    from gso_controller.teachers import node_params as teacher_params
+    from gso_sim_bridge.bridge_params import PARAMS as BRIDGE
+    sections = sections or {}
+    given = sections.get("homeokinetic", {})
+    try:
+        controller = controller_params.schema(given if isinstance(given, dict) else {})
+    except ValueError:
+        controller = controller_params.schema()  # (the bad value is reported per key)
+    tables = {"homeokinetic": controller, "sim_bridge": BRIDGE}
     tables.update({kind: teacher_params(cls) for kind, cls in REGISTRY.items()})
     return {node: {p.name: p for p in table} for node, table in tables.items()}
 
@@ -130,7 +137,8 @@ def _sections(doc, path: Path) -> dict[str, dict]:
     if not isinstance(doc, dict) or not doc:
         raise ValueError(f"{path}: not a ROS parameter file (expected a mapping "
                          "'<node>: {ros__parameters: ...}')")
-    tables = node_parameters()
+    tables = node_parameters({str(k).removeprefix("/**/").lstrip("/"): (b or {}).get(
+        "ros__parameters", {}) for k, b in doc.items() if isinstance(b, dict)})
     out = {}
     for key, body in doc.items():
         node = str(key).removeprefix("/**/").lstrip("/")

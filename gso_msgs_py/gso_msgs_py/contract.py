@@ -42,6 +42,8 @@ from rclpy.qos import (
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
+from .spec import JOINT_FIELDS, MODES  # noqa: F401  (names of the contract)
+
 SENSORS = "sensors"
 MOTORS = "motors"
 ODOM = "odom"
@@ -49,7 +51,6 @@ CLOCK = "/clock"
 MOTOR_TARGET = "teaching/motor_target"
 SENSOR_TARGET = "teaching/sensor_target"
 REWARD = "teaching/reward"
-MODES = ("realtime", "lockstep")
 
 NS_PER_S = 1_000_000_000
 
@@ -154,7 +155,6 @@ def vector_from_raw(data: bytes, size: int, what: str,
     return vector_from_msg(msg, size, what), stamp
 
 
-JOINT_FIELDS = ("position", "velocity", "effort")
 MAX_JOINTS = 1024  # joints a JointState from a robot may carry (its byte length bound)
 
 

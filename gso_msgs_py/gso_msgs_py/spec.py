@@ -1,4 +1,5 @@
-"""Parameter specs, ROS-free: one class for every tunable of the stack."""
+"""Parameter specs, ROS-free: one class for every tunable of the stack, and the few names
+of the interface contract the ROS-free schemas need (contract.py re-exports them)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+MODES = ("realtime", "lockstep")  # the two clock modes of the stack
+JOINT_FIELDS = ("position", "velocity", "effort")  # the fields of a sensor_msgs/JointState
 
 
 @dataclass(frozen=True)
