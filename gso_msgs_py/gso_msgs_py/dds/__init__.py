@@ -22,12 +22,21 @@ LOOPBACK_PROFILE = Path(__file__).with_name("loopback.xml")
 PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
 
 
+def is_loopback_profile(path: str) -> bool:
+    """Is `path` our profile, however it is named (the source tree's, the colcon build's
+    symlink to it, a relative path)?"""
+    try:
+        return Path(path).resolve() == LOOPBACK_PROFILE.resolve()
+    except OSError:
+        return False
+
+
 def use_loopback_profile(env: dict | None = None) -> str | None:
     """Put the loopback policy into `env` (default: os.environ) unless the user chose
     otherwise; returns the profile in force (None: Fast DDS's own defaults)."""
     env = os.environ if env is None else env
     chosen = next((env[v] for v in PROFILE_VARS if env.get(v)), None)
-    if chosen and Path(chosen) != LOOPBACK_PROFILE:
+    if chosen and not is_loopback_profile(chosen):
         return chosen  # the user's own profile
     if not chosen and env.get("GSO_DDS_NETWORK", "") not in ("", "0"):
         return None  # opted into the real network

@@ -1,0 +1,73 @@
+"""DDS stays on loopback: whatever the user set after `source ros_ws/activate`, a node's
+sockets are bound to 127.0.0.1 only (never 0.0.0.0 or the host's address)."""
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import REPO
+from rosproc import fresh_domain
+
+
+def udp_addresses(pid: int) -> set[str]:
+    """Local IPv4 addresses of the UDP sockets process `pid` holds."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    found = set()
+    for line in Path("/proc/net/udp").read_text().splitlines()[1:]:
+        parts = line.split()
+        if parts[9] in inodes:
+            hex_ip = parts[1].split(":")[0]
+            found.add(socket.inet_ntoa(bytes.fromhex(hex_ip)[::-1]))
+    return found
+
+
+@pytest.mark.parametrize("range_", ["LOCALHOST", "SUBNET", ""])
+def test_a_node_listens_on_loopback_only_whatever_discovery_range_is_exported(tmp_path,
+                                                                              range_):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()), PYTHONUNBUFFERED="1")
+    # as a user's shell has it: the profile from activate (the source tree's path), then
+    # a discovery range exported by hand
+    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(REPO / "gso_msgs_py" / "gso_msgs_py" / "dds"
+                                                / "loopback.xml")
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = range_
+    env.pop("GSO_DDS_NETWORK", None)
+    proc = subprocess.Popen(["ros2", "run", "gso_controller", "homeokinetic", "--ros-args", "-p",
+                             "n_sensors:=2"], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline, addresses = time.monotonic() + 30, set()
+        while time.monotonic() < deadline and not addresses:
+            time.sleep(0.5)
+            addresses = udp_addresses(proc.pid)
+        time.sleep(1.0)
+        addresses = udp_addresses(proc.pid)
+        assert addresses, "the node opened no UDP socket"
+        assert addresses == {"127.0.0.1"}, addresses
+    finally:
+        proc.terminate()
+        proc.wait(15)
+
+
+def test_activate_and_the_nodes_share_one_policy():
+    """ros_ws/activate applies the policy of gso_msgs_py.dds (no second copy in bash)."""
+    out = subprocess.run(["bash", "-c", f"source {REPO}/ros_ws/activate && "
+                          "echo $ROS_AUTOMATIC_DISCOVERY_RANGE $RMW_FASTRTPS_USE_QOS_FROM_XML"],
+                         env={k: v for k, v in os.environ.items()
+                              if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE",
+                                           "ROS_AUTOMATIC_DISCOVERY_RANGE")},
+                         capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["SYSTEM_DEFAULT", "1"], out
+    assert "loopback.xml" not in (REPO / "ros_ws" / "activate").read_text()
+    assert sys.executable
