@@ -150,12 +150,14 @@ def test_an_empty_state_file_is_kept_as_corrupt_n_and_the_node_runs_and_saves(ro
     state = ros.tmp / "learned.npz"
     state.write_bytes(b"")
     (ros.tmp / "learned.npz.corrupt.1").write_bytes(b"an older damaged copy")
-    (ros.tmp / "learned.npz.k3j2.tmp").write_bytes(b"left by a killed save")
+    left = ros.tmp / "learned.npz.k3j2ab_9.tmp"  # (atomic_file's name: 8 random characters)
+    left.write_bytes(b"left by a killed save")
+    os.utime(left, (time.time() - 60, time.time() - 60))  # (not a save in progress)
     proc = controller(ros, {"n_sensors": 2, "state_file": str(state)})
     assert ros.probe.spin_until(lambda: "kept as" in proc.output(), 30), proc.output()
     assert (ros.tmp / "learned.npz.corrupt.1").read_bytes() == b"an older damaged copy"
     assert (ros.tmp / "learned.npz.corrupt.2").read_bytes() == b""
-    assert not (ros.tmp / "learned.npz.k3j2.tmp").exists()
+    assert not left.exists()
     res = ros.probe.call(Trigger, "/homeokinetic/save", Trigger.Request())
     assert res.success and state_file.read(state).n == 2
     assert proc.alive()

@@ -113,11 +113,14 @@ def test_quarantine_keeps_every_damaged_copy_numbered(tmp_path):
 
 
 def test_temp_files_of_an_interrupted_save_are_cleaned_and_nothing_else(tmp_path):
+    import os
+    import time
     path, _ = saved(tmp_path)
-    (tmp_path / "state.npz.abc123.tmp").write_bytes(b"half")
-    (tmp_path / "other.npz.abc.tmp").write_bytes(b"not ours")
+    for name, data in (("state.npz.abc12345.tmp", b"half"), ("other.npz.abc.tmp", b"not ours")):
+        (tmp_path / name).write_bytes(data)
+        os.utime(tmp_path / name, (time.time() - 60, time.time() - 60))
     removed = state_file.clean_temps(path)
-    assert [p.name for p in removed] == ["state.npz.abc123.tmp"]
+    assert [p.name for p in removed] == ["state.npz.abc12345.tmp"]
     assert (tmp_path / "other.npz.abc.tmp").exists() and path.exists()
 
 
@@ -146,3 +149,25 @@ def test_a_state_path_below_a_file_reads_as_missing_not_a_crash(tmp_path):
     assert state_file.classify(blocker / "state.npz") == "missing"
     with pytest.raises(FileNotFoundError):
         state_file.read(blocker / "state.npz")
+
+
+@pytest.mark.parametrize("name", ["*", "ctl?.npz", "[ab].npz"])
+def test_clean_up_of_interrupted_saves_matches_the_file_name_literally(tmp_path, name):
+    """A state_file with glob characters in its name removes only its own leftovers: not
+    other programs' .tmp files, not another controller's, not a save in progress."""
+    import os
+    import time
+
+    from gso_msgs_py.files import clean_temps
+    old = time.time() - 60
+    mine = tmp_path / f"{name}.abcd1234.tmp"
+    others = [tmp_path / "notes.txt.tmp", tmp_path / "x.y.tmp", tmp_path / "ctl1.npz.abcd1234.tmp",
+              tmp_path / "a.npz.abcd1234.tmp", tmp_path / f"{name}.short.tmp"]
+    for p in [mine, *others]:
+        p.write_bytes(b"data")
+        os.utime(p, (old, old))
+    fresh = tmp_path / f"{name}.efgh5678.tmp"  # a save in progress (written just now)
+    fresh.write_bytes(b"being written")
+    removed = clean_temps(tmp_path / name)
+    assert removed == [mine] and not mine.exists()
+    assert all(p.exists() for p in others) and fresh.exists()

@@ -9,9 +9,11 @@ write, and never allocates before it has checked the sizes:
   that is not an npz of ours - left untouched, the node refuses to start),
   `Damaged` (ours or empty, but unreadable: truncated, crafted metadata, wrong
   sizes - moved aside by `quarantine`, numbered `.corrupt.N`, never replaced);
-- `write(path, ...)` is atomic (temporary file in the target's folder, fsync,
-  rename), follows a symlink to its target, and raises OSError on failure;
-- `clean_temps(path)` removes the temporary files of an interrupted save.
+- `write(path, ...)` is atomic (gso_msgs_py.files.atomic_file: temporary file in the
+  target's folder, fsync, rename), follows a symlink to its target, and raises OSError
+  on failure;
+- `clean_temps(path)` removes the temporary files of an interrupted save (its own only,
+  matched literally).
 """
 
 from __future__ import annotations
@@ -19,14 +21,14 @@ from __future__ import annotations
 import json
 import os
 import stat
-import tempfile
 import zipfile
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.lib import format as npy_format
+
+from gso_msgs_py.files import atomic_file, clean_temps  # noqa: F401  (the state file's)
 
 # the file format of each controller kind (homeokinesis.CONTROLLERS)
 FORMATS = {"homeokinetic": "gso_homeokinetic_state/1",
@@ -172,28 +174,6 @@ def _check_meta(meta) -> tuple[int, int, str]:
     return n, m, kind
 
 
-@contextmanager
-def atomic_file(path: str | os.PathLike, mode: str = "wb"):
-    """A file that appears at `path` whole or not at all, yielded open for writing: it is
-    written to a temporary file in the target's folder (see clean_temps), synced, made
-    0644 and renamed over the target at the end; a symlink is followed (its target is
-    replaced). An error or Ctrl-C mid-write leaves the old file (if any) and no temporary
-    one. Raises OSError (nothing replaced) if it cannot be written."""
-    target = Path(os.path.realpath(path))
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=target.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, mode) as f:
-            yield f
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write(path: str | os.PathLike, n: int, m: int, params: dict, counters: dict,
           state: np.ndarray, kind: str = "homeokinetic") -> Path:
     """Atomic save (atomic_file). Returns the file written. Raises OSError (nothing
@@ -203,19 +183,6 @@ def write(path: str | os.PathLike, n: int, m: int, params: dict, counters: dict,
     with atomic_file(path) as f:
         np.savez(f, state=np.asarray(state, dtype=np.float64), meta=np.array(meta))
     return Path(os.path.realpath(path))
-
-
-def clean_temps(path: str | os.PathLike) -> list[Path]:
-    """Remove the temporary files an interrupted `write` left beside the target."""
-    target = Path(os.path.realpath(path))
-    if not target.parent.is_dir():
-        return []
-    removed = []
-    for p in target.parent.glob(f"{target.name}.*.tmp"):
-        if p.is_file():
-            p.unlink(missing_ok=True)
-            removed.append(p)
-    return removed
 
 
 def quarantine(path: str | os.PathLike) -> Path:

@@ -101,6 +101,10 @@ def sweep_main(argv=None) -> int:
     except ValueError as exc:
         print(f"sweep: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the sweep's folder cannot be written (Unwritten: runs kept)
+        print(f"sweep: {exc.strerror + ': ' + str(exc.filename) if exc.filename else exc}",
+              file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"sweep: interrupted; the finished runs are kept in {out}: run the same "
               "command again to do the rest", file=sys.stderr)

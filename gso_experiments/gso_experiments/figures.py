@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from gso_controller.state_file import atomic_file  # noqa: E402
+from gso_msgs_py.files import atomic_file  # noqa: E402
 
 from .scenario import Scenario  # noqa: E402
 from .sweep import run_id  # noqa: E402

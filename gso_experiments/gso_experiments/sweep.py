@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gso_controller.state_file import atomic_file
+from gso_msgs_py.files import atomic_file
 
 from .runner import run
 from .scenario import Scenario
@@ -52,8 +52,9 @@ def run_id(gamma: float, seed: int) -> str:
 
 
 def write_json(path: Path, doc: dict) -> None:
-    """Whole or not at all (state_file.atomic_file, as the controller's state file)."""
-    with atomic_file(path, "w") as f:
+    """Whole or not at all (files.atomic_file); a symlink found there is replaced, never
+    written through (a link we did not make could point anywhere)."""
+    with atomic_file(path, "w", follow_symlinks=False) as f:
         json.dump(doc, f, indent=1)
 
 
@@ -91,13 +92,35 @@ def store(runs_dir: Path, result: dict) -> None:
         write_json(runs_dir / f"{rid}.error.json", result["error"])
         return
     if result["example"] is not None:
-        with atomic_file(runs_dir / f"{rid}.npz", "wb") as f:
+        with atomic_file(runs_dir / f"{rid}.npz", "wb", follow_symlinks=False) as f:
             np.savez_compressed(f, **result["example"])
     write_json(runs_dir / f"{rid}.json", result["run"])
     (runs_dir / f"{rid}.error.json").unlink(missing_ok=True)
 
 
 BACKENDS = ("local", "ray")
+MAX_SEED = 2**31 - 1  # (scenario.MAX_SEED: the generators' range)
+MAX_RUNS = 1_000_000  # runs in one sweep: its job list is built at once
+
+
+def check_size(gammas: list[float], seeds: int) -> None:
+    """ValueError with the reason for a sweep no run table can hold."""
+    if not isinstance(seeds, int) or isinstance(seeds, bool) or not 1 <= seeds <= MAX_SEED + 1:
+        raise ValueError(f"seeds must be an integer in 1..{MAX_SEED + 1} (seeds 0..N-1), "
+                         f"got {seeds!r}")
+    if len(gammas) * seeds > MAX_RUNS:
+        raise ValueError(f"{len(gammas)} gammas x {seeds} seeds = {len(gammas) * seeds} runs, "
+                         f"more than {MAX_RUNS} in one sweep")
+
+
+class Unwritten(OSError):
+    """Runs that finished but could not be written to the sweep's folder; `kept` is where
+    they were written instead."""
+
+    def __init__(self, count: int, reason: str, kept: Path):
+        super().__init__(f"{count} finished run(s) could not be written ({reason}); they are "
+                         f"kept in {kept}: copy them into the sweep's runs/ and rerun")
+        self.kept = kept
 
 
 def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
@@ -110,7 +133,11 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     gammas = sorted({float(g) + 0.0 for g in gammas})  # each gamma once; -0.0 is 0
+    check_size(gammas, seeds)
     runs_dir = out / "runs"
+    for folder in (out, runs_dir):
+        if folder.exists() and not folder.is_dir():
+            raise ValueError(f"{folder} is a file, not a sweep folder: use another --out")
     runs_dir.mkdir(parents=True, exist_ok=True)
     done, ignored = runs_of(out, scenario, gammas, seeds)
     other = [i for i in ignored if i.endswith(OTHER_SET)]
@@ -130,13 +157,23 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
                    disable=not show_progress)
         results = (_local_results(todo, workers) if backend == "local"
                    else _ray_results(todo, workers, address))
+        unwritten, reason = [], ""
         for result in results:
-            store(runs_dir, result)
+            try:
+                store(runs_dir, result)
+            except OSError as exc:  # (e.g. runs/ made read-only): the run is kept, below
+                if not unwritten:
+                    bar.write(f"cannot write to {runs_dir}: {exc.strerror or exc}; finished "
+                              "runs are kept elsewhere")
+                unwritten.append(result)
+                reason = exc.strerror or str(exc)
             bar.update(1)
             if not result["ok"]:
                 failures.append((result["id"], result["error"]["error"]))
                 bar.write(f"run {result['id']} failed: {result['error']['error']}")
         bar.close()
+        if unwritten:
+            raise Unwritten(len(unwritten), reason, _keep_elsewhere(unwritten))
     doc = aggregate(out, scenario, gammas, seeds)
     doc["backend"] = backend
     doc["wall_seconds_this_call"] = time.perf_counter() - t0
@@ -146,13 +183,36 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
     return doc
 
 
+def _keep_elsewhere(results: list[dict]) -> Path:
+    """Finished runs written to a new folder of the system's temporary directory."""
+    import tempfile
+    kept = Path(tempfile.mkdtemp(prefix="gso-sweep-runs-"))
+    for result in results:
+        store(kept, result)
+    return kept
+
+
 def _local_results(todo, workers):
     ctx = mp.get_context("spawn" if os.environ.get("GSO_SPAWN") else "fork")
-    with ctx.Pool(min(workers, len(todo)), initializer=_worker_signals) as pool:
+    with ctx.Pool(min(workers, len(todo)), initializer=_worker_signals,
+                  initargs=(os.getpid(),)) as pool:
         yield from pool.imap_unordered(compute, todo)
 
 
-def _worker_signals() -> None:
+def _die_with(parent: int) -> None:
+    """This process ends (SIGKILL) when `parent` does, however it ends (Linux
+    PR_SET_PDEATHSIG; elsewhere nothing)."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # the driver died before the line above
+        os._exit(1)
+
+
+def _worker_signals(driver: int) -> None:
     """At a pool worker's start: only the driver handles a stop. Ctrl-C and a closed
     terminal (SIGINT, SIGHUP to the whole process group) are ignored here - the driver
     then ends the pool - and SIGTERM, with which the pool ends its workers, ends a worker
@@ -162,6 +222,7 @@ def _worker_signals() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _die_with(driver)  # a driver killed by SIGKILL must not leave its workers computing
 
 
 RAY_MAX_RETRIES = 3  # a task whose worker or node dies is run again, up to this often
@@ -306,7 +367,7 @@ def aggregate(out: Path, scenario: Scenario, gammas: list[float], seeds: int) ->
              **flat(r["summary"])} for r in runs]
     if rows:
         keys = list(dict.fromkeys(k for row in rows for k in row))
-        with open(out / "runs.csv", "w", newline="") as f:
+        with atomic_file(out / "runs.csv", "w", follow_symlinks=False) as f:
             w = csv.DictWriter(f, fieldnames=keys)
             w.writeheader()
             w.writerows(rows)
