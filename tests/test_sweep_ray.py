@@ -160,3 +160,12 @@ def test_a_sweep_joins_a_running_cluster_of_a_head_and_a_worker_node(local_refer
         # (not `ray stop`: it ends every Ray of the user on the machine, ours or not)
         end(list(ray_processes()))
     assert not ray_processes()
+
+
+def test_an_unreachable_cluster_address_is_one_line_at_once(tmp_path):
+    """(`--address 127.0.0.1:1` hung at 0/1 for more than 10 minutes.)"""
+    start = time.monotonic()
+    proc = cli(tmp_path, "--backend", "ray", "--address", "127.0.0.1:1", minutes=0.05, seeds=1)
+    log, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 2 and "no Ray cluster at 127.0.0.1:1" in log, log
+    assert "Traceback" not in log and time.monotonic() - start < 60

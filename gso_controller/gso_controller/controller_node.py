@@ -37,7 +37,7 @@ from std_srvs.srv import Trigger
 
 import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
-from gso_msgs_py.node_params import StartupError, declare
+from gso_msgs_py.node_params import StartupError, check_overrides, declare
 
 from . import controller_params, state_file
 from .homeokinesis import CONTROLLERS, Controller, params_from_saved, warm_up
@@ -62,7 +62,9 @@ def core_params(cfg: dict):
 
 
 class HomeokineticNode(Node):
-    def __init__(self, **kwargs):
+    def __init__(self, strict_params: bool = True, **kwargs):
+        """strict_params: refuse to start with a parameter the node does not have (the
+        one-process stack checks its three nodes together instead)."""
         super().__init__("homeokinetic", **kwargs)
         # the table follows the controller kind and the values given (a derived default);
         # every change (and the start configuration) is validated through the core's
@@ -76,6 +78,8 @@ class HomeokineticNode(Node):
         table = (controller_params.CONTROLLER, *self.core_specs, *controller_params.NODE_PARAMS)
         self.cfg = declare(self, table, validate=lambda cfg, changes: core_params(cfg),
                            apply=self._apply_params)
+        if strict_params:
+            check_overrides(self)
         self.mode = self.cfg["mode"]
         self.throttled = contract.Throttled(self.get_logger())
         self.counters = {"steps": 0, "rejected_sensor_messages": 0, "old_stamps": 0,

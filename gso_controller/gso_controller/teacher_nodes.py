@@ -22,7 +22,7 @@ from sensor_msgs.msg import JointState
 
 import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
-from gso_msgs_py.node_params import StartupError, declare
+from gso_msgs_py.node_params import StartupError, check_overrides, declare
 
 from . import teachers
 from .teachers import StepInput
@@ -37,7 +37,7 @@ class TeacherNode(Node):
     """The shell: parameters, subscriptions by what the teacher listens to, the
     teaching publisher, bad-input counting, /diagnostics."""
 
-    def __init__(self, kind: str | None = None, **kwargs):
+    def __init__(self, kind: str | None = None, strict_params: bool = True, **kwargs):
         super().__init__(kind or "teacher", **kwargs)
         if kind is None:  # the generic executable: the kind is a parameter
             kind = declare(self, (KIND,))["kind"]
@@ -49,6 +49,8 @@ class TeacherNode(Node):
         # a change is validated by building the teacher from it, applied by keeping it
         self.cfg = declare(self, node_params(cls), validate=lambda cfg, changes: cls(cfg),
                            apply=lambda changes: setattr(self, "teacher", cls(self.cfg)))
+        if strict_params:  # (see HomeokineticNode)
+            check_overrides(self)
         self.teacher = cls(self.cfg)
         self.mode = self.cfg["mode"]
         qos = contract.stream_qos(self.mode)

@@ -21,29 +21,26 @@ from __future__ import annotations
 import argparse
 import sys
 
-import yaml
-
-from gso_msgs_py.node_main import EXECUTORS, by_mode, run
-from gso_msgs_py.node_params import StartupError
+from gso_msgs_py.node_main import EXECUTORS, by_mode, checked_args, run
+from gso_msgs_py.node_params import StartupError, refuse_unknown, unknown_overrides
 
 
 def _teacher_of(ros_args: list[str]) -> str:
-    """The scenario's teacher from the first --params-file (or 'none')."""
+    """The scenario's teacher from the first --params-file, read (and checked, every key)
+    as the in-process runner reads it (scenario.load_scenario); 'none' without one."""
+    from .scenario import load_scenario
     for i, arg in enumerate(ros_args[:-1]):
         if arg == "--params-file":
             try:
-                doc = yaml.safe_load(open(ros_args[i + 1])) or {}
-            except (OSError, yaml.YAMLError) as exc:
-                raise StartupError(f"cannot read {ros_args[i + 1]}: {exc}") from None
-            for key, section in doc.items():
-                if key.rsplit("/", 1)[-1] == "scenario" and isinstance(section, dict):
-                    return (section.get("ros__parameters") or {}).get("teacher", "none")
+                return load_scenario(ros_args[i + 1]).teacher
+            except (OSError, ValueError) as exc:
+                raise StartupError(str(exc)) from None
     return "none"
 
 
 def main(argv: list[str] | None = None) -> None:
     from rclpy.utilities import remove_ros_args
-    argv = sys.argv if argv is None else argv
+    argv = checked_args(sys.argv if argv is None else argv)  # (before rcl parses them)
     p = argparse.ArgumentParser(prog="stack", description=__doc__.split("\n\n")[0])
     p.add_argument("--teacher", help="teacher kind (default: the params file's scenario "
                    "teacher); none: no teacher")
@@ -61,11 +58,15 @@ def main(argv: list[str] | None = None) -> None:
         if kind != "none" and kind not in TEACHERS:
             raise StartupError(f"teacher must be none or one of {', '.join(TEACHERS)}, "
                                f"got {kind!r}")
-        # the controller first: it answers the bridge's first reading
-        built = [HomeokineticNode()]
+        # the controller first: it answers the bridge's first reading. A parameter given
+        # here reaches all three nodes: it must be one of at least one of them
+        built = [HomeokineticNode(strict_params=False)]
         if kind != "none":
-            built.append(TeacherNode(kind))
-        built.append(SimBridge())
+            built.append(TeacherNode(kind, strict_params=False))
+        built.append(SimBridge(strict_params=False))
+        known = set().union(*(n._parameters for n in built))
+        unknown = set.intersection(*(set(unknown_overrides(n)) for n in built))
+        refuse_unknown(built[0], sorted(unknown), known)
         return built
     run(nodes, args=argv, executor_kind=a.executor or by_mode)
 

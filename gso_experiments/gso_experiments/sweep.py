@@ -238,6 +238,8 @@ def _ray_results(todo, workers, address):
         raise ValueError("--backend ray needs Ray (pip install 'ray==2.60.0')") from None
     started_here = not ray.is_initialized()
     if started_here:
+        if address:
+            _reachable(address)
         options = {"address": address} if address else {  # a local instance, loopback only
             "num_cpus": workers, "include_dashboard": False, "_node_ip_address": "127.0.0.1"}
         ray.init(**options, log_to_driver=False, configure_logging=False)
@@ -266,6 +268,28 @@ def _ray_results(todo, workers, address):
         else:
             for ref in list(pending):
                 ray.cancel(ref, force=True)
+
+
+RAY_CONNECT_TIMEOUT = 10.0  # s: a cluster's head answers at once, or is not there
+
+
+def _reachable(address: str) -> None:
+    """ValueError with the reason unless a Ray head listens at `address` (host:port or
+    ray://host:port; "auto" is Ray's to resolve): Ray itself waits for an unreachable head
+    for minutes without a word."""
+    import socket
+    if address == "auto":
+        return
+    hostport = address.removeprefix("ray://").rstrip("/")
+    host, _, port = hostport.rpartition(":")
+    if not host or not port.isdigit():
+        raise ValueError(f"--address must be host:port, ray://host:port or auto, got "
+                         f"{address!r}")
+    try:
+        socket.create_connection((host, int(port)), timeout=RAY_CONNECT_TIMEOUT).close()
+    except OSError as exc:
+        raise ValueError(f"no Ray cluster at {address}: {exc.strerror or exc} (is `ray start "
+                         f"--head` running there?)") from None
 
 
 STOPS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)

@@ -56,6 +56,41 @@ def by_mode(nodes: list) -> str:
         else "single_threaded"
 
 
+def check_params_files(args) -> None:
+    """StartupError (one line) for a --params-file that rcl could not use: missing,
+    unreadable, binary, not a mapping of node names (rcl's own refusal is a traceback)."""
+    import yaml
+    args = list(sys.argv if args is None else args)
+    ros = args[args.index("--ros-args") + 1:] if "--ros-args" in args else []
+    for flag, path in zip(ros, ros[1:], strict=False):
+        if flag != "--params-file":
+            continue
+        try:
+            with open(path, "rb") as f:
+                raw = f.read(1 << 24)
+            doc = yaml.safe_load(raw.decode("utf-8"))
+        except OSError as exc:
+            raise StartupError(f"--params-file {path}: {exc.strerror}") from None
+        except UnicodeDecodeError:
+            raise StartupError(f"--params-file {path}: not a text (YAML) file") from None
+        except yaml.YAMLError as exc:
+            raise StartupError(f"--params-file {path}: not valid YAML "
+                               f"({' '.join(str(exc).split())[:200]})") from None
+        if not isinstance(doc, dict) or not all(isinstance(v, dict) for v in doc.values()):
+            raise StartupError(f"--params-file {path}: not a ROS parameter file (expected "
+                               f"'<node>: {{ros__parameters: {{...}}}}')")
+
+
+def checked_args(args=None):
+    """args (default sys.argv) after check_params_files; a bad one: one line, exit 2."""
+    try:
+        check_params_files(args)
+    except StartupError as exc:
+        print(f"[ERROR] {exc}", file=sys.stderr)
+        sys.exit(2)
+    return args
+
+
 def run(factory: Callable[[], object], args=None,
         executor_kind: str | Callable[[list], str] = by_mode) -> None:
     """Build the node (or the list of nodes) factory() returns, spin it until a stop
@@ -66,6 +101,7 @@ def run(factory: Callable[[], object], args=None,
     # so) must still have a working context. SIGTERM (launchers, kill) and SIGHUP
     # (the terminal closed) = Ctrl-C.
     use_loopback_profile()
+    checked_args(args)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = _Stop()
     for sig in STOP_SIGNALS:

@@ -119,9 +119,40 @@ def declare(node, specs: Sequence[ParamSpec],
     return values
 
 
+ROS_OWN = ("use_sim_time", "start_type_description_service")  # declared by rclpy itself
+
+
+def unknown_overrides(node, known: set[str] | None = None) -> list[str]:
+    """The parameters given to the node (-p, --params-file) that it does not declare
+    (known: more names to accept), ROS's own and qos_overrides.* left out."""
+    known = set(node._parameters) | set(known or ()) | set(ROS_OWN)
+    return sorted(n for n in getattr(node, "_parameter_overrides", {})
+                  if n not in known and not n.startswith("qos_overrides."))
+
+
+def refuse_unknown(node, names: list[str], known) -> None:
+    """StartupError naming the unknown parameters, with the closest known name of each
+    (a misspelled key must not silently run with the default)."""
+    if not names:
+        return
+    import difflib
+    hints = []
+    for name in names:
+        close = difflib.get_close_matches(name, sorted(known), n=1, cutoff=0.7)
+        hints.append(f"'{name}'" + (f" (did you mean '{close[0]}'?)" if close else ""))
+    raise StartupError(f"{node.get_name()}: unknown parameter{'s' if len(names) > 1 else ''} "
+                       f"{', '.join(hints)}")
+
+
+def check_overrides(node) -> None:
+    """Refuse to start with a parameter the node does not have (one line, exit 2)."""
+    refuse_unknown(node, unknown_overrides(node), node._parameters)
+
+
 def _first_line(exc: Exception) -> str:
     text = " ".join(str(exc).split())
     return text if len(text) < 300 else text[:297] + "..."
 
 
-__all__ = ["Param", "ParamSpec", "StartupError", "declare", "descriptor"]
+__all__ = ["Param", "ParamSpec", "StartupError", "declare", "descriptor", "check_overrides",
+           "unknown_overrides", "refuse_unknown"]

@@ -27,7 +27,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 import gso_msgs_py as contract
 from gso_msgs_py.node_main import run
-from gso_msgs_py.node_params import StartupError, declare
+from gso_msgs_py.node_params import StartupError, check_overrides, declare
 
 from . import scene
 from .bridge_params import PARAMS
@@ -36,9 +36,11 @@ from .robots import robot_from_params
 
 
 class SimBridge(Node):
-    def __init__(self, **kwargs):
+    def __init__(self, strict_params: bool = True, **kwargs):
         super().__init__("sim_bridge", **kwargs)
         cfg = declare(self, PARAMS, apply=self._on_param_change)
+        if strict_params:  # (see HomeokineticNode)
+            check_overrides(self)
         self.cfg = cfg
         try:
             self.robot = robot_from_params(cfg)

@@ -1,0 +1,86 @@
+"""Every node's parameters: a parameter it does not have is refused at start with the
+closest name it does have (a misspelled key must not run with the default), a params file
+rcl cannot use is one line, exit 2. Nodes in-process on a private Context where the
+process itself is not under test."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+import rclpy
+from conftest import REPO
+from rosproc import fresh_domain, ros_env
+
+from gso_msgs_py.node_params import StartupError
+
+
+def build(cls, args, **kw):
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=["node", "--ros-args", *args], domain_id=fresh_domain())
+    try:
+        node = cls(context=ctx, **kw)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def nodes():
+    from gso_controller.controller_node import HomeokineticNode
+    from gso_controller.teacher_nodes import TeacherNode
+    from gso_sim_bridge.bridge_node import SimBridge
+    return {"homeokinetic": (HomeokineticNode, ["-p", "n_sensors:=2"], {}),
+            "sim_bridge": (SimBridge, [], {}),
+            "motor_teacher": (TeacherNode, [], {"kind": "motor_teacher"})}
+
+
+@pytest.mark.parametrize("name, typo, meant", [("homeokinetic", "gama", "gamma"),
+                                               ("sim_bridge", "physcis", "physics"),
+                                               ("motor_teacher", "amplitud", "amplitude")])
+def test_a_misspelled_parameter_is_refused_with_the_name_meant(name, typo, meant):
+    cls, args, kw = nodes()[name]
+    with pytest.raises(StartupError, match=f"unknown parameter '{typo}' \\(did you mean "
+                                           f"'{meant}'\\?\\)"):
+        build(cls, [*args, "-p", f"{typo}:=0.5"], **kw)
+
+
+def test_a_misspelled_key_in_a_params_file_is_refused_too(tmp_path):
+    cls, args, kw = nodes()["homeokinetic"]
+    f = tmp_path / "p.yaml"
+    f.write_text("/**/homeokinetic:\n  ros__parameters:\n    n_sensors: 2\n    eps_cc: 0.1\n")
+    with pytest.raises(StartupError, match="'eps_cc' \\(did you mean 'eps_c'\\?\\)"):
+        build(cls, ["--params-file", str(f)], **kw)
+
+
+def test_a_params_file_for_every_node_and_ros_own_parameters_are_accepted():
+    cls, args, kw = nodes()["homeokinetic"]
+    build(cls, ["--params-file", str(REPO / "params" / "spherical_distal.yaml"), "-p",
+                "use_sim_time:=true"], **kw)  # (other nodes' sections do not reach it)
+
+
+@pytest.mark.parametrize("content, says", [(None, "No such file or directory"),
+                                           (b"\x7fELF\x02\x01\x00\xff\xfe", "not a text"),
+                                           (b"- a\n- b\n", "not a ROS parameter file"),
+                                           (b"a: [1, 2\n", "not valid YAML")])
+def test_an_unusable_params_file_is_one_line_exit_2(tmp_path, content, says):
+    f = tmp_path / "params.yaml"
+    if content is not None:
+        f.write_bytes(content)
+    for exe in (["gso_controller", "homeokinetic"], ["gso_experiments", "stack"]):
+        res = subprocess.run(["ros2", "run", *exe, "--ros-args", "--params-file", str(f)],
+                             env=ros_env(fresh_domain()), capture_output=True, text=True,
+                             timeout=60)
+        assert res.returncode == 2, res.stderr
+        assert res.stderr.strip().splitlines() == [f"[ERROR] --params-file {f}: {says}"] or \
+            (says in res.stderr and len(res.stderr.strip().splitlines()) == 1), res.stderr
+
+
+def test_the_one_process_stack_refuses_a_parameter_none_of_its_nodes_has():
+    res = subprocess.run(["ros2", "run", "gso_experiments", "stack", "--ros-args",
+                          "--params-file", str(REPO / "params" / "spherical_distal.yaml"),
+                          "-p", "gama:=0.5", "-p", "seed:=3"],
+                         env=ros_env(fresh_domain()), capture_output=True, text=True,
+                         timeout=60)
+    assert res.returncode == 2 and "unknown parameter 'gama' (did you mean 'gamma'?)" in \
+        res.stderr, res.stderr
+    assert sys.executable
