@@ -91,6 +91,7 @@ class HomeokineticNode(Node):
         self._sensor_wall = time.monotonic()  # newest usable reading
         self._arrival_wall = -1e9  # newest sensor message of any kind
         self._last_rejection = ""
+        self._unstamped = False  # an unstamped reading was seen (said once)
         self._stale = False
         self._last_stamp = -1
         self._reset_pending = False
@@ -286,6 +287,13 @@ class HomeokineticNode(Node):
                 scale, offset = self._sensor_map
                 x = scale * (x - offset)
             now = self.get_clock().now().nanoseconds
+            if stamp == 0 and now > 0 and self.mode == "realtime":
+                # an unstamped reading (many hobby drivers): its arrival time stands in
+                if not self._unstamped:
+                    self._unstamped = True
+                    self.get_logger().warning("sensor messages carry no stamp (0): their "
+                                              "arrival time is used instead")
+                stamp = now
             lead = round(self.cfg["stamp_tolerance"] * contract.NS_PER_S)
             if now > 0 and stamp > now + lead:
                 raise contract.BadMessage(f"sensor message stamped {stamp / 1e9:.3f} s, "
@@ -327,22 +335,40 @@ class HomeokineticNode(Node):
         """realtime: take the waiting sensor messages (cheap, raw), then check them from
         the newest back until a usable reading is found; the older ones are superseded
         and never parsed. A flood therefore costs about (messages since the robot's
-        last reading) checks per tick. True if there is a reading not yet stepped on."""
+        last reading) checks per tick. Of readings with one stamp the first received is
+        used, the others count as duplicates (a copy with other values must not replace
+        the robot's reading). True if there is a reading not yet stepped on."""
         waiting = []
         while len(waiting) < MAX_TAKE and (data := contract.take_raw(self.sub_sensors)):
             waiting.append(data)
+        chosen, chosen_i = None, len(waiting)
         for i in range(len(waiting) - 1, -1, -1):
             reading = self._reading(waiting[i])
             if reading is None:
                 continue
             if reading[1] == self._last_stamp:
-                self.counters["duplicate_sensor_messages"] += 1
-                continue  # the reading already used (a duplicate): never learned twice
-            if self._sensor is None or reading[1] >= self._sensor[1] or self._reset_pending:
-                self._use(reading)
-                self.counters["superseded_sensor_messages"] += i
+                self._duplicate(reading[1])
+                if chosen is None:
+                    continue  # the reading already used: never learned twice
                 break
+            if chosen is None:
+                if self._sensor is None or reading[1] >= self._sensor[1] or \
+                        self._reset_pending:
+                    chosen, chosen_i = reading, i
+                continue
+            if reading[1] != chosen[1]:
+                break  # older: superseded
+            self._duplicate(chosen[1])  # the same stamp received earlier: that one wins
+            chosen, chosen_i = reading, i
+        if chosen is not None:
+            self._use(chosen)
+            self.counters["superseded_sensor_messages"] += chosen_i
         return self._sensor is not None and self._sensor[1] != self._last_stamp
+
+    def _duplicate(self, stamp: int) -> None:
+        self.counters["duplicate_sensor_messages"] += 1
+        self._last_rejection = (f"a second reading stamped {stamp / 1e9:.3f} s (the first "
+                                "one is used)")
 
     def _on_sensors(self, data: bytes) -> None:  # lockstep
         reading = self._reading(data)

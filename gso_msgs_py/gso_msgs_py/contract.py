@@ -169,6 +169,10 @@ def joints_from_raw(data: bytes, joints: Sequence[str], field: str,
     if len(values) != len(msg.name):
         raise BadMessage(f"{what}: {len(msg.name)} names but {len(values)} {field} values")
     index = {name: i for i, name in enumerate(msg.name)}
+    if len(index) != len(msg.name):  # a name twice: which value is the joint's?
+        seen: set[str] = set()
+        twice = sorted({n for n in msg.name if n in seen or seen.add(n)})
+        raise BadMessage(f"{what}: joint name(s) {', '.join(twice[:5])} given twice")
     missing = [j for j in joints if j not in index]
     if missing:
         raise BadMessage(f"{what}: joint(s) {', '.join(missing)} missing (has: "
