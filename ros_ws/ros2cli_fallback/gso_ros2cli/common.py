@@ -112,22 +112,21 @@ class CliNode:
         return [tuple(t) for t in self.graph["services"]] if self.graph is not None \
             else self.node.get_service_names_and_types()
 
-    def node_names(self) -> list[str]:
-        if self.graph is not None:
-            return self._names(self.graph["nodes"])
-        return self._own_node_names()
+    def node_names(self, unique: bool = True, hidden: bool = False) -> list[str]:
+        """Full names of the nodes in the graph, sorted; unique=False keeps a name as often
+        as nodes carry it (two nodes of one name); hidden: also names starting with _."""
+        pairs = self.graph["nodes"] if self.graph is not None else \
+            self.node.get_node_names_and_namespaces()
+        return self._names(pairs, unique, hidden)
 
     def _own_node_names(self) -> list[str]:
         return self._names(self.node.get_node_names_and_namespaces())
 
     @staticmethod
-    def _names(pairs) -> list[str]:
-        out = []
-        for name, ns in pairs:
-            if name.startswith("_"):
-                continue
-            out.append(("" if ns == "/" else ns) + "/" + name)
-        return sorted(set(out))
+    def _names(pairs, unique: bool = True, hidden: bool = False) -> list[str]:
+        out = [("" if ns == "/" else ns) + "/" + name for name, ns in pairs
+               if hidden or not name.startswith("_")]
+        return sorted(set(out)) if unique else sorted(out)
 
     def wait_for_node(self, full_name: str, timeout: float = 5.0) -> bool:
         return self.spin_until(lambda: full_name in self.node_names(), timeout)
@@ -295,11 +294,21 @@ def fill(msg, values, now=None) -> None:
             continue
         if hasattr(current, "get_fields_and_field_types"):
             fill(current, value, now)
-        else:
-            try:
-                setattr(msg, key, value)
-            except (TypeError, ValueError, AssertionError) as exc:
-                raise CliError(f"Failed to populate field '{key}': {exc}") from None
+            continue
+        try:
+            # as rosidl_runtime_py converts: a value of another type goes through the
+            # field's type (bool('yes') is True, int('3') is 3)
+            if isinstance(current, array.array):
+                value = array.array(current.typecode, value)
+            elif type(current).__module__ == "numpy":
+                import numpy
+                value = numpy.array(value, dtype=current.dtype)
+            elif type(value) is not type(current) and isinstance(current, (bool, int, float,
+                                                                            str, bytes)):
+                value = type(current)(value)
+            setattr(msg, key, value)
+        except (TypeError, ValueError, AssertionError) as exc:
+            raise CliError(f"Failed to populate field '{key}': {exc}") from None
 
 
 def matching_qos(publishers: list[tuple[bool, bool]], depth: int,

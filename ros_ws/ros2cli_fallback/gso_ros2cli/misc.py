@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 
 import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
@@ -21,7 +22,11 @@ from .common import (
 def add_parsers(sub):
     p = sub.add_parser("node", help="Various node related sub-commands")
     verbs = p.add_subparsers(dest="verb", required=True)
-    add_strategy_args(verbs.add_parser("list"))
+    v = verbs.add_parser("list")
+    add_strategy_args(v)
+    v.add_argument("-a", "--all", action="store_true", help="Display all nodes even hidden ones")
+    v.add_argument("-c", "--count-nodes", action="store_true",
+                   help="Only display the number of nodes discovered")
     v = verbs.add_parser("info")
     v.add_argument("node_name")
     add_strategy_args(v)
@@ -66,8 +71,15 @@ def node_main(args) -> int:
     with CliNode("node", args) as cli:
         cli.discover(own=args.verb != "list")
         if args.verb == "list":
-            for name in cli.node_names():
-                print(name)
+            names = cli.node_names(unique=False, hidden=args.all)
+            if args.count_nodes:
+                print(len(names))
+            elif names:
+                if len(set(names)) != len(names):  # (as ros2node warns, on stderr)
+                    print("WARNING: Be aware that there are nodes in the graph that share an "
+                          "exact name, which can have unintended side effects.",
+                          file=sys.stderr)
+                print(*names, sep="\n")
             return 0
         full = absolute_node_name(args.node_name)
         if not cli.wait_for_node(full):
