@@ -51,3 +51,39 @@ def test_service_call_converts_a_string_as_rosidl_runtime_py_does(graph):
     res = ros2(graph, "service", "call", "/sim_bridge/pause", "std_srvs/srv/SetBool",
                "{data: 'yes'}")
     assert res.returncode == 0 and "message='paused'" in res.stdout, res.stdout + res.stderr
+
+
+def daemons(domain: int) -> list[int]:
+    from pathlib import Path
+    found = []
+    for d in Path("/proc").iterdir():
+        try:
+            cmd = (d / "cmdline").read_bytes()
+            env = (d / "environ").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"gso_ros2cli.daemon" in cmd and f"ROS_DOMAIN_ID={domain}".encode() in env:
+            found.append(int(d.name))
+    return found
+
+
+def test_commands_started_at_once_share_one_daemon_that_ends_when_idle():
+    """(Four commands at once started four daemons; `daemon stop` ended one, the others ran
+    on for ever; `daemon status` under LOCALHOST said 'not running'.)"""
+    import os
+    import time
+    domain = fresh_domain()
+    env = dict(ros_env(domain), GSO_ROS2CLI_DAEMON_IDLE="8")
+    cmds = [subprocess.Popen(["ros2", "node", "list"], env=env, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL) for _ in range(4)]
+    for c in cmds:
+        c.wait(60)
+    assert len(daemons(domain)) == 1, daemons(domain)
+    status = subprocess.run(["ros2", "daemon", "status"], capture_output=True, text=True,
+                            env=dict(env, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"), timeout=30)
+    assert status.stdout.strip() == "The daemon is running"
+    deadline = time.monotonic() + 30  # idle for 8 s: it ends by itself
+    while daemons(domain) and time.monotonic() < deadline:
+        time.sleep(0.5)
+    assert not daemons(domain)
+    assert os.path.exists("/proc")

@@ -10,6 +10,7 @@ running (unless --no-daemon) and use their own node for that first call.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import signal
@@ -22,13 +23,29 @@ import zlib
 
 WARM_UP = 3.0  # s a new daemon discovers before its answers count as complete,
 STABLE = 1.5  # and for this long its graph must not have changed (participants trickle in)
+# s without a request, and the daemon ends (as ros2cli's: 2 h; GSO_ROS2CLI_DAEMON_IDLE sets it)
+IDLE_TIMEOUT = float(os.environ.get("GSO_ROS2CLI_DAEMON_IDLE", 2 * 3600.0))
 
 
 def socket_path() -> str:
-    """One daemon per user, ROS domain and DDS profile in force."""
-    key = "|".join(os.environ.get(v, "") for v in (
-        "ROS_DOMAIN_ID", "FASTRTPS_DEFAULT_PROFILES_FILE", "ROS_AUTOMATIC_DISCOVERY_RANGE",
-        "RMW_IMPLEMENTATION"))
+    """One daemon per user, ROS domain and effective DDS policy: the policy every entry
+    point applies (gso_msgs_py.dds), with the profile's resolved path - a command run
+    with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST exported finds the same daemon."""
+    from pathlib import Path
+
+    from gso_msgs_py.dds import use_loopback_profile
+    env = dict(os.environ)
+    use_loopback_profile(env)
+    profile = env.get("FASTRTPS_DEFAULT_PROFILES_FILE") or env.get(
+        "FASTDDS_DEFAULT_PROFILES_FILE", "")
+    if profile:
+        try:
+            profile = str(Path(profile).resolve())
+        except OSError:
+            pass
+    key = "|".join((env.get("ROS_DOMAIN_ID", ""), profile,
+                    env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", ""),
+                    env.get("RMW_IMPLEMENTATION", "")))
     return os.path.join(tempfile.gettempdir(),
                         f"gso_ros2cli_daemon_{os.getuid()}_{zlib.crc32(key.encode()):08x}.sock")
 
@@ -116,8 +133,15 @@ def serve() -> None:
     from rclpy.signals import SignalHandlerOptions
 
     from gso_msgs_py.dds import use_loopback_profile
-    use_loopback_profile()
     path = socket_path()
+    use_loopback_profile()
+    # one daemon per domain: the one that holds the lock serves, any other leaves at once
+    # (four commands at once spawned four, and all but one ran on unreachable)
+    lock = open(path + ".lock", "a")  # noqa: SIM115 - held for the daemon's life
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        return
     server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     try:
         os.unlink(path)
@@ -133,10 +157,10 @@ def serve() -> None:
     node = rclpy.create_node(f"_ros2cli_daemon_{os.getpid()}", start_parameter_services=False)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    started = changed = time.monotonic()
+    started = changed = last_request = time.monotonic()
     seen = None
     try:
-        while not stop:
+        while not stop and time.monotonic() - last_request < IDLE_TIMEOUT:
             executor.spin_once(timeout_sec=0.02)
             now_seen = (tuple(map(tuple, node.get_node_names_and_namespaces())),
                         len(node.get_topic_names_and_types()))
@@ -146,6 +170,7 @@ def serve() -> None:
                 conn, _ = server.accept()
             except TimeoutError:
                 continue
+            last_request = time.monotonic()
             with conn:
                 conn.settimeout(2.0)
                 try:
@@ -172,6 +197,7 @@ def serve() -> None:
             os.unlink(path)
         except FileNotFoundError:
             pass
+        lock.close()  # (the lock goes with it)
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
