@@ -3,6 +3,7 @@ or refuses it with the file, the line and the key: synthetic files, resolved wit
 starting anything, and two run for real."""
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -106,11 +107,16 @@ def test_anything_the_launcher_would_read_differently_is_refused_with_key_and_li
         resolve(tmp_path, f"# a comment line\nlaunch:\n{entity}\n")
 
 
-def test_show_args_lists_each_argument_once(tmp_path):
-    res = subprocess.run(["ros2", "launch", "gso_experiments", "spherical_distal.launch.yaml",
-                          "-s"], env=ros_env(1), capture_output=True, text=True, timeout=60)
+@pytest.mark.parametrize("name", ["scenario", "robot"])
+def test_show_args_prints_what_the_upstream_launch_printed(name):
+    """`-s` of our launch files, character for character as the upstream `ros2 launch`
+    (Jazzy) printed it (tests/data/launch/<name>.show_args.upstream.txt, recorded with
+    it), substitution defaults described as it describes them."""
+    res = subprocess.run(["ros2", "launch", "gso_experiments", f"{name}.launch.yaml", "-s"],
+                         env=ros_env(1), capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stderr
-    assert res.stdout.count("'gamma':") == 1 and res.stdout.count("'mode':") == 1
+    expected = (REPO / f"tests/data/launch/{name}.show_args.upstream.txt").read_text()
+    assert res.stdout == expected
 
 
 def test_output_screen_log_and_both_send_stdout_where_launch_would(tmp_path):
@@ -128,3 +134,28 @@ launch:
     assert "[c-3] err-seen" in res.stdout  # stderr always reaches the screen
     logs = list((tmp_path / "logs").glob("*/launch.log"))
     assert logs and "[b-2] to-log-only" in logs[0].read_text()
+
+
+def test_substitutions_read_as_the_upstream_launch_read_them(tmp_path):
+    """Every case of tests/data/launch/substitution_cases.txt against what the upstream
+    `ros2 launch` (Jazzy) did with it (recorded by record_substitutions.py beside it):
+    the same argv, or a refusal where it refused ($(optenv) is not a launch substitution,
+    two spaces between arguments are not allowed, a quote left open is refused, ...)."""
+    data = json.loads((REPO / "tests/data/launch/substitutions.json").read_text())
+    sys.path.insert(0, str(REPO / "tests/data/launch"))
+    from record_substitutions import launch_file
+    assert data["cases"], "no recorded cases"
+    wrong = []
+    for case in data["cases"]:
+        path = tmp_path / "case.launch.yaml"
+        path.write_text(launch_file(case["case"]))
+        try:
+            entities: list = []
+            collect(str(path), Scope({}, {**os.environ, "HOME": "/root"}), entities)
+            argv = [a.replace(str(tmp_path), "<dir>") for a in entities[0]["cmd"][4:]]
+        except CliError as exc:
+            argv = None
+            assert "\n" not in str(exc) and str(exc).startswith("launch: "), exc
+        if argv != case["argv"]:
+            wrong.append(f"{case['case']!r}: upstream {case['argv']}, ours {argv}")
+    assert not wrong, "\n".join(wrong)

@@ -4,9 +4,9 @@ The ROS 2 YAML launch frontend's common vocabulary, read as launch/launch_ros (J
 read it: `arg` (name, default, description, choices), `let`, `group` (scoped,
 forwarding, children), `push-ros-namespace`, `include` (file, arg; not scoped),
 `node` (pkg, exec, name, namespace, output, args, ros_args, param with name/value/type,
-nested params and `from:` files, remap, env), `executable` (cmd, cwd, name, args,
-output, env), `set_env`, `unset_env`; `if` / `unless` on every entity (true/false/1/0);
-substitutions $(var), $(env NAME [default]), $(optenv), $(find-pkg-share),
+nested params and `from:` files, remap, env), `executable` (cmd, cwd, name,
+output, env, shell), `set_env`, `unset_env`; `if` / `unless` on every entity (true/false/1/0);
+substitutions $(var), $(env NAME [default]), $(find-pkg-share),
 $(find-pkg-prefix), $(eval), $(dirname), $(filename), $(not/and/or), nested. Anything
 else is refused with the file, the line and the key - never silently ignored. `output`:
 screen (stdout and stderr to the screen), log (the default, as in launch: stdout to the
@@ -77,66 +77,201 @@ class Where:
 
 
 def substitute(text, scope: Scope, where: Where):
-    """Every $(...) in text replaced, innermost first (nested substitutions work)."""
+    """Every $(...) in text replaced (nested substitutions work), parsed as launch's
+    frontend grammar reads them: a substitution is `$(name arg arg ...)`, an argument
+    either unquoted (no space, quote or parenthesis) or quoted with ' or " (anything but
+    that quote, substitutions included: `$(eval "'$(var a)' == ''")`, `$(eval
+    'max(1, 2)')`); a backslash escapes the character after it."""
     if not isinstance(text, str):
         return text
-    out, i = [], 0
+    return _value(parse_template(text, where), scope, where)
+
+
+def describe(text: str, where: Where) -> str:
+    """text as launch describes a substitution it has not performed (`-s`):
+    'text' + LaunchConfig('x') + FindPackageShare(pkg='p') ..."""
+    pieces = parse_template(str(text), where)
+    return " + ".join(_describe_piece(piece) for piece in pieces) or "''"
+
+
+class _Sub(tuple):
+    """A parsed substitution: (kind, [argument pieces, ...])."""
+
+
+def parse_template(text: str, where: Where) -> list:
+    """text as pieces: a str (text, escapes read) or a _Sub."""
+    out, piece, i = [], [], 0
     while i < len(text):
-        start = text.find("$(", i)
-        if start < 0:
-            out.append(text[i:])
-            break
-        out.append(text[i:start])
-        depth, j = 0, start
-        while j < len(text):
-            if text.startswith("$(", j):
-                depth, j = depth + 1, j + 2
-                continue
-            if text[j] == ")":
-                depth -= 1
-                if depth == 0:
-                    break
-            j += 1
-        if depth:
+        if text[i] == "\\" and i + 1 < len(text):
+            piece.append(text[i + 1])
+            i += 2
+        elif text.startswith("$(", i):
+            if piece:
+                out.append("".join(piece))
+                piece = []
+            sub, i = _parse_substitution(text, i, where)
+            out.append(sub)
+        else:
+            piece.append(text[i])
+            i += 1
+    if piece:
+        out.append("".join(piece))
+    return out
+
+
+def _parse_substitution(text: str, i: int, where: Where) -> tuple[_Sub, int]:
+    """The substitution at text[i] ("$(") and the index after its ")"."""
+    j = i + 2
+    name_end = j
+    while name_end < len(text) and (text[name_end].isalnum() or text[name_end] in "_-"):
+        name_end += 1
+    kind, j, args = text[j:name_end], name_end, []
+    if not kind:
+        raise where.error(f"a substitution needs a name: {text[i:i + 40]!r}")
+    while True:
+        if j >= len(text):
             raise where.error(f"unterminated substitution in {text!r}")
-        inner = substitute(text[start + 2:j], scope, where)
-        out.append(_evaluate(inner, scope, where))
-        i = j + 1
-    return "".join(out)
+        if text[j] == ")":
+            return _Sub((kind, args)), j + 1
+        if text[j] != " " or j + 1 >= len(text) or text[j + 1] in " )":
+            # (launch's grammar: one space before each argument, none before the ")")
+            raise where.error(f"$({kind} ...): one space between arguments, none before "
+                              f"')' (in {text!r})")
+        j += 1
+        quote = text[j] if text[j] in "'\"" else None
+        stops = quote if quote else " '\"()"
+        j += 1 if quote else 0
+        parts, chars = [], []
+        while j < len(text) and text[j] not in stops:
+            if text[j] == "\\" and j + 1 < len(text):  # an escaped character
+                chars.append(text[j + 1])
+                j += 2
+            elif text.startswith("$(", j):
+                if chars:
+                    parts.append("".join(chars))
+                    chars = []
+                sub, j = _parse_substitution(text, j, where)
+                parts.append(sub)
+            else:
+                chars.append(text[j])
+                j += 1
+        if chars:
+            parts.append("".join(chars))
+        if quote:
+            if j >= len(text):
+                raise where.error(f"unterminated {quote}-quoted argument in {text!r}")
+            j += 1
+        elif j < len(text) and text[j] in "'\"(":
+            raise where.error(f"$({kind} ...): quote a value that holds {text[j]!r} "
+                              f"(in {text!r})")
+        args.append(parts)
 
 
-def _evaluate(expr: str, scope: Scope, where: Where) -> str:
-    kind, _, rest = expr.strip().partition(" ")
-    rest = rest.strip()
+def _value(pieces: list, scope: Scope, where: Where) -> str:
+    return "".join(p if isinstance(p, str) else _evaluate(
+        p[0], [_value(a, scope, where) for a in p[1]], scope, where) for p in pieces)
+
+
+_DESCRIBE = {"var": "LaunchConfig({})", "env": "EnvVar({})",
+             "find-pkg-share": "FindPackageShare(pkg={})",
+             "find-pkg-prefix": "FindPackagePrefix(pkg={})", "dirname": "ThisLaunchFileDir()",
+             "filename": "ThisLaunchFile()"}
+
+
+def _describe_piece(piece) -> str:
+    if isinstance(piece, str):
+        return f"'{piece}'"
+    kind, args = piece
+    described = [" + ".join(_describe_piece(p) for p in a) for a in args]
+    if kind == "eval":
+        return f"PythonExpr({described[0]}, [{described[1] if len(args) > 1 else repr('math')}])"
+    if kind in _DESCRIBE:
+        return _DESCRIBE[kind].format(described[0] if described else "")
+    return f"{kind}({', '.join(described)})"
+
+
+def command_line(text, scope: Scope, where: Where) -> list[str]:
+    """A cmd / args / ros_args attribute as launch splits it: the text between
+    substitutions is split as a shell would (shlex), a substitution's value is never
+    split (a value with spaces stays one argument), pieces not separated by a space join."""
+    args, arg = [], []
+    for piece in parse_template(str(text), where):
+        if not isinstance(piece, str):
+            arg.append(_value([piece], scope, where))
+            continue
+        try:
+            tokens = shlex.split(piece)
+        except ValueError as exc:  # (launch: the same refusal, with a traceback)
+            raise where.error(f"cannot split {text!r} into arguments: {exc}") from None
+        if not tokens:  # only spaces: they separate the pieces around them
+            args.append(arg)
+            arg = []
+            continue
+        if piece[0].isspace() and arg:
+            args.append(arg)
+            arg = []
+        arg.append(tokens[0])
+        if len(tokens) > 1:
+            args.append(arg)
+            args.extend([t] for t in tokens[1:-1])
+            arg = [tokens[-1]]
+        if piece[-1].isspace():
+            args.append(arg)
+            arg = []
+    if arg:
+        args.append(arg)
+    return ["".join(a) for a in args]
+
+
+_ARGS = {"var": (1, 1), "env": (1, 2), "find-pkg-share": (1, 1),
+         "find-pkg-prefix": (1, 1), "eval": (1, 2), "dirname": (0, 0), "filename": (0, 0),
+         "not": (1, 1), "and": (2, 2), "or": (2, 2)}
+
+
+def _evaluate(kind: str, args: list[str], scope: Scope, where: Where) -> str:
+    if kind not in _ARGS:
+        raise where.error(f"substitution $({kind} ...) is not supported by this launcher")
+    low, high = _ARGS[kind]
+    if not low <= len(args) <= high:
+        count = f"{low}" if low == high else f"{low} or {high}"
+        raise where.error(f"$({kind} ...) takes {count} argument{'s' * (high != 1)}, got "
+                          f"{len(args)}: {' '.join(args)!r}")
     if kind == "var":
-        if rest not in scope.configs:
-            raise where.error(f"launch configuration '{rest}' does not exist")
-        return str(scope.configs[rest])
-    if kind in ("env", "optenv"):
-        name, _, default = rest.partition(" ")
-        if name in scope.env:
-            return scope.env[name]
-        if default or kind == "optenv":
-            return default.strip().strip("'\"")
-        raise where.error(f"environment variable '{name}' does not exist")
+        if args[0] not in scope.configs:
+            raise where.error(f"launch configuration '{args[0]}' does not exist")
+        return str(scope.configs[args[0]])
+    if kind == "env":
+        if args[0] in scope.env:
+            return scope.env[args[0]]
+        if len(args) == 2:
+            return args[1]
+        raise where.error(f"environment variable '{args[0]}' does not exist")
     if kind in ("find-pkg-share", "find-pkg-prefix"):
         try:
             return (get_package_share_directory if kind == "find-pkg-share"
-                    else get_package_prefix)(rest)
+                    else get_package_prefix)(args[0])
         except (PackageNotFoundError, ValueError):
-            raise where.error(f"package '{rest}' not found") from None
+            raise where.error(f"package '{args[0]}' not found") from None
     if kind == "eval":
-        import math
-        try:  # as launch's PythonExpression: the math module's names are there
-            return str(eval(rest.strip("'\""), {"math": math, **vars(math)}))  # noqa: S307
+        import importlib
+        # as launch's PythonExpression: the modules (default: math) by name, and math's
+        # own names without it
+        names = {}
+        for module in (args[1].split(",") if len(args) == 2 else ["math"]):
+            if module.strip():
+                names[module.strip()] = importlib.import_module(module.strip())
+        if "math" in names:
+            names.update(vars(names["math"]))
+        try:
+            return str(eval(args[0], {}, names))  # noqa: S307
         except Exception as exc:
-            raise where.error(f"$(eval {rest}) failed: {exc}") from None
+            raise where.error(f"$(eval {args[0]!r}) failed: {exc}") from None
     if kind == "dirname":
         return os.path.dirname(os.path.abspath(where.path))
     if kind == "filename":
         return os.path.basename(where.path)
     if kind in ("not", "and", "or"):
-        values = [_truth(v, where) for v in rest.split()]
+        values = [_truth(v, where) for v in args]
         if kind == "not":
             return str(not values[0]).lower()
         return str(all(values) if kind == "and" else any(values)).lower()
@@ -182,7 +317,7 @@ ENTITIES = {
     "include": {"file", "arg"},
     "node": {"pkg", "exec", "name", "namespace", "output", "args", "ros_args", "param",
              "remap", "env"},
-    "executable": {"cmd", "cwd", "name", "output", "args", "env", "shell"},
+    "executable": {"cmd", "cwd", "name", "output", "env", "shell"},
     "set_env": {"name", "value"}, "unset_env": {"name"},
 }
 OUTPUTS = ("log", "screen", "both")
@@ -291,8 +426,7 @@ def _process_env(body: dict, scope: Scope, where: Where) -> dict:
 
 
 def _executable(body: dict, scope: Scope, where: Where) -> dict:
-    cmd = shlex.split(substitute(str(body["cmd"]), scope, where)) + \
-        shlex.split(substitute(str(body.get("args", "")), scope, where))
+    cmd = command_line(body["cmd"], scope, where)
     name = substitute(body.get("name", os.path.basename(cmd[0])), scope, where)
     return {"name": name, "cmd": cmd, "output": _output(body, scope, where),
             "env": _process_env(body, scope, where),
@@ -343,7 +477,7 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
         raise where.error(f"package '{pkg}' not found") from None
     if not os.access(path, os.X_OK):
         raise where.error(f"executable '{exe}' not found in package '{pkg}'")
-    cmd = [path, *substitute(str(body.get("args", "")), scope, where).split(), "--ros-args"]
+    cmd = [path, *command_line(body.get("args", ""), scope, where), "--ros-args"]
     name = substitute(body.get("name", exe), scope, where)
     if "name" in body:
         cmd += ["-r", f"__node:={name}"]
@@ -355,7 +489,7 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
     cmd += _param_args(body.get("param", []), scope, where)
     for r in body.get("remap", []):
         cmd += ["-r", f"{substitute(r['from'], scope, where)}:={substitute(r['to'], scope, where)}"]
-    cmd += substitute(str(body.get("ros_args", "")), scope, where).split()
+    cmd += command_line(body.get("ros_args", ""), scope, where)
     return {"name": name, "cmd": cmd, "output": _output(body, scope, where),
             "env": _process_env(body, scope, where), "cwd": None}
 
@@ -417,8 +551,8 @@ def main(args) -> int:
         collect(path, Scope(dict(cli_args), dict(os.environ)), entities, shown)
         print("Arguments (pass arguments as '<name>:=<value>'):")
         for name, default, desc in shown:  # each once, as the real one lists them
-            default_text = f"(default: '{default}')" if default is not None else \
-                "(argument must be set)"
+            default_text = f"(default: {describe(default, Where(path, None))})" \
+                if default is not None else "(argument must be set)"
             print(f"\n    '{name}':\n        {desc or 'no description given'}\n"
                   f"        {default_text}")
         return 0
@@ -437,41 +571,72 @@ def _die_with_parent() -> None:
 
 
 def supervise(entities: list[dict]) -> int:
+    """Start every process, say so as launch does, report each end when it happens; a
+    stop signal ends them all (SIGINT, then SIGTERM, then SIGKILL)."""
     stop = threading.Event()
+    received: list[int] = []
 
     def on_signal(signum, frame):
+        received.append(signum)
         stop.set()
     # Ctrl-C, a service manager's SIGTERM and a closed terminal's SIGHUP all stop the launch
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, on_signal)
     procs = []
     pumps: list[threading.Thread] = []
-    counts: dict[str, int] = {}
-    log = None
+    log = launch_log()
+    print(f"[INFO] [launch]: All log files can be found below {os.path.dirname(log.name)}",
+          flush=True)
+    print("[INFO] [launch]: Default logging verbosity is set to INFO", flush=True)
     for ent in entities:
-        counts[ent["name"]] = counts.get(ent["name"], 0) + 1
         label = f"{ent['name']}-{len(procs) + 1}"
         p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              start_new_session=True, preexec_fn=_die_with_parent,
                              env={**ent["env"], "PYTHONUNBUFFERED": "1"}, cwd=ent["cwd"])
-        print(f"[INFO] [launch]: process started with pid [{p.pid}] ({label})", flush=True)
-        if ent["output"] != "screen" and log is None:
-            log = launch_log()
+        print(f"[INFO] [{label}]: process started with pid [{p.pid}]", flush=True)
         out_log = log if ent["output"] != "screen" else None
+        mine = []
         for stream, screen in ((p.stdout, ent["output"] != "log"), (p.stderr, True)):
             pump = threading.Thread(target=_pump, args=(stream, label, screen, out_log),
                                     daemon=True)
             pump.start()
-            pumps.append(pump)
-        procs.append((label, p))
-    while not stop.is_set() and any(p.poll() is None for _, p in procs):
-        stop.wait(0.1)
+            mine.append(pump)
+        pumps += mine
+        procs.append((label, p, mine))
+    reported: set[int] = set()
     code = 0
+
+    def report_ended() -> None:
+        nonlocal code
+        for label, p, mine in procs:
+            if p.pid in reported or p.poll() is None:
+                continue
+            for pump in mine:  # a process's last lines are printed before its end is
+                pump.join(timeout=2.0)
+            reported.add(p.pid)
+            rc = p.returncode
+            if rc not in (0, -signal.SIGINT):
+                code = 1
+            print(f"[INFO] [{label}]: process has finished cleanly [pid {p.pid}]" if rc == 0
+                  else f"[ERROR] [{label}]: process has died [pid {p.pid}, exit code {rc}]",
+                  flush=True)
+
+    while not stop.is_set() and any(p.poll() is None for _, p, _ in procs):
+        report_ended()
+        stop.wait(0.1)
+    if received:
+        name = {signal.SIGINT: "user interrupted with ctrl-c (SIGINT)"}.get(
+            received[0], f"signal {signal.Signals(received[0]).name} received")
+        print(f"[WARNING] [launch]: {name}", flush=True)
     for sig, wait in ((signal.SIGINT, 10.0), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
-        alive = [(label, p) for label, p in procs if p.poll() is None]
+        report_ended()
+        alive = [(label, p) for label, p, _ in procs if p.poll() is None]
         if not alive:
             break
-        for _label, p in alive:
+        for label, p in reversed(alive):
+            if sig != signal.SIGKILL:
+                print(f"[INFO] [{label}]: sending signal '{signal.Signals(sig).name}' to "
+                      f"process[{label}]", flush=True)
             try:
                 os.killpg(p.pid, sig)
             except ProcessLookupError:
@@ -479,12 +644,9 @@ def supervise(entities: list[dict]) -> int:
         end = time.monotonic() + wait
         while time.monotonic() < end and any(p.poll() is None for _, p in alive):
             time.sleep(0.05)
-    for pump in pumps:  # a process's last lines are printed before its end is
-        pump.join(timeout=2.0)
-    for label, p in procs:
-        rc = p.wait()
-        if rc not in (0, -signal.SIGINT):
-            code = 1
-        print(f"[INFO] [{label}]: process has finished cleanly [pid {p.pid}]" if rc == 0 else
-              f"[ERROR] [{label}]: process has died [pid {p.pid}, exit code {rc}]", flush=True)
+            report_ended()
+    for _, p, _ in procs:
+        p.wait()
+    report_ended()
+    log.close()
     return code
