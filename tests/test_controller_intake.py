@@ -105,3 +105,14 @@ def test_a_joint_named_twice_is_rejected_with_its_reason():
         assert r.ctl.counters["steps"] == 0
     finally:
         r.close()
+
+
+def test_a_stream_that_starts_at_time_zero_is_used_as_stamped(rig):
+    """(A simulation's first reading is stamped 0: it was taken for an unstamped robot
+    and stamped with the wall clock, and every later reading was then 'older'.)"""
+    for k in range(30):
+        rig.send([0.1 * (k % 5), 0.2], k * 10_000_000)
+        rig.spin_for(0.02)
+    assert rig.ctl.counters["steps"] >= 20, rig.ctl.counters
+    assert rig.ctl.counters["old_stamps"] == 0 and not rig.ctl._unstamped
+    assert rig.answer(0) is not None  # the first step answered with its own stamp

@@ -287,8 +287,10 @@ class HomeokineticNode(Node):
                 scale, offset = self._sensor_map
                 x = scale * (x - offset)
             now = self.get_clock().now().nanoseconds
-            if stamp == 0 and now > 0 and self.mode == "realtime":
-                # an unstamped reading (many hobby drivers): its arrival time stands in
+            if stamp == 0 and now > 0 and self.mode == "realtime" and (
+                    self._unstamped or self._last_stamp == 0):
+                # a second reading stamped 0: an unstamped robot (many hobby drivers), its
+                # arrival time stands in (the first may be a simulation's time 0)
                 if not self._unstamped:
                     self._unstamped = True
                     self.get_logger().warning("sensor messages carry no stamp (0): their "
