@@ -102,12 +102,12 @@ def test_unknown_package_and_executable_read_like_ros2cli(ros):
 
 
 def test_launch_starts_all_nodes_and_sigint_stops_them_all(ros):
-    proc = subprocess.Popen(["ros2", "launch", "gso_experiments",
-                             "twowheeled_cross_motor.launch.yaml", "mode:=lockstep",
+    proc = subprocess.Popen(["ros2", "launch", "gso_experiments", "scenario.launch.yaml",
+                             "scenario:=twowheeled_cross_motor", "mode:=lockstep",
                              "gamma:=0.05"], env=ros_env(ros.domain), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
     try:
-        for name in ("sim_bridge", "homeokinetic", "cross_motor_teacher"):
+        for name in ("sim_bridge", "homeokinetic", "teacher"):
             assert wait_node(ros, name), name
         assert ros2(ros, "param", "get", "/homeokinetic", "gamma").stdout.strip() == \
             "Double value is: 0.05"
@@ -342,7 +342,8 @@ def test_bag_play_replays_every_message_in_order_with_the_recorded_spacing(ros, 
     clocks = []
     node.create_subscription(Clock, "/clock", clocks.append, 100)
     # (-d: time for the player's publishers to match the subscribers, as with rosbag2)
-    proc = play(ros, bag, "--remap", "/probe_data:=/replayed", "--clock", "50", "-d", "2.5")
+    proc = play(ros, bag, "--remap", "/probe_data:=/replayed", "--clock", "50", "-d", "2.5",
+                "--wait-for-all-acked", "10000")  # (the last messages reach us before it ends)
     assert ros.probe.spin_until(lambda: len(got) >= 40, 40), got
     out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 0, out
@@ -362,7 +363,7 @@ def test_bag_play_replays_every_message_in_order_with_the_recorded_spacing(ros, 
     # twice the rate: half the spacing; --topics leaves the others out
     got.clear(), stamps.clear()
     proc = play(ros, bag, "--rate", "2", "--remap", "/probe_data:=/replayed", "--topics",
-                "/probe_data", "-d", "2.5")
+                "/probe_data", "-d", "2.5", "--wait-for-all-acked", "10000")
     assert ros.probe.spin_until(lambda: len(got) >= 40, 40)
     proc.communicate(timeout=30)
     assert 0.6 * 0.0125 < np.median(np.diff(stamps)) < 1.6 * 0.0125
@@ -432,15 +433,15 @@ def test_the_everyday_commands_answer_as_ros2cli_and_alike_twenty_times(ros, tmp
     """Against a running stack (real time, the machine busy with it): discovery answers
     the same 20 times; topic info -v, echo's formatting and QoS flags, service type,
     param list's headers, topic pub's header auto, pkg executables, interface package."""
-    proc = subprocess.Popen(["ros2", "launch", "gso_experiments", "spherical_distal.launch.yaml"],
+    proc = subprocess.Popen(["ros2", "launch", "gso_experiments", "scenario.launch.yaml"],
                             env=ros_env(ros.domain), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True)
     try:
-        for name in ("homeokinetic", "sim_bridge", "sensor_teacher"):
+        for name in ("homeokinetic", "sim_bridge", "teacher"):
             assert wait_node(ros, name, 60)
         answers = [ros2(ros, "node", "list", check=True).stdout for _ in range(20)]
         # (the test's own node, /probe, is part of the graph too)
-        assert set(answers) == {"/homeokinetic\n/probe\n/sensor_teacher\n/sim_bridge\n"}, \
+        assert set(answers) == {"/homeokinetic\n/probe\n/sim_bridge\n/teacher\n"}, \
             answers
         info = ros2(ros, "topic", "info", "-v", "/motors", check=True).stdout
         assert info.startswith("Type: sensor_msgs/msg/JointState\n\nPublisher count: 1\n\n")

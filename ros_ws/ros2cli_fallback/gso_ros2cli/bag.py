@@ -7,6 +7,7 @@ dependencies, and DIR/metadata.yaml, so Foxglove and real rosbag2 read it.
 
 from __future__ import annotations
 
+import argparse
 import os
 import re
 import signal
@@ -62,7 +63,17 @@ def add_parser(sub):
     v.add_argument("-d", "--delay", type=float, default=0.0)
     v.add_argument("-p", "--start-paused", action="store_true")
     v.add_argument("--disable-keyboard-controls", action="store_true")
+    v.add_argument("-w", "--wait-for-all-acked", type=_non_negative_ms, default=None,
+                   metavar="TIMEOUT", help="wait until every reliable subscriber acknowledged "
+                   "every message, at most TIMEOUT ms (0: no limit), before ending")
     p.set_defaults(func=main)
+
+
+def _non_negative_ms(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"timeout must be >= 0 ms, got {value}")
+    return value
 
 
 def _positive(text: str) -> float:
@@ -245,6 +256,11 @@ def play(args) -> int:
             _play_once(files, pubs, clock_pub, args, stop, paused, executor, make_reader)
             if not args.loop:
                 break
+        if args.wait_for_all_acked is not None and not stop.is_set():
+            from rclpy.duration import Duration
+            limit = Duration(nanoseconds=args.wait_for_all_acked * 1_000_000 or 10**18)
+            for pub in pubs.values():  # (a best-effort publisher answers at once)
+                pub.wait_for_all_acked(limit)
     finally:
         executor.shutdown()
         node.destroy_node()
