@@ -1,5 +1,6 @@
 """Lock-step through ROS: bridge + controller + teacher as real processes over DDS
-(loopback, own domain), started by `ros2 launch <scenario>.launch.yaml mode:=lockstep`.
+(loopback, own domain), started by
+`ros2 launch gso_experiments scenario.launch.yaml scenario:=<name> mode:=lockstep`.
 Real-time factor = simulated seconds per wall second, read from the bridge's
 /diagnostics (published once per wall second) over a window after a warm-up.
 
@@ -24,7 +25,8 @@ WARM_UP, WINDOW = 4.0, 10.0  # wall seconds
 
 def command(scenario: str, composed: bool) -> list[str]:
     if not composed:  # three processes, as the README's launch command
-        return ["ros2", "launch", "gso_experiments", f"{scenario}.launch.yaml", "mode:=lockstep"]
+        return ["ros2", "launch", "gso_experiments", "scenario.launch.yaml",
+                f"scenario:={scenario}", "mode:=lockstep"]
     from ament_index_python.packages import get_package_share_directory
     params = f"{get_package_share_directory('gso_experiments')}/params/{scenario}.yaml"
     return ["ros2", "run", "gso_experiments", "stack", "--ros-args", "--params-file", params,
@@ -77,7 +79,7 @@ def measure(scenario: str, domain: int, composed: bool) -> float:
 if __name__ == "__main__":
     scenarios = sys.argv[1:] or ["spherical_distal", "twowheeled_cross_motor"]
     print(f"lock-step over ROS, real-time factor over {WINDOW:g} s after {WARM_UP:g} s warm-up"
-          "; 3 processes: ros2 launch <scenario>.launch.yaml mode:=lockstep; 1 process: "
+          "; 3 processes: ros2 launch scenario.launch.yaml mode:=lockstep; 1 process: "
           "ros2 run gso_experiments stack")
     for i, name in enumerate(scenarios):
         for composed in (False, True):

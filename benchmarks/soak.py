@@ -13,10 +13,10 @@ import time
 
 import numpy as np
 
-from gso_controller.homeokinesis import Homeokinetic, HomeokineticParams
-from gso_experiments.runner import TeachingSource
+from gso_experiments.runner import Episode
 from gso_experiments.scenario import load_scenario
-from gso_sim_bridge.robots import robot_from_params
+
+WINDOW_S = 600.0  # the last 10 simulated minutes of each hour
 
 
 def rss_mb() -> float:
@@ -26,29 +26,21 @@ def rss_mb() -> float:
 
 def soak(name: str, hours: float, gamma: float | None) -> bool:
     sc = load_scenario(name).with_overrides(gamma=gamma, seed=11)
-    robot = robot_from_params(sc.bridge)
-    x = robot.reset()
-    ctl = Homeokinetic(robot.n, robot.m, HomeokineticParams.from_dict(sc.controller))
-    teacher = TeachingSource(sc.teacher, sc.teacher_params, robot.control_period)
+    episode = Episode(sc)  # the runner's own step protocol, run on for hours
+    robot, ctl = episode.robot, episode.ctl
     per_hour = int(round(3600 / robot.control_period))
-    window = int(round(600 / robot.control_period))
-    y_prev, ok = None, True
-    t0 = time.perf_counter()
-    rss0 = None
+    window = int(round(WINDOW_S / robot.control_period))
+    ok, rss0, t0 = True, None, time.perf_counter()
     print(f"{name}: gamma {ctl.params.gamma:g}, {hours:g} simulated h")
     for hour in range(int(hours)):
-        ys = np.zeros((window, robot.m))
-        speeds = np.zeros(window)
-        for k in range(per_hour):
-            if ctl.params.gamma > 0:
-                teacher.apply(ctl, hour * per_hour + k, x, y_prev, robot)
-            y = ctl.step(x)
-            x = robot.step(y)
-            y_prev = y
-            if k >= per_hour - window:
-                ys[k - per_hour + window] = y
-                speeds[k - per_hour + window] = np.linalg.norm(
-                    robot.ground_truth().linear_velocity[:2])
+        episode.advance(per_hour - window)
+        trace = np.empty((window, robot.n + 2 * robot.m))
+        body = np.empty((window, 18))
+        ctl.record_into(trace)
+        episode.advance(window, body.reshape(-1))
+        ctl.record_into(None)
+        ys = trace[:, robot.n:robot.n + robot.m]
+        speeds = np.linalg.norm(body[:, 3:5], axis=1)  # world-frame vx, vy
         state = ctl.snapshot()["state"]
         finite = bool(np.all(np.isfinite(state)))
         rss = rss_mb()

@@ -13,7 +13,6 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
     ],
-    package_data={package_name: ["models/*.xml"]},
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="GSO team",
@@ -23,11 +22,7 @@ setup(
     entry_points={
         "console_scripts": [
             "homeokinetic = gso_controller.controller_node:main",
-            "teacher = gso_controller.teacher_nodes:teacher_main",
-            "motor_teacher = gso_controller.teacher_nodes:motor_teacher_main",
-            "sensor_teacher = gso_controller.teacher_nodes:sensor_teacher_main",
-            "cross_motor_teacher = gso_controller.teacher_nodes:cross_motor_teacher_main",
-            "reward_teacher = gso_controller.teacher_nodes:reward_teacher_main",
+            "teacher = gso_controller.teacher_nodes:main",
         ],
     },
 )

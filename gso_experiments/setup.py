@@ -15,6 +15,7 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*.launch.yaml')),
         ('share/' + package_name + '/params', glob('params/*.yaml')),
         ('share/' + package_name + '/params/robots', glob('params/robots/*.yaml')),
+        ('share/' + package_name + '/params/variants', glob('params/variants/*.yaml')),
     ],
     package_data={package_name: ["models/*.xml"]},
     install_requires=["setuptools"],

@@ -3,7 +3,8 @@
 # are excluded from the measures); eps_C = eps_A = 0.1.
 /**/scenario:
   ros__parameters:
-    teacher: sensor_teacher
+    title: "SPHERICAL, distal teaching x_G = (0, x2, x3) (lower bars clipped at 0)"
+    figure: [axis_shares, behaviour_changes]  # panels: gso_experiments.scenario.FIGURE_ITEMS
     duration: 3600.0
     measure_from: 600.0      # s; measures are taken from here on
 /**/sim_bridge:
@@ -21,6 +22,7 @@
     gamma: 0.01
     guidance_start: 600.0
     wait_for_teaching: true
-/**/sensor_teacher:
+/**/teacher:
   ros__parameters:
+    kind: sensor_teacher
     rule: ['0', 'keep', 'keep']

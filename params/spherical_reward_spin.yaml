@@ -6,7 +6,8 @@
 # scaled by 1 - 0.99 tanh r); guidance from minute 5, measured from minute 5.
 /**/scenario:
   ros__parameters:
-    teacher: reward_teacher
+    title: "SPHERICAL, spin reward (2007)"
+    figure: [mean_abs_v, mean_abs_omega_z, spin_share]  # panels: gso_experiments.scenario.FIGURE_ITEMS
     duration: 1800.0
     measure_from: 300.0
 /**/sim_bridge:
@@ -32,9 +33,10 @@
     gamma: 0.99
     guidance_start: 300.0
     wait_for_teaching: true
-/**/reward_teacher:
+/**/teacher:
   ros__parameters:
-    kind: spin
+    kind: reward_teacher
+    reward: spin
     speed_reference: 4.0
     spin_reference: 3.0
     scale: 1.0

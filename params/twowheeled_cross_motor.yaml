@@ -2,7 +2,8 @@
 # y_G2 = y1 (both motors teach each other); 20 min runs; eps_C = eps_A = 0.01.
 /**/scenario:
   ros__parameters:
-    teacher: cross_motor_teacher
+    title: "TwoWheeled in a cluttered arena, cross-motor teaching"
+    figure: [coverage, mean_abs_v, mean_abs_omega_z, trajectories]  # panels: gso_experiments.scenario.FIGURE_ITEMS
     duration: 1200.0
     measure_from: 0.0
 /**/sim_bridge:
@@ -20,8 +21,8 @@
     eps_a: 0.01
     gamma: 0.01
     wait_for_teaching: true
-/**/cross_motor_teacher:
+/**/teacher:
   ros__parameters:
+    kind: cross_motor_teacher
     permutation: [1, 0]
     signs: [1.0, 1.0]
-    control_period: 0.01

@@ -104,14 +104,26 @@ def format_value(value) -> str:
 
 
 class Probe:
-    """The test's own node on its own context in the test's domain."""
+    """The test's own node on its own context in the test's domain. A node under test
+    can live on the same context (`host`), in this process: real DDS between it and the
+    probe, no process start (for what is not about the process: parameters, stamps,
+    answers). ros_args (e.g. ["-p", "kind:=motor_teacher"]) reach every hosted node."""
 
-    def __init__(self, domain: int, name: str = "probe"):
+    def __init__(self, domain: int, name: str = "probe", ros_args: list[str] | None = None):
         self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain)
+        rclpy.init(context=self.context, domain_id=domain,
+                   args=["probe", "--ros-args", *ros_args] if ros_args else None)
         self.node = rclpy.create_node(name, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+        self.hosted = []
+
+    def host(self, factory):
+        """factory(context) -> a node on this context, spun with the probe."""
+        node = factory(self.context)
+        self.hosted.append(node)
+        self.executor.add_node(node)
+        return node
 
     def spin_until(self, predicate: Callable[[], bool], timeout: float) -> bool:
         end = time.monotonic() + timeout
@@ -159,5 +171,7 @@ class Probe:
 
     def close(self) -> None:
         self.executor.shutdown()
+        for node in self.hosted:
+            node.destroy_node()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)

@@ -244,69 +244,6 @@ def test_damaged_state_file_of_ours_is_kept_as_corrupt_1_and_the_controller_star
     assert len(ToyPlant(ros).run(30)) >= 30  # running, fresh
 
 
-def teacher_under_test(ros, exe, params, in_topic, out_topic, in_type=JointState):
-    """Start a teacher node; return (publisher of its input, list of its teaching)."""
-    ros.start("gso_controller", exe, params)
-    node = ros.probe.node
-    pub = node.create_publisher(in_type, in_topic, contract.stream_qos("realtime"))
-    got = []
-    node.create_subscription(JointState, out_topic, got.append, contract.TEACHING_QOS)
-    assert ros.probe.spin_until(lambda: node.count_subscribers(in_topic) > 0, 30)
-    ros.probe.spin_for(0.3)
-    return pub, got
-
-
-def test_motor_teacher_answers_each_sensor_message_with_the_pattern(ros):
-    pub, got = teacher_under_test(
-        ros, "motor_teacher", {"pattern": "square", "amplitude": 0.5, "period": 1.0,
-                               "n_motors": 2}, "sensors", contract.MOTOR_TARGET)
-    for stamp in (250_000_000, 750_000_000):
-        assert ros.probe.publish_until(
-            pub, contract.vector_msg([0.0, 0.0, 0.0], [], stamp),
-            lambda stamp=stamp: any(contract.stamp_ns(m.header.stamp) == stamp for m in got))
-    by_stamp = {contract.stamp_ns(m.header.stamp): list(m.position) for m in got}
-    assert by_stamp == {250_000_000: [0.5, 0.5], 750_000_000: [-0.5, -0.5]}
-
-
-def test_cross_motor_teacher_permutes_previous_outputs_for_the_next_step(ros):
-    pub, got = teacher_under_test(ros, "cross_motor_teacher", {"signs": [1.0, -1.0]},
-                                  "motors", contract.MOTOR_TARGET)
-    assert ros.probe.publish_until(pub, contract.vector_msg([0.3, 0.7], [], 40_000_000),
-                                   lambda: got)
-    assert contract.stamp_ns(got[0].header.stamp) == 50_000_000  # for the next step
-    assert list(got[0].position) == [0.7, -0.3]
-    n = len(got)
-    diags = []
-    ros.probe.node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
-    pub.publish(contract.vector_msg([float("nan"), 0.7], [], 50_000_000))
-    assert ros.probe.spin_until(
-        lambda: (diagnostics(diags, "cross_motor_teacher") or {}).get("rejected_messages")
-        == "1", 5)
-    assert len(got) == n  # nothing taught from garbage
-
-
-def test_sensor_teacher_fixes_component_one_and_keeps_the_others(ros):
-    pub, got = teacher_under_test(ros, "sensor_teacher", {"rule": ["0", "keep", "keep"]},
-                                  "sensors", contract.SENSOR_TARGET)
-    assert ros.probe.publish_until(pub, contract.vector_msg([0.3, -0.2, 0.9], [], 70_000_000),
-                                   lambda: got)
-    assert list(got[0].position) == [0.0, -0.2, 0.9]
-    assert contract.stamp_ns(got[0].header.stamp) == 70_000_000
-
-
-def test_reward_teacher_rewards_speed_from_odometry(ros):
-    from nav_msgs.msg import Odometry
-    pub, got = teacher_under_test(ros, "reward_teacher", {"kind": "speed", "scale": 2.0},
-                                  "odom", contract.REWARD, in_type=Odometry)
-    odom = Odometry()
-    odom.pose.pose.orientation.w = 1.0
-    odom.twist.twist.linear.x, odom.twist.twist.linear.y = 3.0, 4.0
-    assert ros.probe.publish_until(pub, odom, lambda: got)
-    assert list(got[0].position) == [2.0 * np.tanh(5.0 / 4.0 - 1.0)]  # 2007: tanh(|v|/4 - 1)
-    res = ros.probe.set_parameter("reward_teacher", "kind", "happiness")
-    assert not res.successful and "one of" in res.reason
-
-
 def test_monitor_every_thins_the_monitoring_topics_not_the_control(ros):
     start_controller(ros, monitor_every=10)
     c_msgs = []
@@ -315,24 +252,3 @@ def test_monitor_every_thins_the_monitoring_topics_not_the_control(ros):
     assert len(ToyPlant(ros).run(200)) >= 200  # every step answered
     ros.probe.spin_for(1.0)
     assert 15 <= len(c_msgs) <= 20, len(c_msgs)  # one in ten of the ~200 steps
-
-
-def test_the_generic_teacher_executable_runs_any_registered_teacher(ros):
-    pub, got = teacher_under_test(ros, "teacher", {"kind": "sensor_teacher",
-                                                   "rule": ["0.5", "keep"]},
-                                  "sensors", contract.SENSOR_TARGET)
-    assert ros.probe.publish_until(pub, contract.vector_msg([0.3, -0.2], [], 20_000_000),
-                                   lambda: got)
-    assert list(got[0].position) == [0.5, -0.2]
-    bad = ros.start("gso_controller", "teacher", {"kind": "oracle"})
-    end = time.monotonic() + 30
-    while bad.alive() and time.monotonic() < end:
-        time.sleep(0.1)
-    assert bad.stop() == 2 and "kind must be one of" in bad.output(), bad.output()
-
-
-def test_the_cross_motor_teacher_says_nothing_to_teach_at_the_first_step(ros):
-    pub, got = teacher_under_test(ros, "cross_motor_teacher", {}, "sensors",
-                                  contract.MOTOR_TARGET)
-    assert ros.probe.publish_until(pub, contract.vector_msg([0.1, 0.2], [], 0), lambda: got)
-    assert contract.stamp_ns(got[0].header.stamp) == 0 and list(got[0].position) == []

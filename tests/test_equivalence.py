@@ -16,20 +16,25 @@ from gso_experiments.runner import run
 from gso_experiments.scenario import load_scenario
 
 STEPS = 600
-PERIOD = 10_000_000
 
 
-@pytest.mark.parametrize("scenario, teacher, physics", [
-    ("spherical_distal", "sensor_teacher", "mujoco"),
-    ("twowheeled_motor_teaching", "motor_teacher", "mujoco"),
-    ("twowheeled_cross_motor", "cross_motor_teacher", "mujoco"),
-    ("spherical_reward_spin", "reward_teacher", "mujoco"),
-    pytest.param("spherical_distal", "sensor_teacher", "ode", marks=pytest.mark.ode),
-    pytest.param("twowheeled_cross_motor", "cross_motor_teacher", "ode", marks=pytest.mark.ode),
+def period_ns(scenario: str) -> int:
+    """The bridge's control period of the scenario (the stamps are k * this)."""
+    from gso_sim_bridge.robots import BRIDGE_DEFAULTS
+    return round({**BRIDGE_DEFAULTS, **load_scenario(scenario).bridge}["control_period"] * 1e9)
+
+
+@pytest.mark.parametrize("scenario, physics", [
+    ("spherical_distal", "mujoco"),  # sensor teacher
+    ("twowheeled_motor_teaching", "mujoco"),  # motor teacher
+    ("twowheeled_cross_motor", "mujoco"),  # cross-motor teacher
+    ("spherical_reward_spin", "mujoco"),  # reward teacher, InvertMotorNStep, 50 Hz
+    pytest.param("spherical_distal", "ode", marks=pytest.mark.ode),
+    pytest.param("twowheeled_cross_motor", "ode", marks=pytest.mark.ode),
 ])
-def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario, teacher,
-                                                                   physics):
+def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario, physics):
     params = str(REPO / "params" / f"{scenario}.yaml")
+    teacher = load_scenario(scenario).teacher
     common = ["--params-file", params]
     node = ros.probe.node
     sub, received, keep = sensor_recorder(node)
@@ -40,7 +45,7 @@ def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario
     ros.start("gso_controller", "homeokinetic",
               {"mode": "lockstep", "gamma": 0.05, "guidance_start": 0.0,
                "teaching_wait": 20.0}, extra=common)
-    ros.start("gso_controller", teacher, {"mode": "lockstep"}, extra=common)
+    ros.start("gso_controller", "teacher", {"mode": "lockstep"}, extra=common)
     listeners = 2 if teacher == "reward_teacher" else 3  # the reward teacher reads odom
     assert ros.probe.spin_until(lambda: node.count_subscribers("sensors") >= listeners, 30)
     if teacher == "cross_motor_teacher":  # it must hear y_0, or the teaching of step 1 is lost
@@ -68,19 +73,20 @@ def sensor_recorder(node):
 
 def compare_with_in_process_run(scenario, teacher, sub, received, keep, procs,
                                 physics="mujoco"):
+    period = period_ns(scenario)
     end = time.monotonic() + 120  # drain, not spin: the executor would eat the messages
     while len(received) < STEPS and time.monotonic() < end:
         if not contract.drain([sub], keep):
             time.sleep(0.002)
     # every step the probe saw is compared (a reading published before the probe
     # matched could be missed; the stack itself misses none)
-    steps = sorted(stamp // PERIOD for stamp in received if stamp < STEPS * PERIOD)
+    steps = sorted(stamp // period for stamp in received if stamp < STEPS * period)
     assert len(steps) > 0.95 * STEPS
-    ros_x = np.array([received[k * PERIOD] for k in steps])
+    ros_x = np.array([received[k * period] for k in steps])
 
     sc = load_scenario(scenario).with_overrides(gamma=0.05, seed=3, physics=physics)
     sc.controller["guidance_start"] = 0.0
-    sc.duration, sc.measure_from = STEPS * 0.01, 0.0
+    sc.duration, sc.measure_from = STEPS * period / 1e9, 0.0
     res = run(sc, dtype=np.float64)
     local = res.trajectory.x[steps]
     assert local.shape == ros_x.shape
@@ -105,7 +111,7 @@ def test_the_one_process_stack_gives_the_same_trajectory(ros):
                                            "start_paused": True},
               extra=["--params-file", str(REPO / "params" / f"{scenario}.yaml")])
     assert ros.probe.spin_until(lambda: node.count_publishers("sensors") >= 1, 30)
-    assert ros.probe.spin_until(lambda: {"homeokinetic", teacher, "sim_bridge"} <= set(
+    assert ros.probe.spin_until(lambda: {"homeokinetic", "teacher", "sim_bridge"} <= set(
         node.get_node_names()), 30)
     ros.probe.spin_for(0.5)
     assert ros.probe.call(SetBool, "/sim_bridge/pause", SetBool.Request(data=False)).success

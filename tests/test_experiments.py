@@ -147,7 +147,16 @@ def test_bad_runner_and_sweep_input_is_one_clear_error_never_a_run(argv, word, c
     ("/**/sim_bridge:\n  ros__parameters: {robot: spherical, arena_size: 1.0}\n",
      "arena_size"),
     ("/**/sim_bridge:\n  ros__parameters: {robot: spherical}\n"
-     "/**/scenario:\n  ros__parameters: {teacher: none, durration: 60}\n", "durration"),
+     "/**/scenario:\n  ros__parameters: {durration: 60}\n", "durration"),
+    ("/**/sim_bridge:\n  ros__parameters: {robot: spherical}\n"
+     "/**/scenario:\n  ros__parameters: {teacher: motor_teacher}\n", "kind: motor_teacher"),
+    ("/**/sim_bridge:\n  ros__parameters: {robot: spherical}\n"
+     "/**/teacher:\n  ros__parameters: {kind: oracle}\n", "kind must be one of"),
+    ("/**/sim_bridge:\n  ros__parameters: {robot: spherical}\n"
+     "/**/teacher:\n  ros__parameters: {kind: motor_teacher, rule: [a]}\n",
+     "unknown parameter 'rule'"),
+    ("/**/sim_bridge:\n  ros__parameters: {robot: spherical}\n"
+     "/**/scenario:\n  ros__parameters: {figure: [pretty]}\n", "figure must be a list"),
     ("/**/homeokinetc:\n  ros__parameters: {gamma: 0.5}\n", "unknown node"),
 ])
 def test_a_bad_params_file_is_one_clear_error_not_a_run_with_defaults(tmp_path, text, word):

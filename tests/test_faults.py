@@ -76,7 +76,8 @@ def test_lockstep_teacher_death_costs_one_bounded_wait_and_guidance_resumes(ros)
     controller(ros, 3, {**params, "gamma": 0.05,
                                                  "wait_for_teaching": True,
                                                  "teaching_wait": 0.5})
-    teacher = ros.start("gso_controller", "motor_teacher", {**params, "n_motors": 3})
+    teacher = ros.start("gso_controller", "teacher", {**params, "kind": "motor_teacher",
+                                                           "n_motors": 3})
     ros.start("gso_sim_bridge", "sim_bridge", {**params, "robot": "spherical"})
     got = watch(ros)
     assert ros.probe.spin_until(lambda: len(got["C"]) > 300, 60)
@@ -84,7 +85,8 @@ def test_lockstep_teacher_death_costs_one_bounded_wait_and_guidance_resumes(ros)
     n = len(got["C"])
     assert ros.probe.spin_until(lambda: len(got["C"]) > n + 500, 30)  # not stalled
     assert ros.probe.spin_until(lambda: diagnostics(got["diag"]).get("teaching_timeouts") == "1", 5)
-    ros.start("gso_controller", "motor_teacher", {**params, "n_motors": 3})
+    ros.start("gso_controller", "teacher", {**params, "kind": "motor_teacher",
+                                                 "n_motors": 3})
     guidance = []
     from std_msgs.msg import String
     ros.probe.node.create_subscription(String, "/homeokinetic/guidance", guidance.append,
@@ -142,8 +144,9 @@ def test_controller_started_after_the_lockstep_bridge_is_picked_up(ros):
 
 def test_sigterm_of_a_launch_leaves_no_orphan_and_a_final_state_save(ros):
     state = ros.tmp / "final.npz"
-    proc = subprocess.Popen(["ros2", "launch", "gso_experiments", "spherical_free.launch.yaml",
-                             "mode:=lockstep", f"state_file:={state}"],
+    proc = subprocess.Popen(["ros2", "launch", "gso_experiments", "scenario.launch.yaml",
+                             "scenario:=spherical_free", "mode:=lockstep",
+                             f"state_file:={state}"],
                             env=ros_env(ros.domain), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
     got = watch(ros)

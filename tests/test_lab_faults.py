@@ -23,9 +23,11 @@ import gso_msgs_py as contract
 from gso_controller import state_file
 from gso_controller.homeokinesis import Homeokinetic
 
-LAUNCHES = ["spherical_free", "spherical_distal", "spherical_reward_speed",
-            "spherical_reward_spin",
-            "twowheeled_motor_teaching", "twowheeled_cross_motor"]
+# every scenario once through the one launch file, the modes shared out (each mode of the
+# teachers' pairing is also checked bit for bit in test_equivalence.py)
+SCENARIO_RUNS = [("spherical_free", "realtime"), ("spherical_distal", "lockstep"),
+                 ("spherical_reward_speed", "realtime"), ("spherical_reward_spin", "lockstep"),
+                 ("twowheeled_motor_teaching", "lockstep"), ("twowheeled_cross_motor", "realtime")]
 PERIOD = 10_000_000
 
 
@@ -109,12 +111,11 @@ def exits_with_one_line(proc, timeout=40.0) -> tuple[int, str]:
 
 
 # ------------------------------------------------------------------ 1. stalls
-@pytest.mark.parametrize("mode", ["realtime", "lockstep"])
-@pytest.mark.parametrize("name", LAUNCHES)
-def test_every_launch_file_runs_in_both_modes_and_sim_time_advances(ros, name, mode):
-    # gamma:=1 (an integer for a double, as users type it) in one mode of each
+@pytest.mark.parametrize("name, mode", SCENARIO_RUNS)
+def test_every_scenario_launches_and_sim_time_advances(ros, name, mode):
+    # gamma:=1 (an integer for a double, as users type it) where guidance runs in real time
     extra = ["gamma:=1"] if mode == "realtime" and name != "spherical_free" else []
-    proc = launch(ros, f"{name}.launch.yaml", f"mode:={mode}", *extra)
+    proc = launch(ros, "scenario.launch.yaml", f"scenario:={name}", f"mode:={mode}", *extra)
     watch = Watch(ros)
     try:
         assert watch.until(lambda: watch.sim_time() >= 2.0, 90), \
@@ -131,7 +132,8 @@ def test_a_stopped_teacher_costs_one_bounded_wait_despite_the_bridge_re_publishi
     params = {"mode": "lockstep"}
     controller(ros, {**params, "n_sensors": 3, "gamma": 0.05, "wait_for_teaching": True,
                      "teaching_wait": 1.0})
-    teacher = ros.start("gso_controller", "motor_teacher", {**params, "n_motors": 3})
+    teacher = ros.start("gso_controller", "teacher", {**params, "kind": "motor_teacher",
+                                                       "n_motors": 3})
     ros.start("gso_sim_bridge", "sim_bridge", {**params, "robot": "spherical",
                                                "lockstep_timeout": 0.2})
     watch = Watch(ros)
@@ -269,7 +271,7 @@ def test_parameters_are_validated_before_the_first_step_and_ints_count_as_double
     ("gso_controller", "homeokinetic", {"n_sensors": 3, "gamma": 500.0}, "gamma"),
     ("gso_controller", "homeokinetic", {"n_sensors": 3, "eps_c": "fast"}, "eps_c"),
     ("gso_sim_bridge", "sim_bridge", {"seed": -4}, "seed"),
-    ("gso_controller", "motor_teacher", {"amplitude": 3}, "amplitude"),
+    ("gso_controller", "teacher", {"kind": "motor_teacher", "amplitude": 3}, "amplitude"),
 ])
 def test_a_wrong_start_parameter_ends_with_one_clear_line_and_exit_2(ros, pkg, exe, params,
                                                                      word):
@@ -318,7 +320,8 @@ def test_a_bridge_reset_is_a_documented_reset_and_learning_goes_on(ros):
 @pytest.mark.parametrize("sig", [signal.SIGHUP, signal.SIGKILL])
 def test_a_closed_terminal_or_a_killed_launcher_takes_every_node_with_a_final_save(ros, sig):
     state = ros.tmp / "final.npz"
-    proc = launch(ros, "spherical_free.launch.yaml", "mode:=lockstep", f"state_file:={state}")
+    proc = launch(ros, "scenario.launch.yaml", "scenario:=spherical_free", "mode:=lockstep",
+                  f"state_file:={state}")
     watch = Watch(ros)
     try:
         assert watch.until(lambda: len(watch.c) > 200, 60)
@@ -328,7 +331,7 @@ def test_a_closed_terminal_or_a_killed_launcher_takes_every_node_with_a_final_sa
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
     pids = started_pids(out)
-    assert len(pids) == 2 and gone(pids), out
+    assert len(pids) == 3 and gone(pids), out
     assert watch.until(lambda: state.exists(), 10)
     assert state_file.read(state).state[0] > 200  # the nodes' own final save
     if sig == signal.SIGHUP:

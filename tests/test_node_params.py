@@ -31,12 +31,12 @@ def nodes():
     from gso_sim_bridge.bridge_node import SimBridge
     return {"homeokinetic": (HomeokineticNode, ["-p", "n_sensors:=2"], {}),
             "sim_bridge": (SimBridge, [], {}),
-            "motor_teacher": (TeacherNode, [], {"kind": "motor_teacher"})}
+            "teacher": (TeacherNode, ["-p", "kind:=motor_teacher"], {})}
 
 
 @pytest.mark.parametrize("name, typo, meant", [("homeokinetic", "gama", "gamma"),
                                                ("sim_bridge", "physcis", "physics"),
-                                               ("motor_teacher", "amplitud", "amplitude")])
+                                               ("teacher", "amplitud", "amplitude")])
 def test_a_misspelled_parameter_is_refused_with_the_name_meant(name, typo, meant):
     cls, args, kw = nodes()[name]
     with pytest.raises(StartupError, match=f"unknown parameter '{typo}' \\(did you mean "
@@ -84,3 +84,29 @@ def test_the_one_process_stack_refuses_a_parameter_none_of_its_nodes_has():
     assert res.returncode == 2 and "unknown parameter 'gama' (did you mean 'gamma'?)" in \
         res.stderr, res.stderr
     assert sys.executable
+
+
+def test_the_launch_files_run_arguments_default_to_the_nodes_own_defaults():
+    """scenario.launch.yaml's run arguments (mode, physics, seed, ...) are passed to the
+    nodes as parameters: their defaults must be the parameter tables' (one owner)."""
+    sys.path.insert(0, str(REPO / "ros_ws" / "ros2cli_fallback"))
+    import yaml
+    from gso_ros2cli.launch import _yaml_value
+
+    from gso_controller import controller_params
+    from gso_sim_bridge.bridge_params import PARAMS as BRIDGE
+    doc = yaml.safe_load((REPO / "gso_experiments/launch/scenario.launch.yaml").read_text())
+    args = {e["arg"]["name"]: e["arg"].get("default") for e in doc["launch"] if "arg" in e}
+    tables = {p.name: p.default for p in (*controller_params.schema(), *BRIDGE)}
+    passed = {}
+    for e in doc["launch"]:
+        for item in e.get("node", {}).get("param", []):
+            if "value" in item and item["value"].startswith("$(var "):
+                passed[item["name"]] = item["value"][len("$(var "):-1]
+    checked = 0
+    for param, arg in passed.items():
+        if param in tables and param != "gamma":
+            assert _yaml_value(args[arg]) == tables[param], (param, args[arg], tables[param])
+            checked += 1
+    assert checked >= 6, passed
+    assert args["gamma"] == ""  # (not given: the params file's)

@@ -12,8 +12,9 @@ arrays - so a lock-step run and an in-process run are identical bit for bit.
     y = ctl.step(x)  # ctl.last_motor_target: the motor target this step used
 
 Adding a teacher: a subclass registered with `@register` (here or in a module
-imported by the package), a params file and a launch file (exec `teacher` with the
-parameter `kind`).
+imported by the package) and a params file whose `teacher` section names it
+(`kind: <its kind>`). Nothing else knows teachers by name: the one teacher node, the
+launch file, the runner and the figures take whatever the params file says.
 """
 
 from __future__ import annotations
@@ -155,7 +156,8 @@ class SensorTeacher(Teacher):
 @register
 class CrossMotorTeacher(Teacher):
     """Cross-motor teaching: the controller's previous outputs, permuted. At the first
-    step there is no previous output: nothing to teach."""
+    step there is no previous output: nothing to teach. (The node pairs y(t-1) with
+    step t by the stamps of the sensor stream: no period of its own.)"""
 
     kind = "cross_motor_teacher"
     listens = "motors"
@@ -167,8 +169,6 @@ class CrossMotorTeacher(Teacher):
                   "anti-symmetry"),
         ParamSpec("threshold", 0.0, 0.0, 1.0, "a source weaker than this teaches the motor "
                   "its own value"),
-        ParamSpec("control_period", 0.01, 1e-4, 1.0, "s; the target made from y(t-1) is "
-                  "stamped t-1 + this"),
     )
 
     def __init__(self, cfg=None):
@@ -176,7 +176,6 @@ class CrossMotorTeacher(Teacher):
         c = self.cfg
         self.rule = CrossMotorTeaching(tuple(c["permutation"]), tuple(c["signs"]),
                                        float(c["threshold"]))
-        self.period_ns = round(c["control_period"] * NS_PER_S)
 
     @property
     def n_motors(self) -> int:
@@ -197,7 +196,7 @@ class RewardTeacher(Teacher):
     listens = "odom"
     produces = "reward"
     params = (
-        ParamSpec("kind", "speed", None, None, "speed: r = tanh(|v|/speed_reference - 1); "
+        ParamSpec("reward", "speed", None, None, "speed: r = tanh(|v|/speed_reference - 1); "
                   "spin: r = |w_z|/spin_reference - 1 (w_z about the world vertical). r = 0 "
                   "is neutral; the controller's update is scaled by clip(1 - gamma tanh r, "
                   "0.01, 2)", choices=REWARDS),
@@ -211,7 +210,7 @@ class RewardTeacher(Teacher):
     def __init__(self, cfg=None):
         super().__init__(cfg)
         c = self.cfg
-        self.reward = RewardFunction(c["kind"], float(c["speed_reference"]),
+        self.reward = RewardFunction(c["reward"], float(c["speed_reference"]),
                                      float(c["spin_reference"]), float(c["scale"]))
 
     def teach(self, inp: StepInput) -> float:
@@ -222,15 +221,27 @@ class RewardTeacher(Teacher):
 
 # --- the teacher node's parameters (ROS-free: params files are checked against them) ------
 
+NONE = "none"  # a scenario without a teacher
 MODE = Param("mode", "realtime", "QoS of the sensor/motor streams: realtime | lockstep",
              choices=MODES, read_only=True)
-KIND = Param("kind", "", "the teacher: " + ", ".join(TEACHERS), read_only=True,
-             choices=tuple(TEACHERS))
+KIND = Param("kind", NONE, "the teacher: " + ", ".join(TEACHERS) + "; none: nothing to "
+             "teach (the node says so and ends)", read_only=True,
+             choices=(NONE, *TEACHERS))
 
 
-def node_params(cls: type[Teacher]) -> tuple[ParamSpec, ...]:
-    """A teacher node's parameters: the mode, then the teacher's own specs."""
-    return (MODE, *cls.params)
+def node_params(kind: str = NONE) -> tuple[ParamSpec, ...]:
+    """The teacher node's parameters: the kind, the mode, then that teacher's own specs
+    (ValueError for a kind that is not registered)."""
+    if kind == NONE:
+        return (KIND, MODE)
+    return (KIND, MODE, *teacher_class(kind).params)
+
+
+def teacher_class(kind: str) -> type[Teacher]:
+    if kind not in TEACHERS:
+        raise ValueError(f"teacher kind must be {NONE} or one of {', '.join(TEACHERS)}, "
+                         f"got {kind!r}")
+    return TEACHERS[kind]
 
 
 def teaching_setter(ctl: Controller, produces: str):
@@ -249,7 +260,8 @@ def apply_teaching(ctl: Controller, produces: str, value) -> None:
     teaching_setter(ctl, produces)(value)
 
 
-def make_teacher(kind: str, cfg: dict | None = None) -> Teacher:
-    if kind not in TEACHERS:
-        raise ValueError(f"teacher must be one of {sorted(TEACHERS)}, got {kind!r}")
-    return TEACHERS[kind](cfg)
+def make_teacher(kind: str, cfg: dict | None = None) -> Teacher | None:
+    """The teacher of this kind with these parameters (None for kind none)."""
+    if kind == NONE:
+        return None
+    return teacher_class(kind)(cfg)

@@ -123,7 +123,8 @@ def main(argv=None) -> int:
         check_overrides(gamma=a.gamma, minutes=a.minutes, seed=a.seed)
     except ValueError as exc:
         p.error(str(exc))
-    period = float(load_scenario(SCENARIO).bridge.get("control_period", 0.01))
+    from gso_sim_bridge.robots import BRIDGE_DEFAULTS
+    period = float({**BRIDGE_DEFAULTS, **load_scenario(SCENARIO).bridge}["control_period"])
     import rclpy
     from tqdm import tqdm
 
@@ -148,8 +149,9 @@ def main(argv=None) -> int:
     monitor, params = Monitor(node), ParamChanges(env)
     log = open(out / "launch.log", "w")  # noqa: SIM115 - closed in finally
     wall0 = time.monotonic()
-    launch = _ros2(["launch", "gso_experiments", f"{SCENARIO}.launch.yaml", "mode:=lockstep",
-                    "gamma:=0.0", f"seed:={a.seed}", f"duration:={total}", "start_paused:=true"],
+    launch = _ros2(["launch", "gso_experiments", "scenario.launch.yaml", f"scenario:={SCENARIO}",
+                    "mode:=lockstep", "gamma:=0.0", f"seed:={a.seed}", f"duration:={total}",
+                    "start_paused:=true"],
                    env, stdout=log, stderr=subprocess.STDOUT)
     bag = None
     try:

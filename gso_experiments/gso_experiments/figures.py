@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 
 from gso_msgs_py.files import atomic_file  # noqa: E402
 
-from .scenario import Scenario  # noqa: E402
+from .scenario import FIGURE_ITEMS, Scenario  # noqa: E402
 from .sweep import run_id  # noqa: E402
 
 
@@ -89,71 +89,94 @@ def _trajectory_panels(fig, grid, out: Path, scenario: Scenario, gammas) -> None
         ax.set_title(f"γ = {g:g}", fontsize=9)
 
 
+def _panel_axis_shares(ax, per, scenario):
+    for i, colour in enumerate(("tab:red", "tab:green", "tab:blue")):
+        g, mean, std = _series(per, f"share_axis{i + 1}")
+        _bars(ax, _gamma_axis(ax, g), 100 * mean, 100 * std, color=colour,
+              label=f"axis {i + 1}")
+    ax.axhline(100 / 3, color="grey", ls=":", lw=1)
+    ax.set_ylabel("rotation about axis, % of rotating time")
+    ax.legend()
+
+
+def _panel_behaviour_changes(ax, per, scenario):
+    key = "behaviour_changes" if any("behaviour_changes" in v for v in per.values()) \
+        else "axis_changes"
+    g, mean, std = _series(per, key)
+    _bars(ax, _gamma_axis(ax, g), mean, std, color="k")
+    ax.set_ylabel("behaviour changes (dwell 2 s)" if key == "behaviour_changes"
+                  else "changes of the major axis (raw)")
+
+
+def _panel_teaching_error(ax, per, scenario):
+    g, mean, std = _series(per, "teaching_error")
+    keep = [i for i, v in enumerate(g) if v > 0]  # (no teaching without gamma)
+    _bars(ax, _gamma_axis(ax, [g[i] for i in keep]), mean[keep], std[keep], color="k")
+    from gso_sim_bridge.robots import BRIDGE_DEFAULTS
+    b = {**BRIDGE_DEFAULTS, **scenario.bridge}
+    ax.axhline(coloured_noise_level(b["sensor_noise"], b["noise_tau"]),
+               color="grey", ls=":", label="sensor noise level")
+    ax.set_yscale("log")
+    ax.set_ylabel("E_G = <||y_G - y||²>")
+    ax.legend()
+
+
+def _panel_coverage(ax, per, scenario):
+    g, mean, std = _series(per, "coverage_relative")
+    _bars(ax, _gamma_axis(ax, g), mean, std, color="grey", label="whole run (saturates)")
+    g, mean, std = _series(per, "coverage_per_window_relative")
+    _bars(ax, _gamma_axis(ax, g), mean, std, color="k", label="per 60 s window")
+    ax.set_ylabel("area coverage (relative to γ = 0)")
+    ax.legend(fontsize=8)
+
+
+def _simple(key: str, label: str):
+    def panel(ax, per, scenario):
+        g, mean, std = _series(per, key)
+        _bars(ax, _gamma_axis(ax, g), mean, std, color="k")
+        ax.set_ylabel(label)
+    return panel
+
+
+# The panels a scenario may ask for (its params file: scenario: figure: [...]), one per
+# measure of metrics.py; `trajectories` adds a row of seed-0 paths, one per gamma.
+PANELS = {
+    "axis_shares": _panel_axis_shares,
+    "behaviour_changes": _panel_behaviour_changes,
+    "teaching_error": _panel_teaching_error,
+    "coverage": _panel_coverage,
+    "mean_abs_v": _simple("mean_abs_v", "<|v|> (m/s)"),
+    "mean_abs_omega_z": _simple("mean_abs_omega_z", "<|ω_z|> (rad/s)"),
+    "spin_share": _simple("spin_share", "share of time spinning (|ω_z| ≥ 1 rad/s)"),
+    "distance_m": _simple("distance_m", "distance travelled (m)"),
+}
+TRAJECTORIES = "trajectories"
+if set(PANELS) | {TRAJECTORIES} != set(FIGURE_ITEMS):  # (the names params files use)
+    raise ImportError("figures.PANELS and scenario.FIGURE_ITEMS name different panels")
+
+
 def plot_sweep(out: Path, scenario: Scenario) -> Path:
+    """The sweep's figure: one panel per measure the scenario names (scenario.figure),
+    optionally the trajectories below; title: the scenario's title and the protocol."""
     doc = json.loads((out / "sweep.json").read_text())
     per = doc["per_gamma"]
     path = out / "figure.png"
     if not per:
         return path
-    if scenario.teacher == "sensor_teacher":
-        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-        for i, colour in enumerate(("tab:red", "tab:green", "tab:blue")):
-            g, mean, std = _series(per, f"share_axis{i + 1}")
-            xs = _gamma_axis(axes[0], g)
-            _bars(axes[0], xs, 100 * mean, 100 * std, color=colour, label=f"axis {i + 1}")
-        axes[0].axhline(100 / 3, color="grey", ls=":", lw=1)
-        axes[0].set_ylabel("rotation about axis, % of rotating time")
-        axes[0].legend()
-        key = "behaviour_changes" if any("behaviour_changes" in v for v in per.values()) \
-            else "axis_changes"
-        g, mean, std = _series(per, key)
-        _bars(axes[1], _gamma_axis(axes[1], g), mean, std, color="k")
-        axes[1].set_ylabel("behaviour changes (dwell 2 s)" if key == "behaviour_changes"
-                           else "changes of the major axis (raw)")
-        fig.suptitle(f"SPHERICAL, distal teaching x_G = (0, x2, x3); {protocol(doc)} "
-                     "(lower bars clipped at 0)", fontsize=10)
-    elif scenario.teacher == "motor_teacher":
-        fig, ax = plt.subplots(figsize=(5.5, 4))
-        g, mean, std = _series(per, "teaching_error")
-        keep = [i for i, v in enumerate(g) if v > 0]
-        xs = _gamma_axis(ax, [g[i] for i in keep])
-        _bars(ax, xs, mean[keep], std[keep], color="k")
-        ax.axhline(coloured_noise_level(scenario.bridge.get("sensor_noise", 0.05)),
-                   color="grey", ls=":", label="sensor noise level")
-        ax.set_yscale("log")
-        ax.set_ylabel("E_G = <||y_G - y||²>")
-        ax.legend()
-        fig.suptitle(f"TwoWheeled, motor teaching\n{protocol(doc)}", fontsize=9)
-    elif scenario.teacher == "cross_motor_teacher":
-        gammas = sorted(float(k) for k in per)
-        fig = plt.figure(figsize=(15, 8))
-        rows = fig.add_gridspec(2, 1, height_ratios=(1.3, 1))
-        top = [fig.add_subplot(cell) for cell in rows[0].subgridspec(1, 3)]
-        g, mean, std = _series(per, "coverage_relative")
-        _bars(top[0], _gamma_axis(top[0], g), mean, std, color="grey",
-              label="whole run (saturates)")
-        g, mean, std = _series(per, "coverage_per_window_relative")
-        _bars(top[0], _gamma_axis(top[0], g), mean, std, color="k", label="per 60 s window")
-        top[0].set_ylabel("area coverage (relative to γ = 0)")
-        top[0].legend(fontsize=8)
-        for ax, key, label in zip(top[1:], ("mean_abs_v", "mean_abs_omega_z"),
-                                  ("<|v|> (m/s)", "<|ω_z|> (rad/s)"), strict=True):
-            g, mean, std = _series(per, key)
-            _bars(ax, _gamma_axis(ax, g), mean, std, color="k")
-            ax.set_ylabel(label)
+    names = [n for n in scenario.figure if n != TRAJECTORIES]
+    paths = TRAJECTORIES in scenario.figure
+    gammas = sorted(float(k) for k in per)
+    width = max(4.5 * len(names), 2.0 * len(gammas) if paths else 0.0, 5.5)
+    fig = plt.figure(figsize=(width, 8 if paths else 4))
+    rows = fig.add_gridspec(2 if paths else 1, 1, height_ratios=(1.3, 1) if paths else None)
+    cells = rows[0].subgridspec(1, len(names))
+    for i, name in enumerate(names):
+        PANELS[name](fig.add_subplot(cells[0, i]), per, scenario)
+    if paths:
         _trajectory_panels(fig, rows[1].subgridspec(1, len(gammas)), out, scenario, gammas)
-        fig.suptitle(f"TwoWheeled in a cluttered arena, cross-motor teaching; {protocol(doc)}; "
-                     "below: seed 0 of each γ", fontsize=10)
-    else:
-        keys = [k for k in ("mean_abs_v", "mean_abs_omega_z", "spin_share")
-                if any(k in v for v in per.values())]
-        fig, axes = plt.subplots(1, len(keys), figsize=(4.5 * len(keys), 4))
-        for ax, key in zip(np.atleast_1d(axes), keys, strict=True):
-            g, mean, std = _series(per, key)
-            _bars(ax, _gamma_axis(ax, g), mean, std, color="k")
-            ax.set_ylabel({"mean_abs_v": "<|v|> (m/s)", "mean_abs_omega_z": "<|ω_z|> (rad/s)",
-                           "spin_share": "share of time spinning (|ω_z| ≥ 1 rad/s)"}[key])
-        fig.suptitle(f"{scenario.name}; {protocol(doc)}", fontsize=10)
+    title = scenario.title or scenario.name
+    fig.suptitle(f"{title}; {protocol(doc)}" + ("; below: seed 0 of each γ" if paths else ""),
+                 fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
     return path

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
+from gso_controller import controller_params
 from gso_controller.homeokinesis import make_controller
 from gso_controller.teachers import Odometry, StepInput, make_teacher, teaching_setter
 from gso_sim_bridge.robots import robot_from_params
@@ -57,59 +58,83 @@ class RunResult:
     counters: dict = field(default_factory=dict)
 
 
+class Episode:
+    """One run of a scenario, in-process: its robot, controller and teacher, and the step
+    protocol the lock-step nodes follow (see the module docstring). advance(n) runs the
+    next n control steps; the state carries over between calls (a soak runs hours in
+    pieces)."""
+
+    def __init__(self, scenario: Scenario):
+        self.robot = robot = robot_from_params(scenario.bridge)
+        sizes = (scenario.controller.get("n_sensors") or robot.n,
+                 scenario.controller.get("n_motors") or robot.m)
+        if sizes != (robot.n, robot.m):
+            raise ValueError(f"{scenario.name}: the controller is set to {sizes[0]} sensors x "
+                             f"{sizes[1]} motors, the robot has {robot.n} x {robot.m}")
+        self.x = robot.reset()  # as the bridge does after building the robot
+        kind = scenario.controller.get("controller", controller_params.CONTROLLER.default)
+        self.ctl = make_controller(kind, robot.n, robot.m, scenario.controller)
+        self.teacher = make_teacher(scenario.teacher, scenario.teacher_params)  # (None: none)
+        self.period_ns = round(robot.control_period * 1e9)  # the bridge stamps k * this
+        guided = self.teacher is not None and self.ctl.params.gamma > 0
+        # the first step guidance applies at (gamma > 0, stamp >= guidance_start)
+        start_ns = round(scenario.controller.get("guidance_start", 0.0) * 1e9)
+        self.teach_from = -(-start_ns // self.period_ns) if guided else None
+        self.k = 0  # the next step
+        self.y_prev = None  # y(k-1)
+
+    def advance(self, steps: int, body_record=None, progress=None, total=None) -> None:
+        """The next `steps` control steps. body_record: a flat (steps, 18) float64 array
+        whose row i receives the body state at the i-th of these steps (position, free
+        joint velocity, rotation matrix: copied from the engine's arrays as they are);
+        progress(k, total) every 1000 steps."""
+        # Per step, the fewest Python-level numpy operations (this loop is the sweeps' cost
+        # beside the physics, and every call between two physics steps also slows the
+        # physics through the caches): the controller's step writes x, y and its motor
+        # target into its record itself (Homeokinetic.record_into); the body state is
+        # copied by one compiled call.
+        robot, ctl, teacher, period_ns = self.robot, self.ctl, self.teacher, self.period_ns
+        x, y_prev = self.x, self.y_prev
+        wants_odometry = teacher is not None and teacher.listens == "odom"
+        teach_from = self.teach_from if self.teach_from is not None else self.k + steps
+        if self.teach_from is not None:
+            teach, apply = teacher.teach, teaching_setter(ctl, teacher.produces)
+        if body_record is not None:
+            xpos, _, xmat, qvel = robot.body_views  # (checked by the robot)
+            copy_body = _body_copier()
+        k0 = self.k
+        for k in range(k0, k0 + steps):
+            if body_record is not None:
+                copy_body(body_record, k - k0, xpos, qvel, xmat)
+            if k >= teach_from:
+                # the bridge publishes the same Robot.odometry() numbers (nav_msgs/Odometry)
+                value = teach(StepInput(k * period_ns, x, y_prev,
+                                        Odometry(*robot.odometry()) if wants_odometry
+                                        else None))
+                if value is not None:
+                    apply(value)
+            y = ctl.step(x)
+            x = robot.step(y)
+            y_prev = y
+            if progress is not None and k % 1000 == 0:
+                progress(k, total or self.k + steps)
+        self.k += steps
+        self.x, self.y_prev = x, y_prev
+
+
 def run(scenario: Scenario, record: bool = True, progress=None,
         dtype=np.float32) -> RunResult:
     """Run a scenario in-process. progress(k, total) is called every 1000 steps;
     dtype of the record: float32 keeps sweeps light, float64 keeps every bit."""
     wall0 = time.perf_counter()
-    robot = robot_from_params(scenario.bridge)
-    sizes = (scenario.controller.get("n_sensors") or robot.n,
-             scenario.controller.get("n_motors") or robot.m)
-    if sizes != (robot.n, robot.m):
-        raise ValueError(f"{scenario.name}: the controller is set to {sizes[0]} sensors x "
-                         f"{sizes[1]} motors, the robot has {robot.n} x {robot.m}")
-    x = robot.reset()  # as the bridge does after building the robot
-    ctl = make_controller(scenario.controller.get("controller", "homeokinetic"), robot.n, robot.m,
-                          scenario.controller)
-    period = robot.control_period
-    teacher = None if scenario.teacher == "none" else make_teacher(scenario.teacher,
-                                                                    scenario.teacher_params)
-    gamma = ctl.params.gamma
-    guidance_start_ns = round(scenario.controller.get("guidance_start", 0.0) * 1e9)
-    period_ns = round(period * 1e9)  # as the bridge stamps: steps * period_ns
+    episode = Episode(scenario)
+    robot, ctl = episode.robot, episode.ctl
+    period, n, m = robot.control_period, robot.n, robot.m
     steps = int(round(scenario.duration / period))
-    n, m = robot.n, robot.m
-    # Per step, the fewest Python-level numpy operations (this loop is the sweeps' cost
-    # beside the physics, and every call between two physics steps also slows the physics
-    # through the caches): the controller's step writes x, y and its motor target into
-    # `trace` itself (Homeokinetic.record_into); the body state is copied from MuJoCo's
-    # arrays as it is (position; the free joint's velocity: linear in the world frame,
-    # angular in the body frame; the rotation matrix) by one compiled call, and turned
-    # into the record once at the end. The numbers are those of Robot.ground_truth().
     body_state = np.empty((steps, 18))  # position (3), free joint velocity (6), rotation (9)
     trace = np.empty((steps, n + 2 * m))  # x, y, motor target: written by the step itself
     ctl.record_into(trace)
-    xpos, _, xmat, qvel = robot.body_views  # (checked by the robot)
-    copy_body, flat = _body_copier(), body_state.reshape(-1)
-    wants_odometry = teacher is not None and teacher.listens == "odom"
-    teach_from = steps if teacher is None or gamma <= 0 else \
-        next((k for k in range(steps) if k * period_ns >= guidance_start_ns), steps)
-    if teach_from < steps:
-        teach, apply = teacher.teach, teaching_setter(ctl, teacher.produces)
-    y_prev = None
-    for k in range(steps):
-        copy_body(flat, k, xpos, qvel, xmat)
-        if k >= teach_from:
-            # the bridge publishes the same Robot.odometry() numbers (nav_msgs/Odometry)
-            value = teach(StepInput(k * period_ns, x, y_prev,
-                                    Odometry(*robot.odometry()) if wants_odometry else None))
-            if value is not None:
-                apply(value)
-        y = ctl.step(x)
-        x = robot.step(y)
-        y_prev = y
-        if progress is not None and k % 1000 == 0:
-            progress(k, steps)
+    episode.advance(steps, body_state.reshape(-1), progress, steps)
     ctl.record_into(None)
     pos, vel, rot = body_state[:, 0:3], body_state[:, 3:9], body_state[:, 9:18]
     omega_body = vel[:, 3:6]
@@ -121,7 +146,8 @@ def run(scenario: Scenario, record: bool = True, progress=None,
     del pos, vel, rot, body_state, trace
     summary = summarize(scenario, rec, robot.measures)
     summary["controller_state_finite"] = bool(np.all(np.isfinite(ctl.snapshot()["state"])))
-    return RunResult(scenario=scenario.name, gamma=gamma, seed=int(scenario.bridge.get("seed", 0)),
+    return RunResult(scenario=scenario.name, gamma=ctl.params.gamma,
+                     seed=int(scenario.bridge.get("seed", 0)),
                      minutes=scenario.duration / 60.0, summary=summary,
                      trajectory=rec if record else None,
                      wall_seconds=time.perf_counter() - wall0,

@@ -13,7 +13,13 @@ from pathlib import Path
 
 import yaml
 
-from gso_controller.teachers import TEACHERS as REGISTRY
+from gso_controller import teachers
+
+# What a scenario's figure may show (its params file: scenario: figure: [...]): a panel per
+# measure of metrics.py (figures.PANELS draws them), `trajectories` a row of seed-0 paths
+FIGURE_ITEMS = ("axis_shares", "behaviour_changes", "teaching_error", "coverage",
+                "mean_abs_v", "mean_abs_omega_z", "spin_share", "distance_m", "trajectories")
+DEFAULT_FIGURE = ("mean_abs_v", "mean_abs_omega_z", "spin_share")
 
 
 def params_dir() -> Path:
@@ -37,10 +43,12 @@ class Scenario:
     name: str
     bridge: dict
     controller: dict
-    teacher: str  # "none" or a kind of teachers.TEACHERS
+    teacher: str  # "none" or a kind of teachers.TEACHERS (the teacher section's kind)
     teacher_params: dict = field(default_factory=dict)
     duration: float = 600.0  # s
     measure_from: float = 0.0  # s
+    title: str = ""  # the figure's title ("": the name)
+    figure: tuple[str, ...] = DEFAULT_FIGURE  # its panels (FIGURE_ITEMS)
 
     @property
     def robot(self) -> str:
@@ -107,7 +115,6 @@ def node_parameters(sections: dict | None = None) -> dict[str, dict]:
     the nodes' ROS-free schemas (no rclpy here); sections: the file's values by node (the
     controller's table follows its `controller` and a derived default)."""
     from gso_controller import controller_params
-    from gso_controller.teachers import node_params as teacher_params
     from gso_sim_bridge.bridge_params import PARAMS as BRIDGE
     sections = sections or {}
     given = sections.get("homeokinetic", {})
@@ -115,12 +122,17 @@ def node_parameters(sections: dict | None = None) -> dict[str, dict]:
         controller = controller_params.schema(given if isinstance(given, dict) else {})
     except ValueError:
         controller = controller_params.schema()  # (the bad value is reported per key)
-    tables = {"homeokinetic": controller, "sim_bridge": BRIDGE}
-    tables.update({kind: teacher_params(cls) for kind, cls in REGISTRY.items()})
+    taught = sections.get("teacher")
+    kind = taught.get("kind", teachers.NONE) if isinstance(taught, dict) else teachers.NONE
+    try:
+        teacher = teachers.node_params(kind if isinstance(kind, str) else teachers.NONE)
+    except ValueError:
+        teacher = teachers.node_params()  # (the bad kind is reported as its key)
+    tables = {"homeokinetic": controller, "sim_bridge": BRIDGE, "teacher": teacher}
     return {node: {p.name: p for p in table} for node, table in tables.items()}
 
 
-SCENARIO_KEYS = {"teacher": str, "duration": float, "measure_from": float}
+SCENARIO_KEYS = {"duration": float, "measure_from": float, "title": str, "figure": list}
 ROS_OWN = {"use_sim_time"}  # declared by rclpy itself on every node
 
 
@@ -154,6 +166,10 @@ def _sections(doc, path: Path) -> dict[str, dict]:
         for name, value in params.items():
             where = f"{path}: {node}"
             if node == "scenario":
+                if name == "teacher":  # (the form of earlier versions)
+                    raise ValueError(f"{where}: the teacher is a section of its own: "
+                                     f"'/**/teacher: {{ros__parameters: {{kind: {value}, "
+                                     "...}}' (with its parameters)")
                 if name not in SCENARIO_KEYS:
                     raise ValueError(f"{where}: unknown parameter '{name}' (known: "
                                      f"{', '.join(SCENARIO_KEYS)})")
@@ -165,6 +181,10 @@ def _sections(doc, path: Path) -> dict[str, dict]:
                                      f"got {value!r}")
                 if kind is str and not isinstance(value, str):
                     raise ValueError(f"{where}: {name} must be a string, got {value!r}")
+                if kind is list and not (isinstance(value, list) and value and all(
+                        v in FIGURE_ITEMS for v in value)):
+                    raise ValueError(f"{where}: {name} must be a list of "
+                                     f"{', '.join(FIGURE_ITEMS)}; got {value!r}")
             elif name in tables[node]:
                 _check_value(where, tables[node][name], value)
             elif name not in ROS_OWN:
@@ -196,10 +216,9 @@ def load_scenario(name_or_path: str) -> Scenario:
             from None
     sections = _sections(doc, path)
     meta = sections.get("scenario", {})
-    teacher = meta.get("teacher", "none")
-    if teacher != "none" and teacher not in REGISTRY:
-        raise ValueError(f"{path}: teacher must be none or one of {', '.join(REGISTRY)}, "
-                         f"got {teacher!r}")
+    taught = dict(sections.get("teacher", {}))
+    teacher = taught.pop("kind", teachers.NONE)
+    taught.pop("mode", None)  # (the node's QoS, not the teacher's)
     if "sim_bridge" not in sections:
         raise ValueError(f"{path}: no sim_bridge section: which robot?")
     duration = float(meta.get("duration", 600.0))
@@ -209,5 +228,6 @@ def load_scenario(name_or_path: str) -> Scenario:
                          f"{duration:g} and {measure_from:g}")
     return Scenario(name=path.stem, bridge=sections["sim_bridge"],
                     controller=sections.get("homeokinetic", {}), teacher=teacher,
-                    teacher_params=sections.get(teacher, {}) if teacher != "none" else {},
-                    duration=duration, measure_from=measure_from)
+                    teacher_params=taught, duration=duration, measure_from=measure_from,
+                    title=meta.get("title", ""),
+                    figure=tuple(meta.get("figure", DEFAULT_FIGURE)))

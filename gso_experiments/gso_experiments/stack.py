@@ -8,9 +8,9 @@ lock-step run several times faster on a small machine (docs/benchmarks.md).
     ros2 run gso_experiments stack --ros-args \\
         --params-file params/spherical_distal.yaml -p mode:=lockstep
 
-The teacher is the params file's `scenario: teacher:` entry, or `--teacher KIND`
-(`none`: no teacher). Parameters given with -p reach every node that declares them
-(mode, use_sim_time, ...); a node-specific one goes into the params file.
+The teacher is the params file's `teacher` section (`kind`; none: no teacher node).
+Parameters given with -p reach every node that declares them (mode, use_sim_time, ...);
+a node-specific one goes into the params file.
 The executor: in lock-step rclpy's EventsExecutor, in real time rclpy's default one
 (the real-time controller takes its sensor readings itself, which the EventsExecutor
 does not allow); `--executor` chooses.
@@ -22,28 +22,25 @@ import argparse
 import sys
 
 from gso_msgs_py.node_main import EXECUTORS, by_mode, checked_args, run
-from gso_msgs_py.node_params import StartupError, refuse_unknown, unknown_overrides
+from gso_msgs_py.node_params import NothingToRun, StartupError, refuse_unknown, unknown_overrides
 
 
-def _teacher_of(ros_args: list[str]) -> str:
-    """The scenario's teacher from the first --params-file, read (and checked, every key)
-    as the in-process runner reads it (scenario.load_scenario); 'none' without one."""
+def _check_scenarios(ros_args: list[str]) -> None:
+    """Every --params-file read (and checked, every key) as the in-process runner reads
+    it (scenario.load_scenario)."""
     from .scenario import load_scenario
     for i, arg in enumerate(ros_args[:-1]):
         if arg == "--params-file":
             try:
-                return load_scenario(ros_args[i + 1]).teacher
+                load_scenario(ros_args[i + 1])
             except (OSError, ValueError) as exc:
                 raise StartupError(str(exc)) from None
-    return "none"
 
 
 def main(argv: list[str] | None = None) -> None:
     from rclpy.utilities import remove_ros_args
     argv = checked_args(sys.argv if argv is None else argv)  # (before rcl parses them)
     p = argparse.ArgumentParser(prog="stack", description=__doc__.split("\n\n")[0])
-    p.add_argument("--teacher", help="teacher kind (default: the params file's scenario "
-                   "teacher); none: no teacher")
     p.add_argument("--executor", choices=EXECUTORS,
                    help="default: events in lock-step, single_threaded in real time")
     a = p.parse_args(remove_ros_args(argv)[1:])
@@ -52,17 +49,15 @@ def main(argv: list[str] | None = None) -> None:
     def nodes():
         from gso_controller.controller_node import HomeokineticNode
         from gso_controller.teacher_nodes import TeacherNode
-        from gso_controller.teachers import TEACHERS
         from gso_sim_bridge.bridge_node import SimBridge
-        kind = a.teacher or _teacher_of(ros_args)
-        if kind != "none" and kind not in TEACHERS:
-            raise StartupError(f"teacher must be none or one of {', '.join(TEACHERS)}, "
-                               f"got {kind!r}")
+        _check_scenarios(ros_args)
         # the controller first: it answers the bridge's first reading. A parameter given
         # here reaches all three nodes: it must be one of at least one of them
         built = [HomeokineticNode(strict_params=False)]
-        if kind != "none":
-            built.append(TeacherNode(kind, strict_params=False))
+        try:
+            built.append(TeacherNode(strict_params=False))
+        except NothingToRun as exc:
+            built[0].get_logger().info(str(exc))
         built.append(SimBridge(strict_params=False))
         known = set().union(*(n._parameters for n in built))
         unknown = set.intersection(*(set(unknown_overrides(n)) for n in built))

@@ -1,9 +1,9 @@
 # The controller and a teacher against a robot's own topics, without our bridge (README
-# "Running on your robot"): ros2_control's /joint_states in, commands out.
+# "Running on your robot"): ros2_control's /joint_states in, commands out. The teacher is the
+# params file's teacher section (cross_motor_teacher or motor_teacher: they need no simulator).
 #   ros2 launch gso_experiments robot.launch.yaml gamma:=0.01
 launch:
 - arg: {name: params_file, default: "$(find-pkg-share gso_experiments)/params/robots/twowheeled_ros2_control.yaml", description: "the robot's parameter file (joints, scales, sizes)"}
-- arg: {name: teacher, default: "cross_motor_teacher", description: "teacher kind: cross_motor_teacher | motor_teacher (they read the controller's own output or the time)"}
 - arg: {name: gamma, default: "0.0", description: "guidance factor gamma (>= 0); 0: pure homeokinesis"}
 - arg: {name: use_sim_time, default: "false", description: "true only if the robot is simulated and publishes /clock"}
 - arg: {name: sensor_topic, default: "/joint_states", description: "sensor_msgs/JointState from the robot"}
@@ -25,10 +25,9 @@ launch:
 - node:
     pkg: gso_controller
     exec: teacher
-    name: $(var teacher)
+    name: teacher
     param:
     - {from: $(var params_file)}
-    - {name: kind, value: $(var teacher)}
     - {name: mode, value: realtime}
     - {name: use_sim_time, value: $(var use_sim_time)}
     remap:

@@ -1,6 +1,6 @@
 """The one `main()` of every node: init, spin, clean shutdown on Ctrl-C,
 SIGTERM or SIGHUP (a closed terminal), and an invalid start configuration
-reported in one line (exit 2)."""
+reported in one line (exit 2); a node with nothing to do says so (exit 0)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from .dds import use_loopback_profile
-from .node_params import StartupError
+from .node_params import NothingToRun, StartupError
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
@@ -116,6 +116,9 @@ def run(factory: Callable[[], object], args=None,
         except StartupError as exc:  # only the construction: one clear line, exit 2
             print(f"[ERROR] {exc}", file=sys.stderr)
             sys.exit(2)
+        except NothingToRun as exc:  # (exit 0: a launch file reports a clean finish)
+            print(f"[INFO] {exc}", file=sys.stderr)
+            return
         for node in nodes:
             executor.add_node(node)
         while rclpy.ok() and not stop.requested:

@@ -35,6 +35,11 @@ class StartupError(ValueError):
     """The node cannot start with this configuration (reported in one line, exit 2)."""
 
 
+class NothingToRun(Exception):
+    """The configuration asks the node for nothing (a teacher of kind none): it says so
+    in one line and ends with exit 0."""
+
+
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     """The rclpy descriptor of a spec: description, read-only, range, choices."""
     d = ParameterDescriptor(name=spec.name, description=spec.description,
@@ -154,5 +159,5 @@ def _first_line(exc: Exception) -> str:
     return text if len(text) < 300 else text[:297] + "..."
 
 
-__all__ = ["Param", "ParamSpec", "StartupError", "declare", "descriptor", "check_overrides",
-           "unknown_overrides", "refuse_unknown"]
+__all__ = ["Param", "ParamSpec", "StartupError", "NothingToRun", "declare", "descriptor",
+           "check_overrides", "unknown_overrides", "refuse_unknown"]

@@ -17,14 +17,11 @@
     motor_names: [left_wheel_joint, right_wheel_joint]
     eps_c: 0.1
     eps_a: 0.1
-/**/cross_motor_teacher:
+/**/teacher:
   ros__parameters:
+    # the teachers that need no simulator: cross_motor_teacher (from the controller's own
+    # output) or motor_teacher (from the time; its parameters: pattern, amplitude, period,
+    # n_motors)
+    kind: cross_motor_teacher
     permutation: [1, 0]
     signs: [1.0, 1.0]
-    control_period: 0.01
-/**/motor_teacher:
-  ros__parameters:
-    pattern: sine
-    amplitude: 0.5
-    period: 10.0
-    n_motors: 2

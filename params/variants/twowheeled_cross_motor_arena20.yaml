@@ -3,7 +3,8 @@
 # much of the coverage trend is the arena's size (docs/results.md, Fig. 6).
 /**/scenario:
   ros__parameters:
-    teacher: cross_motor_teacher
+    title: "TwoWheeled in a 20 m cluttered arena, cross-motor teaching"
+    figure: [coverage, mean_abs_v, mean_abs_omega_z, trajectories]  # panels: gso_experiments.scenario.FIGURE_ITEMS
     duration: 1200.0
     measure_from: 0.0
 /**/sim_bridge:
@@ -23,8 +24,8 @@
     eps_a: 0.01
     gamma: 0.01
     wait_for_teaching: true
-/**/cross_motor_teacher:
+/**/teacher:
   ros__parameters:
+    kind: cross_motor_teacher
     permutation: [1, 0]
     signs: [1.0, 1.0]
-    control_period: 0.01

@@ -2,7 +2,8 @@
 # how much of E_G comes from the square-wave reversals. Used by scripts/reproduce_paper.sh.
 /**/scenario:
   ros__parameters:
-    teacher: motor_teacher
+    title: "TwoWheeled, motor teaching (sine)"
+    figure: [teaching_error]  # panels: gso_experiments.scenario.FIGURE_ITEMS
     duration: 300.0
     measure_from: 60.0
 /**/sim_bridge:
@@ -20,8 +21,9 @@
     gamma: 0.01
     guidance_start: 60.0
     wait_for_teaching: true
-/**/motor_teacher:
+/**/teacher:
   ros__parameters:
+    kind: motor_teacher
     pattern: sine
     amplitude: 0.8
     period: 10.0
