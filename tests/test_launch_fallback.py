@@ -159,3 +159,38 @@ def test_substitutions_read_as_the_upstream_launch_read_them(tmp_path):
         if argv != case["argv"]:
             wrong.append(f"{case['case']!r}: upstream {case['argv']}, ours {argv}")
     assert not wrong, "\n".join(wrong)
+
+
+def test_hostile_files_and_values_are_one_line_each(tmp_path):
+    """A binary file, a file that includes itself (directly or through another), a mapping
+    given where launch wants a parameter value, an alias bomb where it wants text: each is
+    one CliError line, at once (the bomb took 1.5 GB and ran on; upstream refuses it too,
+    and hangs on the self-include)."""
+    import time
+    cases = []
+    (tmp_path / "bin.launch.yaml").write_bytes(b"\x7fELF\x02\x01\x00\xd0\xff" * 30)
+    cases.append((tmp_path / "bin.launch.yaml", {}, r"not a text \(YAML\) launch file"))
+    (tmp_path / "self.launch.yaml").write_text(
+        f"launch:\n- include: {{file: {tmp_path / 'self.launch.yaml'}}}\n")
+    cases.append((tmp_path / "self.launch.yaml", {}, "includes itself"))
+    (tmp_path / "a.launch.yaml").write_text(
+        f"launch:\n- include: {{file: {tmp_path / 'b.launch.yaml'}}}\n")
+    (tmp_path / "b.launch.yaml").write_text(
+        f"launch:\n- include: {{file: {tmp_path / 'a.launch.yaml'}}}\n")
+    cases.append((tmp_path / "a.launch.yaml", {}, "a.launch.yaml -> .*b.launch.yaml -> "))
+    (tmp_path / "g.launch.yaml").write_text(
+        "launch:\n- arg: {name: gamma, default: '0.1'}\n- node: {pkg: gso_controller, "
+        "exec: homeokinetic, param: [{name: gamma, value: $(var gamma)}]}\n")
+    cases.append((tmp_path / "g.launch.yaml", {"gamma": "{a: 1}"},
+                  "parameter 'gamma': '{a: 1}' is not a parameter value"))
+    levels = ["a: &a [" + ",".join(['"x"'] * 9) + "]"]
+    for prev, name in zip("abcdefg", "bcdefgh", strict=True):
+        levels.append(f"{name}: &{name} [" + ",".join([f"*{prev}"] * 9) + "]")
+    (tmp_path / "bomb.launch.yaml").write_text(
+        "\n".join(levels) + "\nlaunch:\n- arg: {name: b, default: *h}\n")  # 9^8 strings
+    cases.append((tmp_path / "bomb.launch.yaml", {}, "'default' must be a string"))
+    for path, cli, message in cases:
+        t0 = time.monotonic()
+        with pytest.raises(CliError, match=message) as err:
+            collect(str(path), Scope(dict(cli), dict(os.environ)), [])
+        assert "\n" not in str(err.value) and time.monotonic() - t0 < 5, (path, err.value)

@@ -321,6 +321,8 @@ ENTITIES = {
     "set_env": {"name", "value"}, "unset_env": {"name"},
 }
 OUTPUTS = ("log", "screen", "both")
+LISTS = {"param", "remap", "env", "arg", "children", "choices"}  # the attributes that are lists
+SCALARS = (str, int, float, bool, type(None))
 
 
 def _check(kind: str, body: dict, where: Where) -> None:
@@ -334,6 +336,16 @@ def _check(kind: str, body: dict, where: Where) -> None:
         raise where.error(f"'{kind}' has attribute(s) {', '.join(sorted(unknown))} this "
                           f"launcher does not support (supported: "
                           f"{', '.join(sorted(ENTITIES[kind] - {'__line__'}))}, if, unless)")
+    for key, value in body.items():
+        # (launch reads these as text; a list or mapping - an alias of one, too - is refused
+        # before it is ever turned into text)
+        if key in LISTS:
+            if not isinstance(value, list):
+                raise where.error(f"'{kind}' attribute '{key}' must be a list, got "
+                                  f"{type(value).__name__}")
+        elif key != "__line__" and not isinstance(value, SCALARS):
+            raise where.error(f"'{kind}' attribute '{key}' must be a string, got a "
+                              f"{type(value).__name__}")
 
 
 def _applies(body: dict, scope: Scope, where: Where) -> bool:
@@ -346,21 +358,34 @@ def _applies(body: dict, scope: Scope, where: Where) -> bool:
     return True
 
 
-def collect(path: str, scope: Scope, entities: list, shown: list | None = None) -> None:
-    """Resolve a launch file into processes, in order, as `ros2 launch` would."""
+def collect(path: str, scope: Scope, entities: list, shown: list | None = None,
+            including: tuple[str, ...] = ()) -> None:
+    """Resolve a launch file into processes, in order, as `ros2 launch` would. including:
+    the files that include this one (a file that includes itself is refused)."""
+    real = os.path.realpath(path)
+    if real in including:
+        chain = " -> ".join([*including[including.index(real):], real])
+        raise CliError(f"launch: {path} includes itself ({chain})")
     try:
-        with open(path) as f:
-            doc = yaml.load(f, Loader=LineLoader)  # noqa: S506 - a SafeLoader subclass
+        with open(path, "rb") as f:
+            text = f.read(1 << 24).decode("utf-8")
+        doc = yaml.load(text, Loader=LineLoader)  # noqa: S506 - a SafeLoader subclass
     except OSError as exc:
-        raise CliError(f"launch: cannot read {path}: {exc}") from None
+        raise CliError(f"launch: cannot read {path}: {exc.strerror or exc}") from None
+    except (UnicodeDecodeError, ValueError):
+        raise CliError(f"launch: {path} is not a text (YAML) launch file") from None
     except yaml.YAMLError as exc:
-        raise CliError(f"launch: {path} is not valid YAML: {exc}") from None
+        raise CliError(f"launch: {path} is not valid YAML: {' '.join(str(exc).split())}") \
+            from None
     if not isinstance(doc, dict) or "launch" not in doc:
         raise CliError(f"launch: {path} is not a YAML launch file (no 'launch' key)")
-    _entities(doc["launch"] or [], path, scope, entities, shown)
+    if not isinstance(doc["launch"] or [], list):
+        raise CliError(f"launch: {path}: 'launch' must be a list of entities")
+    _entities(doc["launch"] or [], path, scope, entities, shown, (*including, real))
 
 
-def _entities(items: list, path: str, scope: Scope, entities: list, shown) -> None:
+def _entities(items: list, path: str, scope: Scope, entities: list, shown,
+              including: tuple[str, ...] = ()) -> None:
     for item in items:
         where = Where(path, item.get("__line__") if isinstance(item, dict) else None)
         keys = [k for k in item if k != "__line__"] if isinstance(item, dict) else []
@@ -400,12 +425,12 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown) -> No
         elif kind == "group":
             inner = scope.child(_truth(body.get("forwarding", "true"), where)) \
                 if _truth(body.get("scoped", "true"), where) else scope
-            _entities(body.get("children") or [], path, inner, entities, shown)
+            _entities(body.get("children") or [], path, inner, entities, shown, including)
         elif kind == "include":
             # (not scoped, as in launch: what the included file declares stays visible)
             for a in body.get("arg", []):
                 scope.configs[a["name"]] = substitute(str(a["value"]), scope, where)
-            collect(substitute(body["file"], scope, where), scope, entities, shown)
+            collect(substitute(body["file"], scope, where), scope, entities, shown, including)
         elif shown is None:
             entities.append(_node(body, scope, where) if kind == "node"
                             else _executable(body, scope, where))
@@ -452,8 +477,23 @@ def _param_args(params: list, scope: Scope, where: Where, prefix: str = "") -> l
             value = _typed(value, kind, where)
         elif isinstance(raw, str):
             value = _yaml_value(value)
+        if not _parameter_value(value):
+            shown = substitute(raw, scope, where) if isinstance(raw, str) else "a " + \
+                type(raw).__name__
+            raise where.error(f"parameter '{name}': {shown!r} is not a parameter value (a "
+                              "string, number, bool or a list of one of them)")
         out += ["-p", f"{name}:={_ros_value(value)}"]
     return out
+
+
+def _parameter_value(value) -> bool:
+    """What a ROS parameter can hold (launch_ros refuses the rest: 'output type is not
+    allowed')."""
+    if isinstance(value, list):
+        return all(isinstance(v, (str, int, float, bool)) for v in value) and len(
+            {bool if isinstance(v, bool) else str if isinstance(v, str) else float
+             for v in value}) <= 1
+    return isinstance(value, (str, int, float, bool))
 
 
 def _typed(value, kind: str, where: Where):
