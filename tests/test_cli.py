@@ -284,6 +284,14 @@ def test_param_load_applies_a_params_file_and_topic_pub_delivers_a_message(ros, 
         assert res.returncode == 1 and len(res.stderr.strip().splitlines()) == 1, res.stderr
         assert "Traceback" not in res.stderr
     assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.2
+    # nested names flatten as ros2param's (rclpy's reader): deep.deeper.x, one line each
+    # (it was a traceback, and nothing applied)
+    f.write_text("/homeokinetic:\n  ros__parameters:\n    gamma: 0.3\n"
+                 "    deep: {deeper: {x: 1}}\n")
+    res = ros2(ros, "param", "load", "/homeokinetic", str(f))
+    assert res.stdout.splitlines() == ["Set parameter gamma successful"], res
+    assert res.stderr.startswith("Set parameter deep.deeper.x failed"), res.stderr
+    assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.3
     got = []
     ros.probe.node.create_subscription(JointState, "/probe_in", got.append, contract.RELIABLE)
     res = ros2(ros, "topic", "pub", "--once", "/probe_in", "sensor_msgs/msg/JointState",

@@ -144,6 +144,14 @@ def test_a_sweep_joins_a_running_cluster_of_a_head_and_a_worker_node(local_refer
                        timeout=120)
         subprocess.run([ray_cli, "start", "--address", f"127.0.0.1:{port}", *common], env=env,
                        check=True, capture_output=True, timeout=120)
+        # without --address a sweep starts its own instance: never the cluster that
+        # `ray start` recorded in /tmp/ray/ray_current_cluster (that record outlives a killed
+        # head, and Ray then refused every later local sweep: "When connecting to an
+        # existing cluster, num_cpus and num_gpus must not be provided")
+        alone = cli(tmp_path / "alone", "--backend", "ray", "--gammas", "0", minutes=0.02,
+                    seeds=1, env=env)
+        log, _ = alone.communicate(timeout=200)
+        assert alone.returncode == 0, log
         join = ("--backend", "ray", "--address", f"127.0.0.1:{port}")
         # Ctrl-C first: the driver leaves, and the cluster (still up) ends the job's tasks
         proc = cli(tmp_path, *join, minutes=1.0, seeds=3, env=env)
@@ -157,8 +165,9 @@ def test_a_sweep_joins_a_running_cluster_of_a_head_and_a_worker_node(local_refer
         assert proc.returncode == 0, log
         same_results(local_reference, tmp_path)
     finally:
-        # (not `ray stop`: it ends every Ray of the user on the machine, ours or not)
-        end(list(ray_processes()))
+        # (not `ray stop`: it ends every Ray of the user on the machine, ours or not) all
+        # that `ray start` left of ours: raylets, GCS, and their monitors and agents
+        end(owned(os.environ[VAR], exclude=(os.getpid(),)))
     assert not ray_processes()
 
 

@@ -240,8 +240,11 @@ def _ray_results(todo, workers, address):
     if started_here:
         if address:
             _reachable(address)
-        options = {"address": address} if address else {  # a local instance, loopback only
-            "num_cpus": workers, "include_dashboard": False, "_node_ip_address": "127.0.0.1"}
+        # No address: a new local instance of our own, loopback only ("local": never the
+        # cluster RAY_ADDRESS or /tmp/ray/ray_current_cluster names, which Ray would join)
+        options = {"address": address} if address else {
+            "address": "local", "num_cpus": workers, "include_dashboard": False,
+            "_node_ip_address": "127.0.0.1"}
         ray.init(**options, log_to_driver=False, configure_logging=False)
     task = ray.remote(num_cpus=1, max_retries=RAY_MAX_RETRIES)(compute)
     try:

@@ -57,6 +57,8 @@ def add_parser(sub):
     v = verbs.add_parser("load")
     v.add_argument("node_name")
     v.add_argument("parameter_file")
+    v.add_argument("--no-use-wildcard", action="store_true",
+                   help="do not load the parameters of the '/**' section")
     add_strategy_args(v)
     p.set_defaults(func=main)
 
@@ -131,50 +133,57 @@ def main(args) -> int:
                   end="")
             return 0
         if args.verb == "load":
-            return _load(cli, node, args.parameter_file)
+            return _load(cli, node, args.parameter_file, not args.no_use_wildcard)
     return 0
 
 
-def _set(cli, node, pairs, load: bool = False) -> int:
+def _set(cli, node, pairs) -> int:
     params = [Parameter(name=n, value=get_parameter_value(string_value=v)) for n, v in pairs]
     res = cli.call(SetParameters, f"{node}/set_parameters", SetParameters.Request(
         parameters=params))
     multi = len(pairs) > 1
     for (name, _), r in zip(pairs, res.results, strict=True):
-        if load:  # ros2param's load_parameter_dict: one line per parameter
-            msg = f"Set parameter {name} {'successful' if r.successful else 'failed'}"
-        else:
-            msg = "Set parameter successful" if r.successful else "Setting parameter failed"
+        msg = "Set parameter successful" if r.successful else "Setting parameter failed"
         if r.reason:
             msg += ": " + r.reason
-        line = f"{name}: {msg}" if multi and not load else msg
+        line = f"{name}: {msg}" if multi else msg
         print(line, file=sys.stdout if r.successful else sys.stderr)
     return 0
 
 
-def _load(cli, node, path) -> int:
+def _load(cli, node, path, use_wildcard: bool = True) -> int:
+    """As ros2param's load: every section of the file (and '/**' unless told not to),
+    nested names flattened to a.b.c by rclpy's own reader, set in one call, one line per
+    parameter."""
+    from rclpy.parameter import parameter_dict_from_yaml_file
     try:
-        with open(path) as f:
-            doc = yaml.safe_load(f)
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CliError(f"cannot read {path}: {exc}") from None
+        with open(path, "rb") as f:
+            doc = yaml.safe_load(f.read(1 << 24).decode("utf-8"))
+    except OSError as exc:
+        raise CliError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except (UnicodeDecodeError, ValueError):
+        raise CliError(f"{path} is not a text (YAML) parameter file") from None
     except yaml.YAMLError as exc:
         raise CliError(f"{path} is not valid YAML: {' '.join(str(exc).split())}") from None
-    if not isinstance(doc, dict):
+    if not isinstance(doc, dict) or not all(
+            isinstance(v, dict) and isinstance(v.get("ros__parameters"), dict)
+            for v in doc.values()):
         raise CliError(f"{path} is not a parameter file (expected a mapping "
-                       "'<node>: {ros__parameters: ...}')")
-    params = {}
-    for key, section in doc.items():
-        if key in (node, node.lstrip("/"), "/**"):
-            inner = section.get("ros__parameters") if isinstance(section, dict) else None
-            if not isinstance(inner, dict):
-                raise CliError(f"{path}: '{key}' must hold 'ros__parameters: {{...}}'")
-            params.update(inner)
+                       "'<node>: {ros__parameters: {...}}')")
+    try:
+        params = list(parameter_dict_from_yaml_file(path, use_wildcard).values())
+    except (RuntimeError, TypeError, ValueError, AttributeError) as exc:
+        raise CliError(f"{path}: {' '.join(str(exc).split())}") from None
     if not params:
         raise CliError(f"Param file does not contain parameters for {node}")
-    pairs = [(k, yaml.safe_dump(v, default_flow_style=True).strip().removesuffix("...").strip())
-             for k, v in params.items()]
-    return _set(cli, node, pairs, load=True)
+    res = cli.call(SetParameters, f"{node}/set_parameters",
+                   SetParameters.Request(parameters=params))
+    for param, r in zip(params, res.results, strict=True):
+        msg = f"Set parameter {param.name} {'successful' if r.successful else 'failed'}"
+        if r.reason:
+            msg += ": " + r.reason
+        print(msg, file=sys.stdout if r.successful else sys.stderr)
+    return 0
 
 
 def _print_descriptor(d) -> None:
