@@ -67,11 +67,14 @@ $(VENV)/.ros2-stamp: $(STAMP) ros_ws/ros2cli_fallback/ros2
 	fi
 	touch $@
 
-# where setup could install libode (CI runs as root), the ODE tests must run, not skip
+# where setup could install libode (CI runs as root), the ODE tests must run, not skip.
+# Two parts: the tests in 2 parallel workers (each its own ROS domains), then the `solo`
+# ones (real-time rates and behaviour) alone on the machine
 test: setup
 	$(ACTIVATE) && ruff check --quiet .
 	$(ACTIVATE) && if [ "$$(id -u)" = 0 ]; then export GSO_REQUIRE_ODE=1; fi \
-		&& python -m pytest -q tests $(PYTEST_ARGS)
+		&& python -m pytest -q tests -n 2 --dist worksteal -m "not solo" $(PYTEST_ARGS) \
+		&& python -m pytest -q tests -m solo $(PYTEST_ARGS)
 
 demo: setup
 	$(ACTIVATE) && python -m gso_experiments.demo

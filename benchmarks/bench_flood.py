@@ -1,8 +1,8 @@
 """The controller's loop rate and memory under a flood of garbage from another process.
 
 A realtime controller (100 Hz on sim time) drives the SPHERICAL bridge; this
-process floods `sensors` with NaN messages at a target rate, then sends 50
-messages of 10^6 doubles on the reliable `teaching/reward`. Printed per phase:
+process floods `sensors` with NaN messages at a target rate, then sends three
+bursts of 50 messages of 10^6 doubles on the reliable `teaching/reward`. Printed per phase:
 achieved flood rate, the controller's loop rate (its /diagnostics), its RSS.
 Targets (issue 10): >= 90 Hz at 2 000/s, >= 50 Hz at 10 000/s, memory back to
 the baseline afterwards. Numbers only, nothing asserted (shared, noisy machine).
@@ -29,6 +29,7 @@ import gso_msgs_py as contract  # noqa: E402
 from gso_msgs_py.dds import use_loopback_profile  # noqa: E402
 
 FLOOD_RATES = (2_000, 10_000)
+BURSTS = 3  # of 50 big reward messages each, 10 s apart
 FLOODER = """
 import sys, time
 import rclpy
@@ -132,18 +133,21 @@ def main() -> None:
             probe.spin_for(2.0)
         big = probe.node.create_publisher(JointState, contract.REWARD, contract.TEACHING_QOS)
         msg = contract.vector_msg(np.zeros(1_000_000), [], 0)
-        t0 = time.monotonic()
-        rates = []
-        for _ in range(50):
-            big.publish(msg)
-            probe.executor.spin_once(timeout_sec=0.02)
-            rates.append(loop_rate())
-        print(f"  50 x 10^6 doubles reward  {50 / (time.monotonic() - t0):>10.0f}   "
-              f"{min(rates):7.1f}   {rss_mb(pid):8.1f}  (lowest loop rate while sending)")
-        for after in (10, 30):
-            probe.spin_for(10.0 if after == 10 else 20.0)
-            print(f"  {after} s after                {0:>10}   {loop_rate():7.1f}   "
+        for burst in range(1, BURSTS + 1):
+            t0 = time.monotonic()
+            rates = []
+            for _ in range(50):
+                big.publish(msg)
+                probe.executor.spin_once(timeout_sec=0.02)
+                rates.append(loop_rate())
+            print(f"  burst {burst}: 50 x 10^6 doubles {50 / (time.monotonic() - t0):>6.0f}   "
+                  f"{min(rates):7.1f}   {rss_mb(pid):8.1f}  (lowest loop rate while sending)")
+            probe.spin_for(10.0)
+            print(f"    10 s after burst {burst}       {0:>6}   {loop_rate():7.1f}   "
                   f"{rss_mb(pid):8.1f}  (baseline {base_rss:.1f} MB)")
+        probe.spin_for(20.0)
+        print(f"  30 s after the last        {0:>6}   {loop_rate():7.1f}   "
+              f"{rss_mb(pid):8.1f}  (baseline {base_rss:.1f} MB)")
     finally:
         probe.close()
         bridge.stop()

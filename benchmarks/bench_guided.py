@@ -1,14 +1,19 @@
 """The guided controller step (set the teaching, then step), each kind of teaching, 3 x 3,
 side by side in one process: the compiled core against the plain NumPy transcription
-of the spec (spec_numpy.py), and against the unguided step.
+of the spec (tests/spec_numpy.py), and against the unguided step.
 
 Run: make bench   (or: source ros_ws/activate && python benchmarks/bench_guided.py)
 Targets (issue 14): guided >= 20x faster than NumPy; guided within 1.5x of unguided.
 Prints numbers only; nothing is asserted (shared, noisy machines).
 """
+import sys
+from pathlib import Path
+
 import numpy as np
-from spec_numpy import SpecController
-from timing import best_per_call
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # the NumPy spec
+from spec_numpy import SpecController  # noqa: E402
+from timing import best_per_call  # noqa: E402
 
 from gso_controller.homeokinesis import Homeokinetic, HomeokineticParams
 

@@ -23,9 +23,34 @@ from gso_msgs_py.dds import use_loopback_profile
 _counter = itertools.count()
 
 
+DOMAINS = range(1, 101)  # ROS 2's safe domain ids on Linux (0 is everyone's default)
+_claims: list = []  # the lock files this process holds, oldest first
+HELD = 6  # a process keeps its last few domains (a test uses one or two)
+
+
 def fresh_domain() -> int:
-    """A domain id for one test: spread by process id so parallel runs differ."""
-    return 1 + (os.getpid() * 7 + next(_counter)) % 100
+    """A domain id no other process of this user holds (parallel test workers, a second
+    test run, a benchmark): claimed with a lock file, released by the kernel when this
+    process ends, or here once it has claimed HELD newer ones."""
+    import fcntl
+    folder = Path(f"/tmp/gso-ros-domains-{os.getuid()}")
+    folder.mkdir(exist_ok=True)
+    start = (os.getpid() * 7 + next(_counter)) % len(DOMAINS)
+    for k in range(len(DOMAINS)):
+        domain = DOMAINS[(start + k) % len(DOMAINS)]
+        if any(d == domain for d, _ in _claims):
+            continue
+        f = open(folder / f"{domain}.lock", "a")  # noqa: SIM115 - held while claimed
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _claims.append((domain, f))
+        while len(_claims) > HELD:
+            _claims.pop(0)[1].close()
+        return domain
+    raise RuntimeError(f"every ROS domain in {DOMAINS} is held by another process")
 
 
 def ros_env(domain: int) -> dict:

@@ -66,6 +66,7 @@ def test_topic_echo_once_prints_a_sensor_message_as_yaml(ros):
     assert len(csv) == 1 + 1 + 1 + 3 + 3  # sec, nanosec, frame_id, names, positions
 
 
+@pytest.mark.solo
 def test_topic_hz_reports_about_100_hz_for_the_motor_command_in_realtime(ros):
     ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled"})
     ros.start("gso_controller", "homeokinetic", {"mode": "realtime", "use_sim_time": True,
@@ -211,6 +212,7 @@ def assert_mcap_as_rosbag2_writes_it(path, meta: dict) -> None:
 
 @pytest.mark.ros  # the whole node stack through `ros2 launch`
 @pytest.mark.timeout(600)  # (a hang guard: ~1.5 min idle, four times that seen under load)
+@pytest.mark.solo
 def test_demo_runs_shortened_and_writes_all_outputs(ros, tmp_path):
     out = tmp_path / "demo"
     res = subprocess.run([sys.executable, "-m", "gso_experiments.demo", "--minutes", "2.0",
@@ -334,6 +336,7 @@ def play(ros, bag, *flags):
                             start_new_session=True)
 
 
+@pytest.mark.solo
 def test_bag_play_replays_every_message_in_order_with_the_recorded_spacing(ros, tmp_path):
     from rclpy.qos import QoSProfile
     from rosgraph_msgs.msg import Clock

@@ -4,6 +4,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rosproc import diagnostics
 from sensor_msgs.msg import JointState
@@ -109,6 +110,7 @@ def teaching_error(ros, gamma):
     return float(np.mean(np.sum((targets - ys) ** 2, axis=1)))
 
 
+@pytest.mark.solo
 def test_motor_teaching_at_positive_gamma_lowers_the_teaching_error(ros):
     free = teaching_error(ros, 0.0)
     for p in ros.procs:

@@ -26,3 +26,23 @@ def test_the_foxglove_layout_is_json_and_names_only_topics_the_stack_publishes()
         return [node] if isinstance(node, str) else panels(node["first"]) + panels(
             node["second"])
     assert set(panels(layout["layout"])) == set(layout["configById"])
+
+
+def test_every_test_the_docs_name_exists():
+    """A doc that names `test_file.py::test_name` (or a test after a file named earlier in
+    its cell) names a test that is there: a renamed test makes the docs stale."""
+    import re
+    tests = {}
+    for path in (REPO / "tests").glob("test_*.py"):
+        tests[path.name] = set(re.findall(r"^def (test_\w+)", path.read_text(), re.M))
+    every = set().union(*tests.values())
+    missing = []
+    for doc in [REPO / "README.md", *(REPO / "docs").glob("*.md")]:
+        text = doc.read_text()
+        for file, name in re.findall(r"(test_\w+\.py)::(test_\w+)", text):
+            if name not in tests.get(file, ()):
+                missing.append(f"{doc.name}: {file}::{name}")
+        for name in re.findall(r"`(test_\w+)`", text):
+            if name not in every:
+                missing.append(f"{doc.name}: {name}")
+    assert not missing, missing

@@ -7,6 +7,7 @@ import subprocess
 import time
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rosproc import diagnostics, ros_env
 from sensor_msgs.msg import JointState
@@ -31,6 +32,7 @@ def watch(ros):
     return got
 
 
+@pytest.mark.solo
 def test_bridge_restart_controller_goes_stale_keeps_its_state_and_resumes(ros):
     controller(ros, 3, {"mode": "realtime", "use_sim_time": True,
                                                  "sensor_timeout": 0.3})
@@ -94,6 +96,7 @@ def test_lockstep_teacher_death_costs_one_bounded_wait_and_guidance_resumes(ros)
     assert ros.probe.spin_until(lambda: guidance and guidance[-1].data.startswith("motor"), 30)
 
 
+@pytest.mark.solo
 def test_garbage_flood_is_counted_and_the_loop_keeps_its_rate(ros):
     controller(ros, 3, {"mode": "realtime", "use_sim_time": True})
     ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
@@ -189,3 +192,43 @@ def test_lockstep_bridge_restart_the_controller_waits_and_resumes_with_its_state
     assert ros.probe.spin_until(lambda: len(got["C"]) > n_c + 300, 60)  # new run, t from 0
     c_after = np.array(got["C"][n_c].data)
     assert np.all(np.isfinite(c_after)) and np.max(np.abs(c_after - c_before)) < 0.05
+
+
+def wait_output(ros, proc, text: str, timeout: float = 30) -> bool:
+    return ros.probe.spin_until(lambda: text in proc.output(), timeout)
+
+
+def test_a_size_mismatch_in_lockstep_is_said_once_loudly_in_both_logs(ros):
+    """(`-p n_sensors:=2` on the 3-sensor robot in lock-step stalled for ever with only
+    /diagnostics to say why.)"""
+    ctl = controller(ros, 2, {"mode": "lockstep", "n_motors": 2})
+    bridge = ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical",
+                                                        "mode": "lockstep"})
+    said = "sensor messages have 3 values, but n_sensors is 2"
+    assert wait_output(ros, ctl, said), ctl.output()
+    ros.probe.spin_for(3.0)  # the bridge republishes the state it waits on: said once
+    assert ctl.output().count(said) == 1 and "[ERROR]" in ctl.output()
+    # a controller of the right sensor size but the wrong motor size: the bridge says it
+    ctl.stop()
+    wrong_motors = controller(ros, 3, {"mode": "lockstep", "n_motors": 2})
+    said = "motor commands have 2 values, but the spherical robot has 3 motors"
+    assert wait_output(ros, bridge, said), bridge.output()
+    ros.probe.spin_for(2.0)
+    assert bridge.output().count(said) == 1
+    wrong_motors.stop()
+
+
+def test_a_second_stack_in_the_same_domain_is_said_once_loudly(ros):
+    """(A second stack in one domain: both runs silently corrupt, 185 'time went back'
+    resets.)"""
+    first = ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
+    ctl = controller(ros, 3, {"mode": "realtime", "use_sim_time": True})
+    second = ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
+    for proc in (first, second):
+        assert wait_output(ros, proc, "2 nodes named /sim_bridge in ROS_DOMAIN_ID="), \
+            proc.output()
+    assert wait_output(ros, ctl, "2 publishers on /sensors, which only the robot"), \
+        ctl.output()
+    ros.probe.spin_for(2.5)
+    assert ctl.output().count("2 publishers on /sensors") == 1
+    assert first.output().count("2 nodes named /sim_bridge") == 1

@@ -27,7 +27,7 @@ def test_joints_are_picked_by_name_in_the_controllers_order_from_any_field():
     (raw(["left", "right"], [0.0, 0.0], [1.0]), "2 names but 1 velocity values"),
     (raw(["left", "right"], [0.0, 0.0], [1.0, math.nan]), "non-finite"),
     (b"\x00\x01\x00\x00garbage", "cannot deserialize"),
-])
+], ids=["joint missing", "short field", "nan", "garbage"])  # (CDR padding is not zeroed)
 def test_a_joint_state_that_does_not_fit_is_refused_with_the_reason(data, reason):
     with pytest.raises(contract.BadMessage, match=reason):
         contract.joints_from_raw(data, ["left", "right"], "velocity", "sensor message")

@@ -10,11 +10,9 @@ import sys
 
 import pytest
 from conftest import REPO
+from gso_ros2cli.common import CliError  # (pytest.ini: pythonpath)
+from gso_ros2cli.launch import Scope, collect
 from rosproc import ros_env
-
-sys.path.insert(0, str(REPO / "ros_ws" / "ros2cli_fallback"))
-from gso_ros2cli.common import CliError  # noqa: E402
-from gso_ros2cli.launch import Scope, collect  # noqa: E402
 
 
 def resolve(tmp_path, text: str, **cli) -> list[dict]:

@@ -89,7 +89,6 @@ def test_the_one_process_stack_refuses_a_parameter_none_of_its_nodes_has():
 def test_the_launch_files_run_arguments_default_to_the_nodes_own_defaults():
     """scenario.launch.yaml's run arguments (mode, physics, seed, ...) are passed to the
     nodes as parameters: their defaults must be the parameter tables' (one owner)."""
-    sys.path.insert(0, str(REPO / "ros_ws" / "ros2cli_fallback"))
     import yaml
     from gso_ros2cli.launch import _yaml_value
 

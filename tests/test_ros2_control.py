@@ -19,6 +19,7 @@ from std_msgs.msg import Float64MultiArray
 from test_lab_faults import controller, exits_with_one_line, finish, launch
 
 
+@pytest.mark.solo
 def test_the_controller_drives_a_ros2_control_robot_through_parameters_and_remaps(ros):
     node = ros.probe.node
     poses, commands, diags, stats = [], [], [], []
@@ -42,11 +43,14 @@ def test_the_controller_drives_a_ros2_control_robot_through_parameters_and_remap
         assert all(len(c.data) == 2 and all(abs(v) <= 12.0 for v in c.data) for c in commands)
         assert max(abs(v) for c in commands[-200:] for v in c.data) > 0.5
         assert stats and stats[-1].position[0] > 500 and stats[-1].position[1] == 0
-        # the robot moved: position or heading changed
-        first, last = poses[0].pose.pose, poses[-1].pose.pose
-        moved = math.hypot(last.position.x - first.position.x,
-                           last.position.y - first.position.y)
-        turned = abs(last.orientation.z - first.orientation.z)
+        # the robot moved: the path it drove or the turns it made (a robot that shuttles
+        # back and forth may end where it started)
+        path = [(p.pose.pose.position.x, p.pose.pose.position.y,
+                 2 * math.atan2(p.pose.pose.orientation.z, p.pose.pose.orientation.w))
+                for p in poses]
+        steps = list(zip(path, path[1:], strict=False))
+        moved = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in steps)
+        turned = sum(abs(math.remainder(b[2] - a[2], math.tau)) for a, b in steps)
         assert moved > 0.05 or turned > 0.2, (moved, turned)
         # a message without one of the controller's joints is rejected and counted
         pub = node.create_publisher(JointState, "/joint_states",

@@ -342,8 +342,9 @@ def _jacobian(L, A, C, gp, S):
 
 
 @numba.njit(cache=True)
-def _postdiction(mu, epsrel, v, chi, A, C, gp, sense):
-    """with v = L+ xi, chi = L+^T v: mu = (A^T & g') chi; eps_rel = 2 sense (mu (.) (C v))
+def _mu_and_epsrel(mu, epsrel, v, chi, A, C, gp, sense):
+    """The controller gradient's two vectors (docs/homeokinesis.md), from the postdiction
+    error v = L+ xi and chi = L+^T v: mu = (A^T & g') chi, eps_rel = 2 sense (mu (.) (C v))
     (into mu, epsrel)"""
     n, m = A.shape
     for i in range(m):
@@ -462,7 +463,7 @@ def _learn(w, p, g, reward, n, m, t, info, ws, o):
     pinv_into(Lp, L, ws, o)
     _mv(v, Lp, xi)  # postdiction error
     _mv(chi, Lp.T, v)
-    _postdiction(mu, epsrel, v, chi, A, C, gp, p[P_SENSE])
+    _mu_and_epsrel(mu, epsrel, v, chi, A, C, gp, p[P_SENSE])
     v2 = 0.0
     xi2 = 0.0
     for i in range(n):  # v_avg += 0.1 (v - v_avg); |v|^2, |xi|^2

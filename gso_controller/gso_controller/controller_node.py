@@ -36,7 +36,8 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 from std_srvs.srv import Trigger
 
 import gso_msgs_py as contract
-from gso_msgs_py.node_main import run
+from gso_msgs_py.graph_watch import GraphWatch
+from gso_msgs_py.node_main import release_freed_memory, run
 from gso_msgs_py.node_params import StartupError, check_overrides, declare
 
 from . import controller_params, state_file
@@ -44,6 +45,7 @@ from .homeokinesis import CONTROLLERS, Controller, params_from_saved, warm_up
 from .teachers import apply_teaching
 
 MAX_TAKE = 5000  # sensor messages taken per realtime tick at most (the reader keeps 200)
+BIG_MESSAGE = 1 << 20  # bytes: a refused message this big is followed by a malloc_trim
 TEACHING_TOPICS = {"motor_target": contract.MOTOR_TARGET,
                    "sensor_target": contract.SENSOR_TARGET, "reward": contract.REWARD}
 
@@ -103,8 +105,10 @@ class HomeokineticNode(Node):
         self._last_guidance_text: str | None = None
         self._last_save = time.monotonic()
         self._last_save_error = ""
+        self._trim_due = False  # big messages were refused: give their memory back
 
         qos = contract.stream_qos(self.mode)
+        self.watch = GraphWatch(self, {contract.SENSORS: "the robot (one bridge)"})
         self.pub_motors = self.create_publisher(JointState, contract.MOTORS, qos)
         self.pub_commands = None
         if self.cfg["motor_interface"] == "float64_multi_array":
@@ -301,6 +305,11 @@ class HomeokineticNode(Node):
                 raise contract.BadMessage(f"sensor message stamped {stamp / 1e9:.3f} s, "
                                           f"ahead of the clock ({now / 1e9:.3f} s)")
         except contract.BadMessage as exc:
+            if isinstance(exc, contract.SizeMismatch):
+                self.watch.report("sensor size", (
+                    f"sensor messages have {exc.got} values, but n_sensors is {exc.expected}:"
+                    f" every one is refused and the controller does not run. Start it with "
+                    f"n_sensors:={exc.got} (and the robot's n_motors), or the matching robot"))
             return self._reject(str(exc))
         if stamp < self._last_stamp:
             # realtime: an old reading unless the clock went back too. Lock-step: the bridge
@@ -395,6 +404,7 @@ class HomeokineticNode(Node):
         except contract.BadMessage as exc:
             self.counters["rejected_teaching_messages"] += 1
             self.throttled.warning("teaching", f"dropped: {exc}")
+            self._trim_due = self._trim_due or len(data) > BIG_MESSAGE
             return
         self._teaching[kind] = Teaching(kind, value, stamp, time.monotonic())
         self._teacher_absent = False
@@ -545,6 +555,10 @@ class HomeokineticNode(Node):
         return ", ".join(sorted(t.kind for t in teaching)) + f" (gamma={self.cfg['gamma']:g})"
 
     def _publish_diagnostics(self) -> None:
+        self.watch.check()
+        if self._trim_due:  # after big messages: back to the baseline memory
+            self._trim_due = False
+            release_freed_memory()
         now = time.monotonic()
         self._step_walls = [t for t in self._step_walls if now - t <= 2.0]
         rate = len(self._step_walls) / 2.0
@@ -561,11 +575,15 @@ class HomeokineticNode(Node):
         elif self._last_save_error:
             status.level = DiagnosticStatus.WARN
             status.message = f"state file save failing: {self._last_save_error}"
+        elif self.watch.findings:
+            status.level = DiagnosticStatus.WARN
+            status.message = next(iter(self.watch.findings.values()))
         elif rejected or core.rejected_steps:
             status.level, status.message = DiagnosticStatus.WARN, "rejected inputs or steps"
         else:
             status.level, status.message = DiagnosticStatus.OK, "running"
         values = {**self.counters, "loop_rate_hz": f"{rate:.1f}",
+                  "findings": " | ".join(self.watch.findings.values()),
                   "sensor_age_s": f"{now - self._sensor_wall:.3f}",
                   "stale": self._stale and not rejecting, "sensors_rejected": rejecting,
                   "last_rejection": self._last_rejection,

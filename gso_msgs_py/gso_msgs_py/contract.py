@@ -110,11 +110,20 @@ class BadMessage(ValueError):
     """A message that must be dropped (and counted), with the reason."""
 
 
+class SizeMismatch(BadMessage):
+    """A vector of another size than expected (`got`, `expected`)."""
+
+    def __init__(self, text: str, got: int, expected: int):
+        super().__init__(text)
+        self.got, self.expected = got, expected
+
+
 def vector_from_msg(msg: JointState, size: int, what: str) -> np.ndarray:
     """Values of a named vector message, checked: exactly `size` finite numbers."""
     values = msg.position
     if len(values) != size:
-        raise BadMessage(f"{what}: expected {size} values, got {len(values)}")
+        raise SizeMismatch(f"{what}: expected {size} values, got {len(values)}",
+                           len(values), size)
     out = np.array(values, dtype=np.float64)
     if not np.all(np.isfinite(out)):
         raise BadMessage(f"{what}: non-finite values {out.tolist()}")

@@ -135,3 +135,15 @@ def run(factory: Callable[[], object], args=None,
             # "Exception ignored in Executor.__del__ ... InvalidHandle"
             executor.shutdown()
         rclpy.try_shutdown()
+
+
+def release_freed_memory() -> None:
+    """Give the heap's free pages back to the system (glibc's malloc_trim). After a burst
+    of very large messages (refused, or taken and dropped) the allocator keeps the freed
+    space: the node's resident memory would stay tens of MB above its baseline. A no-op
+    where the C library has no malloc_trim."""
+    import ctypes
+    try:
+        ctypes.CDLL(None).malloc_trim(0)
+    except (OSError, AttributeError):
+        pass

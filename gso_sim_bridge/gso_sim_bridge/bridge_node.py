@@ -26,6 +26,7 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 import gso_msgs_py as contract
+from gso_msgs_py.graph_watch import GraphWatch
 from gso_msgs_py.node_main import run
 from gso_msgs_py.node_params import StartupError, check_overrides, declare
 
@@ -49,6 +50,7 @@ class SimBridge(Node):
         self.period_ns = round(cfg["control_period"] * contract.NS_PER_S)
         self.mode = cfg["mode"]
         qos = contract.stream_qos(self.mode)
+        self.watch = GraphWatch(self, {contract.MOTORS: "the controller"})
         self.pub_sensors = self.create_publisher(JointState, contract.SENSORS, qos)
         self.pub_odom = self.create_publisher(Odometry, contract.ODOM, qos)
         self.pub_clock = (self.create_publisher(ClockMsg, contract.CLOCK, 10)
@@ -180,6 +182,11 @@ class SimBridge(Node):
         try:
             y = contract.vector_from_msg(msg, self.robot.m, "motor command")
         except contract.BadMessage as exc:
+            if isinstance(exc, contract.SizeMismatch):
+                self.watch.report("motor size", (
+                    f"motor commands have {exc.got} values, but the {self.cfg['robot']} robot "
+                    f"has {exc.expected} motors: every one is refused. Start the controller "
+                    f"with n_motors:={exc.expected} (and n_sensors:={self.robot.n})"))
             self.counters["rejected_motor_messages"] += 1
             self.throttled.warning("motor", f"dropped: {exc}")
             return
@@ -223,13 +230,18 @@ class SimBridge(Node):
         return response
 
     def _publish_diagnostics(self) -> None:
+        self.watch.check()
         wall = time.monotonic() - self._wall_start
         status = DiagnosticStatus(name="sim_bridge",
                                   hardware_id=f"{self.cfg['robot']} ({self.cfg['physics']})")
         bad = self.counters["rejected_motor_messages"]
-        status.level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
+        status.level = DiagnosticStatus.WARN if bad or self.watch.findings else \
+            DiagnosticStatus.OK
         status.message = "paused" if self.paused else f"running ({self.mode})"
+        if self.watch.findings:
+            status.message = next(iter(self.watch.findings.values()))
         values = {**self.counters, "sim_time": f"{self.sim_ns / 1e9:.3f}",
+                  "findings": " | ".join(self.watch.findings.values()),
                   "real_time_factor_achieved": f"{self.sim_ns / 1e9 / max(wall, 1e-9):.2f}"}
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])

@@ -11,8 +11,11 @@ import argparse
 import os
 import re
 import signal
+import struct
+import sys
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import yaml
@@ -49,6 +52,9 @@ def add_parser(sub):
     v.add_argument("-s", "--storage", default="mcap", choices=["mcap"])
     v = verbs.add_parser("info")
     v.add_argument("bag_path")
+    v = verbs.add_parser("reindex", help="Reconstruct metadata.yaml from the bag's files")
+    v.add_argument("bag_path")
+    v.add_argument("-s", "--storage", default="mcap", choices=["mcap"])
     v = verbs.add_parser("play")
     v.add_argument("bag_path")
     v.add_argument("-s", "--storage", default="mcap", choices=["mcap"])
@@ -62,6 +68,8 @@ def add_parser(sub):
     v.add_argument("--clock", type=_positive, nargs="?", const=40.0, default=0.0)
     v.add_argument("-d", "--delay", type=float, default=0.0)
     v.add_argument("-p", "--start-paused", action="store_true")
+    v.add_argument("--publish-service-requests", action="store_true",
+                   help="also play the recorded service events (/<service>/_service_event)")
     v.add_argument("--disable-keyboard-controls", action="store_true")
     v.add_argument("-w", "--wait-for-all-acked", type=_non_negative_ms, default=None,
                    metavar="TIMEOUT", help="wait until every reliable subscriber acknowledged "
@@ -171,7 +179,119 @@ def bag_metadata(files: list[dict], channels: dict, counts: dict | None = None) 
 def main(args) -> int:
     if args.verb == "play":
         return play(args)
+    if args.verb == "reindex":
+        return reindex(Path(args.bag_path))
     return record(args) if args.verb == "record" else info(args.bag_path)
+
+
+def load_metadata(bag: Path) -> dict:
+    """The bag's rosbag2_bagfile_information, or one line saying what is wrong with it."""
+    path = bag / "metadata.yaml"
+    if not path.is_file():
+        hint = (f" (an interrupted recording? `ros2 bag reindex {bag}` rebuilds it)"
+                if any(bag.glob("*.mcap")) else "")
+        raise CliError(f"Could not read metadata for {bag}: no metadata.yaml{hint}")
+    try:
+        meta = yaml.safe_load(path.read_text())["rosbag2_bagfile_information"]
+        for key in ("relative_file_paths", "topics_with_message_count", "message_count"):
+            meta[key]  # noqa: B018 - present, or the file is not rosbag2's
+        for t in meta["topics_with_message_count"]:
+            t["topic_metadata"]["name"], t["topic_metadata"]["type"]  # noqa: B018
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError) as exc:
+        what = f"missing {exc}" if isinstance(exc, KeyError) else type(exc).__name__
+        raise CliError(f"{path} is not a rosbag2 metadata file ({what}); "
+                       f"`ros2 bag reindex {bag}` rebuilds it from the .mcap files") from None
+    return meta
+
+
+def read_mcap(path: Path, warn) -> Iterator:
+    """(schema, channel, message) of every readable message of one MCAP file: a complete file in
+    log-time order through its index; a file without one (a recorder killed, a disk
+    full) or cut short, in file order up to where it breaks, with one warning."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    try:
+        f = open(path, "rb")  # noqa: SIM115 - closed below
+    except OSError as exc:
+        warn(f"{path.name}: {exc.strerror or exc}; skipped")
+        return
+    with f:
+        try:
+            indexed = make_reader(f).get_summary() is not None
+        except (McapError, EOFError, ValueError, struct.error):
+            indexed = False  # no usable index: read it as a stream
+        if indexed:
+            f.seek(0)
+            count = 0
+            try:
+                for item in make_reader(f).iter_messages(log_time_order=True):
+                    count += 1
+                    yield item
+                return
+            except Exception as exc:  # noqa: BLE001 - a damaged chunk in an indexed file
+                warn(f"{path.name} is damaged ({type(exc).__name__}): {count} message(s) "
+                     f"read from it")
+                return
+        f.seek(0)
+        schemas, channels, count = {}, {}, 0
+        try:
+            for record in StreamReader(f, record_size_limit=1 << 30).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Message) and record.channel_id in channels:
+                    count += 1
+                    channel = channels[record.channel_id]
+                    yield schemas.get(channel.schema_id), channel, record
+            return  # complete after all
+        except Exception as exc:  # noqa: BLE001 - any broken tail (cut, bad chunk)
+            if path.stat().st_size == 0:
+                warn(f"{path.name} is empty: nothing to read from it")
+                return
+            reason = type(exc).__name__
+        warn(f"{path.name} is not finished (an interrupted recording? it ends with "
+             f"{reason}): {count} message(s) read from it")
+
+
+def reindex(bag: Path, quiet: bool = False) -> int:
+    """rosbag2's `ros2 bag reindex`: metadata.yaml made again from the readable messages
+    of the bag's .mcap files (<bag>_0.mcap, <bag>_1.mcap, ... in order)."""
+    if not bag.is_dir():
+        raise CliError(f"Bag directory {bag} does not exist")
+    paths = sorted(bag.glob("*.mcap"), key=lambda p: (len(p.stem), p.stem))
+    if not paths:
+        raise CliError(f"No .mcap files in {bag} to reindex")
+    files, channels = [], {}
+
+    def warn(text):
+        if not quiet:
+            print(f"[WARN] [ros2bag]: {text}", file=sys.stderr, flush=True)
+    for path in paths:
+        f = {"path": path.name, "start": None, "end": 0, "count": 0}
+        for schema, channel, message in read_mcap(path, warn):
+            meta = channel.metadata or {}
+            try:
+                qos = yaml.safe_load(meta.get("offered_qos_profiles", "")) or []
+            except yaml.YAMLError:
+                qos = []
+            c = channels.setdefault(channel.topic, {
+                "type": schema.name if schema else "", "qos": qos if isinstance(qos, list) else [],
+                "hash": meta.get("topic_type_hash", ""), "count": 0})
+            c["count"] += 1
+            f["count"] += 1
+            f["start"] = message.log_time if f["start"] is None else min(f["start"],
+                                                                           message.log_time)
+            f["end"] = max(f["end"], message.log_time)
+        f["start"] = f["end"] if f["start"] is None else f["start"]
+        files.append(f)
+    write_metadata(bag, bag_metadata(files, channels))
+    if not quiet:
+        print(f"[INFO] [ros2bag]: Reindexed {bag}: {sum(f['count'] for f in files)} "
+              f"message(s) in {len(files)} file(s)", flush=True)
+    return 0
 
 
 def recorded_qos(profiles: list) -> QoSProfile:
@@ -189,17 +309,16 @@ def play(args) -> int:
     import re
 
     import rclpy
-    from mcap.reader import make_reader
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
     from std_srvs.srv import Trigger
 
     from gso_msgs_py.dds import use_loopback_profile
-    meta_path = Path(args.bag_path) / "metadata.yaml"
-    if not meta_path.is_file():
+    bag = Path(args.bag_path)
+    if not bag.is_dir():
         raise CliError(f"No storage could be initialized from the inputs: {args.bag_path}")
-    meta = yaml.safe_load(meta_path.read_text())["rosbag2_bagfile_information"]
+    meta = load_metadata(bag)
     remap = {}
     for item in args.remap:
         old, sep, new = item.partition(":=")
@@ -217,7 +336,12 @@ def play(args) -> int:
             return topic in wanted or bool(args.regex and re.search(args.regex, topic))
         return True
     topics = {t["topic_metadata"]["name"]: t["topic_metadata"]
-              for t in meta["topics_with_message_count"] if plays(t["topic_metadata"]["name"])}
+              for t in meta["topics_with_message_count"] if plays(t["topic_metadata"]["name"])
+              and (args.publish_service_requests or not is_service_event(
+                  t["topic_metadata"]["name"], t["topic_metadata"]["type"]))}
+
+    def warn(text):
+        print(f"[WARN] [rosbag2_player]: {text}", file=sys.stderr, flush=True)
     use_loopback_profile()
     rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
@@ -243,17 +367,27 @@ def play(args) -> int:
     pubs = {}
     for name, md in topics.items():
         profiles = md.get("offered_qos_profiles") or []
-        pubs[name] = node.create_publisher(get_interface(md["type"]), remap.get(name, name),
+        try:
+            msg_type = get_interface(md["type"])
+        except CliError as exc:  # a type not installed here: the rest plays
+            warn(f"Topic {name} is not played: its type {md['type']} is not installed "
+                 f"here ({exc})")
+            continue
+        pubs[name] = node.create_publisher(msg_type, remap.get(name, name),
                                            recorded_qos(profiles if isinstance(profiles, list)
                                                         else []))
     clock_pub = node.create_publisher(Clock, "/clock", 10) if args.clock else None
-    files = [Path(args.bag_path) / f for f in meta["relative_file_paths"]]
+    files = [bag / f for f in meta["relative_file_paths"]]
+    for path in files:
+        if not path.is_file():
+            warn(f"{path.name}, listed in metadata.yaml, is missing: its messages are not "
+                 f"played")
     try:
         executor.spin_once(timeout_sec=0.3)  # let subscribers match before the first message
         while not stop.is_set():
             if args.delay > 0:
                 stop.wait(args.delay)
-            _play_once(files, pubs, clock_pub, args, stop, paused, executor, make_reader)
+            _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn)
             if not args.loop:
                 break
         if args.wait_for_all_acked is not None and not stop.is_set():
@@ -268,7 +402,7 @@ def play(args) -> int:
     return 0
 
 
-def _play_once(files, pubs, clock_pub, args, stop, paused, executor, make_reader) -> None:
+def _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn) -> None:
     """One pass over the bag: message k at wall start + (t_k - t_0) / rate."""
     from rosgraph_msgs.msg import Clock
 
@@ -276,31 +410,32 @@ def _play_once(files, pubs, clock_pub, args, stop, paused, executor, make_reader
     t0 = wall0 = None
     next_clock = 0.0
     for path in files:
-        with open(path, "rb") as f:
-            for _schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
-                pub = pubs.get(channel.topic)
-                if pub is None:
+        if not path.is_file():
+            continue
+        for _schema, channel, message in read_mcap(path, warn):
+            pub = pubs.get(channel.topic)
+            if pub is None:
+                continue
+            if t0 is None:
+                t0, wall0 = message.log_time, time.monotonic()
+            due = wall0 + (message.log_time - t0) / 1e9 / args.rate
+            while not stop.is_set():
+                now = time.monotonic()
+                if paused.is_set():  # the bag clock stands still while paused
+                    executor.spin_once(timeout_sec=0.05)
+                    wall0 += time.monotonic() - now
+                    due += time.monotonic() - now
                     continue
-                if t0 is None:
-                    t0, wall0 = message.log_time, time.monotonic()
-                due = wall0 + (message.log_time - t0) / 1e9 / args.rate
-                while not stop.is_set():
-                    now = time.monotonic()
-                    if paused.is_set():  # the bag clock stands still while paused
-                        executor.spin_once(timeout_sec=0.05)
-                        wall0 += time.monotonic() - now
-                        due += time.monotonic() - now
-                        continue
-                    if clock_pub is not None and now >= next_clock:
-                        bag_ns = t0 + int((now - wall0) * args.rate * 1e9)
-                        clock_pub.publish(Clock(clock=time_from_ns(bag_ns)))
-                        next_clock = now + 1.0 / args.clock
-                    if now >= due:
-                        break
-                    executor.spin_once(timeout_sec=min(due - now, 0.02))
-                if stop.is_set():
-                    return
-                pub.publish(bytes(message.data))
+                if clock_pub is not None and now >= next_clock:
+                    bag_ns = t0 + int((now - wall0) * args.rate * 1e9)
+                    clock_pub.publish(Clock(clock=time_from_ns(bag_ns)))
+                    next_clock = now + 1.0 / args.clock
+                if now >= due:
+                    break
+                executor.spin_once(timeout_sec=min(due - now, 0.02))
+            if stop.is_set():
+                return
+            pub.publish(bytes(message.data))
 
 
 class SplitWriter:
@@ -308,17 +443,22 @@ class SplitWriter:
     (<bag>_0.mcap, <bag>_1.mcap, ...): every file with the schemas and channels of the
     topics it holds and its own `rosbag2` metadata record."""
 
+    CHUNK = 256 * 1024  # bytes: a chunk is written when it is this big ...
+    FLUSH_S = 1.0  # ... or this old: a killed recorder loses at most the last second
+
     def __init__(self, out: Path, max_ns: int):
         self.out, self.max_ns = out, max_ns
         self.files: list[dict] = []  # path, start, end, count
         self.channels: dict[str, dict] = {}  # topic -> type, qos, hash, count
         self.writer = None
+        self._flushed = time.monotonic()
+        self.kept = 0  # messages in flushed chunks (what a kill would leave readable)
 
     def _open(self, start: int) -> None:
         from mcap.writer import Writer
         name = f"{self.out.name}_{len(self.files)}.mcap"
         self.stream = open(self.out / name, "wb")  # noqa: SIM115 - closed in _close
-        self.writer = Writer(self.stream)
+        self.writer = Writer(self.stream, chunk_size=self.CHUNK)
         self.writer.start(profile="ros2", library="gso_ros2cli")
         self.schema_ids: dict[str, int] = {}  # one schema per type, as rosbag2's plugin
         self.channel_ids: dict[str, int] = {}
@@ -364,11 +504,33 @@ class SplitWriter:
         self.channels[topic]["count"] += 1
         self._file_counts[topic] += 1
 
+    def flush_due(self) -> bool:
+        """Write the chunk in progress if it is FLUSH_S old (True: metadata worth
+        rewriting)."""
+        if self.writer is None or time.monotonic() - self._flushed < self.FLUSH_S:
+            return False
+        self.writer.flush()
+        self._flushed = time.monotonic()
+        return True
+
+    def metadata(self) -> dict:
+        return bag_metadata(self.files, self.channels)
+
     def finish(self) -> dict:
         if self.writer is None:  # nothing recorded: still a readable, empty bag
             self._open(0)
         self._close()
-        return bag_metadata(self.files, self.channels)
+        return self.metadata()
+
+    def abandon(self) -> None:
+        """After a write error: close the file as it is (its flushed chunks stay readable;
+        `ros2 bag reindex` counts them)."""
+        if self.writer is not None:
+            try:
+                self.stream.close()
+            except OSError:
+                pass
+            self.writer = None
 
 
 def recordable(topic: str, args, publishers: int) -> bool:
@@ -397,7 +559,11 @@ def record(args) -> int:
     out = Path(args.output or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
     if out.exists():
         raise CliError(f"Output folder '{out}' already exists.")
-    out.mkdir(parents=True)
+    try:
+        out.mkdir(parents=True)
+    except OSError as exc:
+        raise CliError(f"Cannot create the output folder '{out}': "
+                       f"{exc.strerror or exc}") from None
     bag = SplitWriter(out, args.max_bag_duration * NS_PER_S)
     stop = threading.Event()
     by_sub: dict = {}
@@ -433,22 +599,45 @@ def record(args) -> int:
             now = clock.now().nanoseconds if args.use_sim_time else time.time_ns()
             bag.write(by_sub[sub], bytes(data), now)
         next_scan = 0.0
+        write_metadata(out, bag.metadata())  # a bag from the start (no messages yet)
         while not stop.is_set():
             if time.monotonic() >= next_scan:
+                known = len(bag.channels)
                 subscribe_new()
                 next_scan = time.monotonic() + 0.5
+                if len(bag.channels) != known:
+                    write_metadata(out, bag.metadata())
             if args.use_sim_time:
                 cli.executor.spin_once(timeout_sec=0)  # the time source's /clock
             # taken directly (gso_msgs_py.drain): an executor falls behind at ~1 kHz
             if not drain(by_sub, write):
                 time.sleep(0.002)
+            if bag.flush_due():  # what is on disk is a bag, counted, at every second
+                write_metadata(out, bag.metadata())
+        meta = bag.finish()
+    except OSError as exc:  # disk full, file too large, the folder gone
+        bag.abandon()
+        print(f"[ERROR] [{args.node_name}]: Writing '{out}' failed: {exc.strerror or exc}. "
+              f"Recording stopped; what was written up to the last second is kept "
+              f"(`ros2 bag reindex {out}` counts it).", file=sys.stderr, flush=True)
+        try:
+            reindex(out, quiet=True)
+        except (OSError, CliError):
+            pass
+        return 1
     finally:
         cli.close()
-        meta = bag.finish()
-        with open(out / "metadata.yaml", "w") as f:
-            yaml.safe_dump({"rosbag2_bagfile_information": meta}, f, sort_keys=False)
+    write_metadata(out, meta)
     print(f"{tag} Recording stopped: {out}", flush=True)
     return 0
+
+
+def write_metadata(out: Path, meta: dict) -> None:
+    """metadata.yaml replaced whole (a reader never sees half of one)."""
+    tmp = out / ".metadata.yaml.tmp"
+    with open(tmp, "w") as f:
+        yaml.safe_dump({"rosbag2_bagfile_information": meta}, f, sort_keys=False)
+    os.replace(tmp, out / "metadata.yaml")
 
 
 def _size(n: int) -> str:
@@ -475,11 +664,9 @@ def is_service_event(name: str, type_name: str) -> bool:
 
 def info(path: str) -> int:
     """What rosbag2's `ros2 bag info` prints (rosbag2_py format_bag_metadata, Jazzy)."""
-    meta_path = Path(path) / "metadata.yaml"
-    if not meta_path.is_file():
-        raise CliError(f"Could not read metadata for {path}")
-    m = yaml.safe_load(meta_path.read_text())["rosbag2_bagfile_information"]
-    size = sum(os.path.getsize(Path(path) / f) for f in m["relative_file_paths"])
+    m = load_metadata(Path(path))
+    size = sum(os.path.getsize(Path(path) / f) for f in m["relative_file_paths"]
+               if (Path(path) / f).is_file())
     start = int(m["starting_time"]["nanoseconds_since_epoch"])
     duration = int(m["duration"]["nanoseconds"])
     pad = " " * 19

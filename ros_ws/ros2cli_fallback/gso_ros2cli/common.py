@@ -38,8 +38,7 @@ def add_strategy_args(parser) -> None:
     parser.add_argument("-s", "--use-sim-time", action="store_true",
                         help="Enable ROS simulation time")
     parser.add_argument("--no-daemon", action="store_true",
-                        help="Do not spawn nor use an already running daemon (the fallback "
-                             "never uses one)")
+                        help="Do not spawn nor use an already running daemon")
 
 
 class CliNode:
@@ -129,6 +128,8 @@ class CliNode:
         return sorted(set(out)) if unique else sorted(out)
 
     def wait_for_node(self, full_name: str, timeout: float = 5.0) -> bool:
+        if self.graph is not None:  # the daemon's graph has settled: there, or not (ros2cli)
+            return full_name in self.node_names()
         return self.spin_until(lambda: full_name in self.node_names(), timeout)
 
     def call(self, srv_type, service: str, request, timeout: float | None = 10.0):

@@ -162,7 +162,11 @@ def serve() -> None:
     try:
         while not stop and time.monotonic() - last_request < IDLE_TIMEOUT:
             executor.spin_once(timeout_sec=0.02)
-            now_seen = (tuple(map(tuple, node.get_node_names_and_namespaces())),
+            # hidden nodes (every command's own, other daemons) come and go with each
+            # command: they do not make the graph unsettled, or commands in a row would
+            # each wait STABLE s for the one before
+            now_seen = (tuple(tuple(n) for n in node.get_node_names_and_namespaces()
+                              if not n[0].startswith("_")),
                         len(node.get_topic_names_and_types()))
             if now_seen != seen:
                 seen, changed = now_seen, time.monotonic()

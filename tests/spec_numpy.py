@@ -2,7 +2,7 @@
 bench_guided.py ("how much faster than the obvious implementation is the kernel?").
 
 Not used by any node or by the runner (the one implementation they share is
-gso_controller/_kernel.py); tests/test_spec_numpy.py checks that both agree, so the
+gso_controller/_kernel.py); test_spec_numpy.py checks that both agree, so the
 benchmark compares like with like. Parameters as HomeokineticParams names them.
 """
 from __future__ import annotations

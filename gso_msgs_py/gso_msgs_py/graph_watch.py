@@ -1,0 +1,40 @@
+"""What silently ruins a run, said once, loudly, in the node's log: another node with
+this node's name in the domain (a second stack), more than one publisher on a topic only
+one node should publish, and messages of a size that can never fit."""
+from __future__ import annotations
+
+import os
+
+
+class GraphWatch:
+    """`check()` at a slow period (a graph query per call); `report()` for what the node
+    finds itself (a message size that never fits). Each finding is logged once (as an
+    error) and kept in `findings` for /diagnostics."""
+
+    def __init__(self, node, single_publisher: dict[str, str]):
+        """single_publisher: topic -> who should be its only publisher ("the bridge")."""
+        self.node = node
+        self.single = {node.resolve_topic_name(t): who for t, who in single_publisher.items()}
+        self.findings: dict[str, str] = {}
+
+    def report(self, key: str, text: str) -> None:
+        """Log `text` as an error the first time `key` is reported."""
+        if key not in self.findings:
+            self.findings[key] = text
+            self.node.get_logger().error(text)
+
+    def check(self) -> None:
+        domain = os.environ.get("ROS_DOMAIN_ID", "0")
+        me = (self.node.get_name(), self.node.get_namespace())
+        same = sum(1 for n in self.node.get_node_names_and_namespaces() if n == me)
+        if same > 1:
+            name = self.node.get_fully_qualified_name()
+            self.report("name", f"{same} nodes named {name} in ROS_DOMAIN_ID={domain}: a second "
+                       "stack? Their messages mix and neither run is what it seems; give "
+                       "each run its own ROS_DOMAIN_ID (or namespace)")
+        for topic, who in self.single.items():
+            n = self.node.count_publishers(topic)
+            if n > 1:
+                self.report(f"publishers {topic}", f"{n} publishers on {topic}, which only "
+                           f"{who} should publish (ROS_DOMAIN_ID={domain}): readings from "
+                           "different sources mix; give each run its own ROS_DOMAIN_ID")

@@ -1,0 +1,197 @@
+"""`ros2 bag` under faults: a recorder killed with SIGKILL, a write error, damaged and
+incomplete bags. What was written stays readable (by mcap's own stream reader, not only
+ours) and counted; every fault is one line, never a traceback."""
+from __future__ import annotations
+
+import os
+import resource
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+import yaml
+from mcap.records import Message
+from mcap.stream_reader import StreamReader
+from rclpy.serialization import serialize_message
+from rosproc import ros_env
+from sensor_msgs.msg import JointState
+
+import gso_msgs_py as contract
+
+
+def readable(path) -> int:
+    """Messages mcap's stream reader gets out of a file, up to where it breaks."""
+    n = 0
+    with open(path, "rb") as f:
+        try:
+            for record in StreamReader(f).records:
+                n += isinstance(record, Message)
+        except Exception:  # noqa: BLE001 - a file cut short ends the count
+            pass
+    return n
+
+
+def meta_of(bag) -> dict:
+    return yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+
+
+def recorder(ros, bag, preexec=None) -> subprocess.Popen:
+    return subprocess.Popen(["ros2", "bag", "record", "-o", str(bag), "/probe_data"],
+                            env=ros_env(ros.domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=preexec)
+
+
+def publish(ros, n: int, width: int = 1, seed: int = 0) -> None:
+    """n JointState messages of `width` random values at ~100 Hz on /probe_data, once the
+    recorder listens."""
+    rng = np.random.default_rng(seed)
+    pub = ros.probe.node.create_publisher(JointState, "/probe_data", contract.RELIABLE)
+    assert ros.probe.spin_until(lambda: pub.get_subscription_count() > 0, 30)
+    ros.probe.spin_for(0.5)
+    for k in range(n):
+        pub.publish(contract.vector_msg(rng.standard_normal(width).tolist(),
+                                        [f"j{i}" for i in range(width)], k * 10_000_000))
+        ros.probe.spin_for(0.01)
+    ros.probe.node.destroy_publisher(pub)
+
+
+def bag_cmd(ros, *args, timeout=60):
+    return subprocess.run(["ros2", "bag", *args], env=ros_env(ros.domain), capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def one_line(text: str) -> str:
+    lines = text.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in text, text
+    return lines[0]
+
+
+def test_a_recorder_killed_with_sigkill_leaves_a_counted_readable_bag(ros, tmp_path):
+    """(Killed after 6 s, the recorder left a 0-byte .mcap and no metadata.yaml: ~800
+    messages lost.) Chunks and metadata.yaml are written every second."""
+    bag = tmp_path / "bag"
+    rec = recorder(ros, bag)
+    publish(ros, 300)
+    time.sleep(2.5)  # the last chunk's second passes
+    os.killpg(rec.pid, signal.SIGKILL)
+    rec.communicate(timeout=30)
+    assert readable(bag / "bag_0.mcap") == 300
+    assert meta_of(bag)["message_count"] == 300
+    info = bag_cmd(ros, "info", str(bag))
+    assert info.returncode == 0 and "Count: 300 |" in info.stdout, info
+    # the player reads the unfinished file as a stream: every message, one warning
+    got = []
+    ros.probe.node.create_subscription(JointState, "/probe_data", got.append,
+                                       contract.RELIABLE)
+    play = subprocess.Popen(["ros2", "bag", "play", str(bag), "-d", "2", "-w", "0"],
+                            env=ros_env(ros.domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    assert ros.probe.spin_until(lambda: play.poll() is not None, 60)
+    _, err = play.communicate()
+    assert play.returncode == 0
+    assert "bag_0.mcap is not finished" in one_line(err)
+    ros.probe.spin_for(0.5)
+    assert len(got) == 300
+    # reindex makes metadata.yaml again from the file alone
+    (bag / "metadata.yaml").unlink()
+    hint = bag_cmd(ros, "info", str(bag))
+    assert hint.returncode == 1 and "ros2 bag reindex" in one_line(hint.stderr)
+    again = bag_cmd(ros, "reindex", str(bag))
+    assert again.returncode == 0, again
+    assert meta_of(bag)["message_count"] == 300
+    assert meta_of(bag)["topics_with_message_count"][0]["topic_metadata"]["type"] == \
+        "sensor_msgs/msg/JointState"
+
+
+def test_a_write_error_stops_the_recording_with_one_line_and_keeps_what_was_written(
+        ros, tmp_path):
+    """(`ulimit -f` mid-recording: a traceback, no metadata, 0 readable messages.)"""
+    bag = tmp_path / "bag"
+    limit = 96 * 1024
+
+    def small_files():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+    rec = recorder(ros, bag, small_files)
+    publish(ros, 400, width=64)  # ~0.5 MB of random doubles: far beyond the limit
+    try:
+        _, err = rec.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        os.killpg(rec.pid, signal.SIGINT)
+        pytest.fail("the recorder went on after the write error: " + rec.communicate()[1])
+    assert rec.returncode == 1
+    line = one_line(err)
+    assert "Writing" in line and "File too large" in line, line
+    kept = readable(bag / "bag_0.mcap")
+    assert kept > 0 and meta_of(bag)["message_count"] == kept
+
+
+@pytest.fixture
+def good_bag(tmp_path):
+    """A finished two-file bag of 20 JointState messages on /probe_data, written by the
+    fallback's own writer."""
+    from gso_ros2cli.bag import SplitWriter, write_metadata
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    writer = SplitWriter(bag, max_ns=10**9)
+    writer.add_topic("/probe_data", "sensor_msgs/msg/JointState", [], "")
+    for k in range(20):
+        data = serialize_message(contract.vector_msg([float(k)], ["k"], k))
+        writer.write("/probe_data", data, 10**18 + k * 10**8)  # 1 s per file: 2 files
+    meta = writer.finish()
+    # and a topic of a type not installed here (as a bag from another robot has)
+    alien = dict(meta["topics_with_message_count"][0], message_count=0)
+    alien["topic_metadata"] = dict(alien["topic_metadata"], name="/probe_alien",
+                                   type="no_such_pkg/msg/Nothing")
+    meta["topics_with_message_count"].append(alien)
+    write_metadata(bag, meta)
+    return bag
+
+
+def play_quietly(ros, bag, *flags):
+    return bag_cmd(ros, "play", str(bag), *flags)
+
+
+def test_damaged_bags_play_what_is_readable_with_one_warning_each(ros, good_bag):
+    plain = play_quietly(ros, good_bag)
+    assert plain.returncode == 0
+    assert "no_such_pkg/msg/Nothing is not installed" in one_line(plain.stderr)
+    files = meta_of(good_bag)["relative_file_paths"]
+    assert files == ["bag_0.mcap", "bag_1.mcap"]
+    only_known = ("--topics", "/probe_data")
+    # a file cut in half: the messages before the cut play
+    path = good_bag / "bag_0.mcap"
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    cut = play_quietly(ros, good_bag, *only_known)
+    assert cut.returncode == 0 and "bag_0.mcap is not finished" in one_line(cut.stderr)
+    # a zero-byte file
+    path.write_bytes(b"")
+    empty = play_quietly(ros, good_bag, *only_known)
+    assert empty.returncode == 0 and "bag_0.mcap is empty" in one_line(empty.stderr)
+    # a split file that is gone: the other plays
+    path.unlink()
+    gone = play_quietly(ros, good_bag, *only_known)
+    assert gone.returncode == 0 and "bag_0.mcap, listed in metadata.yaml, is missing" in \
+        one_line(gone.stderr)
+    info = bag_cmd(ros, "info", str(good_bag))
+    assert info.returncode == 0 and "bag_1.mcap" in info.stdout
+
+
+@pytest.mark.parametrize("text", ["", "[1, 2", "\0\xff", "{}", "rosbag2_bagfile_information: 3",
+                                  "rosbag2_bagfile_information: {relative_file_paths: []}"])
+def test_a_bad_metadata_file_is_one_line_for_info_and_play(ros, good_bag, text):
+    (good_bag / "metadata.yaml").write_text(text)
+    for verb in ("info", "play"):
+        res = bag_cmd(ros, verb, str(good_bag))
+        assert res.returncode == 1, (verb, res)
+        assert "is not a rosbag2 metadata file" in one_line(res.stderr)
+
+
+def test_record_into_a_folder_that_cannot_be_made_is_one_line(ros, tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    res = bag_cmd(ros, "record", "-o", str(blocker / "bag"), "/probe_data", timeout=30)
+    assert res.returncode == 1
+    assert "Cannot create the output folder" in one_line(res.stderr)
