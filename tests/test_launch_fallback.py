@@ -96,7 +96,12 @@ launch:
      "test.launch.yaml:3: output 'loud'"),
     ("- executable: {cmd: \"echo $(command ls)\"}", "substitution $(command ...)"),
     ("- executable: {cmd: \"echo $(var nowhere)\"}", "'nowhere' does not exist"),
-    ("- arg: {name: mode, default: fast, choices: [slow, medium]}", "not one of"),
+    ("- arg: {name: mode, default: fast, choice: [{value: slow}, {value: medium}]}",
+     "not one of"),
+    # (`choices` is not Jazzy's: its launch_yaml raises on the key)
+    ("- arg: {name: mode, default: slow, choices: [slow, medium]}",
+     "'arg' has attribute(s) choices"),
+    ("- arg: {name: mode, default: slow, choice: [slow]}", "'choice' needs {value: ...}"),
 ])
 def test_anything_the_launcher_would_read_differently_is_refused_with_key_and_line(
         tmp_path, entity, message):
@@ -187,6 +192,14 @@ def test_hostile_files_and_values_are_one_line_each(tmp_path):
     (tmp_path / "bomb.launch.yaml").write_text(
         "\n".join(levels) + "\nlaunch:\n- arg: {name: b, default: *h}\n")  # 9^8 strings
     cases.append((tmp_path / "bomb.launch.yaml", {}, "'default' must be a string"))
+    # the other frontends: said for what they are (they were "not valid YAML", "no 'launch'
+    # key")
+    (tmp_path / "p.launch.py").write_text("from launch import LaunchDescription\n"
+                                          "def generate_launch_description():\n"
+                                          "    return LaunchDescription([])\n")
+    cases.append((tmp_path / "p.launch.py", {}, "is a Python launch file: .*real `ros2 launch`"))
+    (tmp_path / "x.launch.xml").write_text('<launch><node pkg="a" exec="b"/></launch>\n')
+    cases.append((tmp_path / "x.launch.xml", {}, "is an XML launch file: .*YAML frontend only"))
     for path, cli, message in cases:
         t0 = time.monotonic()
         with pytest.raises(CliError, match=message) as err:

@@ -310,7 +310,7 @@ def _ros_value(value) -> str:
 # Anything else is refused with its key and line (never silently ignored).
 COMMON = {"if", "unless", "__line__"}
 ENTITIES = {
-    "arg": {"name", "default", "description", "choices"},
+    "arg": {"name", "default", "description", "choice"},
     "let": {"name", "value"},
     "group": {"scoped", "forwarding", "children"},
     "push-ros-namespace": {"namespace"}, "push_ros_namespace": {"namespace"},
@@ -321,7 +321,7 @@ ENTITIES = {
     "set_env": {"name", "value"}, "unset_env": {"name"},
 }
 OUTPUTS = ("log", "screen", "both")
-LISTS = {"param", "remap", "env", "arg", "children", "choices"}  # the attributes that are lists
+LISTS = {"param", "remap", "env", "arg", "children", "choice"}  # the attributes that are lists
 SCALARS = (str, int, float, bool, type(None))
 
 
@@ -363,6 +363,12 @@ def collect(path: str, scope: Scope, entities: list, shown: list | None = None,
     """Resolve a launch file into processes, in order, as `ros2 launch` would. including:
     the files that include this one (a file that includes itself is refused)."""
     real = os.path.realpath(path)
+    frontend = {".py": "a Python launch file", ".xml": "an XML launch file"}.get(
+        os.path.splitext(path)[1].lower())
+    if frontend:  # (a clear line, never "not valid YAML")
+        raise CliError(f"launch: {path} is {frontend}: this fallback reads the YAML frontend "
+                       "only (*.launch.yaml); run it with the real `ros2 launch` of a ROS 2 "
+                       "Jazzy install (ros-jazzy-launch-ros)")
     if real in including:
         chain = " -> ".join([*including[including.index(real):], real])
         raise CliError(f"launch: {path} includes itself ({chain})")
@@ -406,9 +412,12 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
                 elif shown is None:
                     raise where.error(f"required argument '{name}' not given "
                                       f"(use {name}:=<value>)")
-            choices = body.get("choices")
-            if choices and name in scope.configs and scope.configs[name] not in [
-                    str(c) for c in choices]:
+            choice = body.get("choice") or []
+            if not all(isinstance(c, dict) and "value" in c for c in choice):
+                raise where.error(f"argument '{name}': each 'choice' needs {{value: ...}} "
+                                  "(Jazzy's form: choice: [{value: a}, {value: b}])")
+            choices = [str(c["value"]) for c in choice]
+            if choices and name in scope.configs and scope.configs[name] not in choices:
                 raise where.error(f"argument '{name}' is '{scope.configs[name]}', not one of "
                                   f"{choices}")
         elif kind == "let":
