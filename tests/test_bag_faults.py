@@ -195,3 +195,19 @@ def test_record_into_a_folder_that_cannot_be_made_is_one_line(ros, tmp_path):
     res = bag_cmd(ros, "record", "-o", str(blocker / "bag"), "/probe_data", timeout=30)
     assert res.returncode == 1
     assert "Cannot create the output folder" in one_line(res.stderr)
+
+
+def test_service_events_are_recorded_only_with_all_services():
+    """(`record -a --include-hidden-topics` took service-introspection topics too;
+    rosbag2 records them only with --all-services.)"""
+    import argparse
+
+    from gso_ros2cli import bag
+    parser = argparse.ArgumentParser()
+    bag.add_parser(parser.add_subparsers())
+    event = ("/sim_bridge/pause/_service_event", "std_srvs/srv/SetBool_Event")
+    every = parser.parse_args(["bag", "record", "-a", "--include-hidden-topics"])
+    assert bag.recordable("/_hidden", every, 1, "std_msgs/msg/String")
+    assert not bag.recordable(*event[:1], every, 1, event[1])
+    services = parser.parse_args(["bag", "record", "-a", "--all-services"])
+    assert bag.recordable(*event[:1], services, 1, event[1])

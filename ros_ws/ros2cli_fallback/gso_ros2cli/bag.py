@@ -44,6 +44,8 @@ def add_parser(sub):
     v.add_argument("--exclude-topics", nargs="+", default=[], metavar="Topic")
     v.add_argument("--include-unpublished-topics", action="store_true")
     v.add_argument("--include-hidden-topics", action="store_true")
+    v.add_argument("--all-services", action="store_true",
+                   help="also record every service's events (service introspection)")
     v.add_argument("--use-sim-time", action="store_true")
     v.add_argument("-d", "--max-bag-duration", type=int, default=0,
                    help="split the bag into files of at most this many seconds (0: one file)")
@@ -533,9 +535,12 @@ class SplitWriter:
             self.writer = None
 
 
-def recordable(topic: str, args, publishers: int) -> bool:
+def recordable(topic: str, args, publishers: int, type_name: str = "") -> bool:
     """rosbag2's topic filter: -a (all published topics; hidden ones with
-    --include-hidden-topics), named topics, -e; then --exclude-topics and -x."""
+    --include-hidden-topics), named topics, -e; then --exclude-topics and -x. Service
+    events (/<service>/_service_event) only with --all-services."""
+    if is_service_event(topic, type_name):
+        return args.all_services
     if topic in {t if t.startswith("/") else "/" + t for t in args.exclude_topics}:
         return False
     if args.exclude_regex and re.search(args.exclude_regex, topic):
@@ -582,7 +587,7 @@ def record(args) -> int:
                 if topic in bag.channels or not types:
                     continue
                 publishers = cli.node.get_publishers_info_by_topic(topic)
-                if not recordable(topic, args, len(publishers)):
+                if not recordable(topic, args, len(publishers), types[0]):
                     continue
                 tname = types[0]
                 type_hash = next((str(i.topic_type_hash) for i in publishers
