@@ -43,15 +43,16 @@ if __name__ == "__main__":
     for name in chosen or scenario_names():
         sc = load_scenario(name).with_overrides(minutes=MINUTES)
         sc.controller["guidance_start"] = 0.0  # guided from the first step: the stricter case
-        steps = int(round(MINUTES * 60 / 0.01))
         motors = run(sc, dtype=np.float64).trajectory.y  # (also the warm-up)
+        steps = len(motors)  # control steps (a 2007 reward run steps every 20 ms)
+        period_us = MINUTES * 60 / steps * 1e6
         runner, physics = [], []
         for _ in range(REPEATS):
             runner.append(run(sc, record=False).wall_seconds / steps * 1e6)
             physics.append(physics_us(sc, motors))
         r, p = min(runner), min(physics)
         print(f"  {name:28s}: runner {r:6.1f} us  physics {p:6.1f} us  ratio {r / p:4.2f}x "
-              f"(target <= 1.3x)  real-time factor {1e4 / r:5.0f}x")
+              f"(target <= 1.3x)  real-time factor {period_us / r:5.0f}x")
     if chosen:
         sys.exit(0)
     workers = os.cpu_count() or 1

@@ -197,7 +197,7 @@ def test_record_into_a_folder_that_cannot_be_made_is_one_line(ros, tmp_path):
     assert "Cannot create the output folder" in one_line(res.stderr)
 
 
-def test_service_events_are_recorded_only_with_all_services():
+def test_record_filters_service_events_and_all_as_rosbag2():
     """(`record -a --include-hidden-topics` took service-introspection topics too;
     rosbag2 records them only with --all-services.)"""
     import argparse
@@ -211,3 +211,8 @@ def test_service_events_are_recorded_only_with_all_services():
     assert not bag.recordable(*event[:1], every, 1, event[1])
     services = parser.parse_args(["bag", "record", "-a", "--all-services"])
     assert bag.recordable(*event[:1], services, 1, event[1])
+    # -a wins over -e (it recorded only the regex's topics)
+    both = parser.parse_args(["bag", "record", "-a", "-e", "^/only"])
+    assert bag.recordable("/other", both, 1) and bag.recordable("/only_this", both, 1)
+    regex = parser.parse_args(["bag", "record", "-e", "^/only"])
+    assert not bag.recordable("/other", regex, 1) and bag.recordable("/only_this", regex, 1)

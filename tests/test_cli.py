@@ -493,3 +493,34 @@ def test_a_wrong_start_up_parameter_is_one_line_and_exit_2(ros):
     assert res.returncode == 2, res
     lines = (res.stdout + res.stderr).strip().splitlines()
     assert len(lines) == 1 and "gamma" in lines[0] and "Traceback" not in lines[0], lines
+
+
+NESTED_NODE = """
+import rclpy, time
+from gso_msgs_py.dds import use_loopback_profile
+use_loopback_profile()
+rclpy.init()
+node = rclpy.create_node("nested")
+node.declare_parameter("deep.deeper.x", 1)
+node.declare_parameter("deep.y", "text")
+node.declare_parameter("top", 0.5)
+rclpy.spin(node)
+"""
+
+
+def test_param_dump_nests_dotted_names_as_ros2param(ros):
+    """(`a.b.c: 1` flat, and no empty line at the end: ros2param nests them and prints
+    one.)"""
+    import sys
+    proc = subprocess.Popen([sys.executable, "-c", NESTED_NODE], env=ros_env(ros.domain),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        assert wait_node(ros, "nested")
+        out = ros2(ros, "param", "dump", "/nested", check=True).stdout
+        params = yaml.safe_load(out)["/nested"]["ros__parameters"]
+        assert params["deep"] == {"deeper": {"x": 1}, "y": "text"} and params["top"] == 0.5
+        assert out.endswith("\n\n") and not out.endswith("\n\n\n"), repr(out[-20:])
+    finally:
+        os.killpg(proc.pid, signal.SIGINT)
+        proc.wait(10)

@@ -552,9 +552,9 @@ def recordable(topic: str, args, publishers: int, type_name: str = "") -> bool:
         return True
     if hidden(topic) and not args.include_hidden_topics:
         return False
-    if args.regex:
-        return bool(re.search(args.regex, topic))
-    return args.all or args.all_topics
+    if args.all or args.all_topics:  # (-a wins over -e, as in rosbag2)
+        return True
+    return bool(args.regex and re.search(args.regex, topic))
 
 
 def record(args) -> int:
@@ -670,8 +670,8 @@ def is_service_event(name: str, type_name: str) -> bool:
 def info(path: str) -> int:
     """What rosbag2's `ros2 bag info` prints (rosbag2_py format_bag_metadata, Jazzy)."""
     m = load_metadata(Path(path))
-    size = sum(os.path.getsize(Path(path) / f) for f in m["relative_file_paths"]
-               if (Path(path) / f).is_file())
+    # (rosbag2 counts the bag's folder: its files and metadata.yaml)
+    size = sum(f.stat().st_size for f in Path(path).iterdir() if f.is_file())
     start = int(m["starting_time"]["nanoseconds_since_epoch"])
     duration = int(m["duration"]["nanoseconds"])
     pad = " " * 19

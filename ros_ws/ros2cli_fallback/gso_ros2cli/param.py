@@ -128,9 +128,15 @@ def main(args) -> int:
         if args.verb == "dump":
             names = _list_names(cli, node)
             values = _get(cli, node, names)
-            params = {n: parameter_value_to_python(v) for n, v in zip(names, values, strict=True)}
-            print(yaml.dump({node: {"ros__parameters": params}}, default_flow_style=False),
-                  end="")
+            params: dict = {}
+            for name, value in zip(names, values, strict=True):  # a.b.c: 1 -> a: {b: {c: 1}}
+                *parents, leaf = name.split(".")
+                level = params
+                for part in parents:
+                    level = level.setdefault(part, {})
+                level[leaf] = parameter_value_to_python(value)
+            # (ros2cli prints yaml.dump's text, its final newline and one more)
+            print(yaml.dump({node: {"ros__parameters": params}}, default_flow_style=False))
             return 0
         if args.verb == "load":
             return _load(cli, node, args.parameter_file, not args.no_use_wildcard)
