@@ -211,7 +211,7 @@ def test_a_size_mismatch_in_lockstep_is_said_once_loudly_in_both_logs(ros):
     # a controller of the right sensor size but the wrong motor size: the bridge says it
     ctl.stop()
     wrong_motors = controller(ros, 3, {"mode": "lockstep", "n_motors": 2})
-    said = "motor commands have 2 values, but the spherical robot has 3 motors"
+    said = "motor commands have 2 values, but the spherical robot's motors are 3"
     assert wait_output(ros, bridge, said), bridge.output()
     ros.probe.spin_for(2.0)
     assert bridge.output().count(said) == 1

@@ -305,11 +305,9 @@ class HomeokineticNode(Node):
                 raise contract.BadMessage(f"sensor message stamped {stamp / 1e9:.3f} s, "
                                           f"ahead of the clock ({now / 1e9:.3f} s)")
         except contract.BadMessage as exc:
-            if isinstance(exc, contract.SizeMismatch):
-                self.watch.report("sensor size", (
-                    f"sensor messages have {exc.got} values, but n_sensors is {exc.expected}:"
-                    f" every one is refused and the controller does not run. Start it with "
-                    f"n_sensors:={exc.got} (and the robot's n_motors), or the matching robot"))
+            self.watch.refused(exc, "sensor messages", "n_sensors is",
+                               f"The controller does not run: start it with n_sensors:="
+                               f"{getattr(exc, 'got', 0)} (and the robot's n_motors)")
             return self._reject(str(exc))
         if stamp < self._last_stamp:
             # realtime: an old reading unless the clock went back too. Lock-step: the bridge

@@ -38,3 +38,12 @@ class GraphWatch:
                 self.report(f"publishers {topic}", f"{n} publishers on {topic}, which only "
                            f"{who} should publish (ROS_DOMAIN_ID={domain}): readings from "
                            "different sources mix; give each run its own ROS_DOMAIN_ID")
+
+    def refused(self, exc: Exception, what: str, expected: str, fix: str) -> None:
+        """Messages refused for their size (contract.SizeMismatch; other refusals are
+        only counted): said once per size, e.g. "sensor messages have 3 values, but
+        n_sensors is 2: every one is refused. <fix>"."""
+        got = getattr(exc, "got", None)
+        if got is not None:
+            self.report(f"size {what} {got}", f"{what} have {got} values, but {expected} "
+                        f"{exc.expected}: every one is refused. {fix}")

@@ -182,11 +182,9 @@ class SimBridge(Node):
         try:
             y = contract.vector_from_msg(msg, self.robot.m, "motor command")
         except contract.BadMessage as exc:
-            if isinstance(exc, contract.SizeMismatch):
-                self.watch.report("motor size", (
-                    f"motor commands have {exc.got} values, but the {self.cfg['robot']} robot "
-                    f"has {exc.expected} motors: every one is refused. Start the controller "
-                    f"with n_motors:={exc.expected} (and n_sensors:={self.robot.n})"))
+            self.watch.refused(exc, "motor commands", f"the {self.cfg['robot']} robot's "
+                               "motors are", f"Start the controller with n_motors:="
+                               f"{self.robot.m} (and n_sensors:={self.robot.n})")
             self.counters["rejected_motor_messages"] += 1
             self.throttled.warning("motor", f"dropped: {exc}")
             return
