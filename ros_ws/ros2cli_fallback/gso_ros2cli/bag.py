@@ -639,10 +639,9 @@ def record(args) -> int:
 
 def write_metadata(out: Path, meta: dict) -> None:
     """metadata.yaml replaced whole (a reader never sees half of one)."""
-    tmp = out / ".metadata.yaml.tmp"
-    with open(tmp, "w") as f:
+    from gso_msgs_py.files import atomic_file
+    with atomic_file(out / "metadata.yaml", "w") as f:
         yaml.safe_dump({"rosbag2_bagfile_information": meta}, f, sort_keys=False)
-    os.replace(tmp, out / "metadata.yaml")
 
 
 def _size(n: int) -> str:
