@@ -8,7 +8,6 @@ dependencies, and DIR/metadata.yaml, so Foxglove and real rosbag2 read it.
 from __future__ import annotations
 
 import argparse
-import os
 import re
 import signal
 import struct

@@ -54,7 +54,8 @@ class CliNode:
         rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
         for sig in STOP_SIGNALS:
             signal.signal(sig, _interrupt)
-        self.node = rclpy.create_node(f"_{name}_fallback_{os.getpid()}",
+        self.node = rclpy.create_node(getattr(args, "pub_node_name", None)
+                                      or f"_{name}_fallback_{os.getpid()}",
                                       start_parameter_services=False)
         if getattr(args, "use_sim_time", False):
             from rclpy.parameter import Parameter

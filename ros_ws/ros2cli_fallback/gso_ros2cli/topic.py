@@ -70,7 +70,16 @@ def add_parser(sub):
     v.add_argument("-t", "--times", type=int, default=0)
     v.add_argument("-w", "--wait-matching-subscriptions", type=int, default=None,
                    help="wait for this many matching subscriptions (default 1 with --once "
-                        "or --times, else 0); at most 10 s")
+                        "or --times, else 0)")
+    v.add_argument("--max-wait-time-secs", type=float, default=None,
+                   help="wait at most this long for the matching subscriptions, then "
+                        "publish (default: no limit)")
+    v.add_argument("--keep-alive", type=float, default=0.1,
+                   help="seconds the publisher stays after the last message (--once, -t)")
+    v.add_argument("-p", "--print", type=int, default=1, dest="print_nth",
+                   help="print every N-th published message (0: none)")
+    v.add_argument("-n", "--node-name", default=None, dest="pub_node_name",
+                   help="name of the publishing node (default: a hidden one)")
     _qos_args(v)
     add_strategy_args(v)
     p.set_defaults(func=main)
@@ -217,7 +226,7 @@ def _pub(cli, args) -> int:
         raise CliError(f"the passed value needs to be a dictionary in YAML format: {exc}") from None
     def now():
         return cli.node.get_clock().now().to_msg()
-    fill(msg, values, now)  # 'auto' headers and 'now' times: stamped once, as ros2cli
+    fill(msg, values, now)  # checks the values before anything is published
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     if args.qos_profile or args.qos_reliability or args.qos_durability or args.qos_depth \
             or args.qos_history:
@@ -229,13 +238,20 @@ def _pub(cli, args) -> int:
     wait = args.wait_matching_subscriptions
     if wait is None:
         wait = 1 if times else 0
-    if wait:
-        cli.spin_until(lambda: pub.get_subscription_count() >= wait, 10.0)
+    if wait and pub.get_subscription_count() < wait:
+        print(f"Waiting for at least {wait} matching subscription(s)...", flush=True)
+        limit = args.max_wait_time_secs
+        cli.spin_until(lambda: pub.get_subscription_count() >= wait,
+                       limit if limit is not None else float("inf"))
     while True:
         count += 1
+        if count > 1:
+            fill(msg, values, now)  # 'auto' and 'now' stamped at every publish, as ros2cli
         pub.publish(msg)
-        print(f"publishing #{count}: {msg}\n", flush=True)
+        if args.print_nth and count % args.print_nth == 0:
+            print(f"publishing #{count}: {msg}\n", flush=True)
         if times and count >= times:
-            cli.spin_for(0.3)  # let reliable delivery finish before leaving
+            # let reliable delivery finish before leaving
+            cli.spin_for(max(args.keep_alive, 0.3))
             return 0
         cli.spin_for(1.0 / args.rate)
