@@ -26,6 +26,11 @@ def test_the_foxglove_layout_is_json_and_names_only_topics_the_stack_publishes()
         return [node] if isinstance(node, str) else panels(node["first"]) + panels(
             node["second"])
     assert set(panels(layout["layout"])) == set(layout["configById"])
+    # Foxglove's keys: a panel's title is foxglovePanelTitle; plots on receive time (headers
+    # carry sim time, a bag's log time is the wall clock: header stamps showed nothing)
+    plots = [c for k, c in layout["configById"].items() if k.startswith("Plot!")]
+    assert plots and all("foxglovePanelTitle" in c and "title" not in c for c in plots)
+    assert {p["timestampMethod"] for c in plots for p in c["paths"]} == {"receiveTime"}
 
 
 def test_every_test_the_docs_name_exists():
