@@ -92,7 +92,7 @@ def test_an_unstamped_robot_is_stepped_on_arrival_time_and_said_once(rig):
         rig.spin_for(0.02)
     assert rig.ctl.counters["steps"] >= 20, rig.ctl.counters
     assert len({contract.stamp_ns(m.header.stamp) for m in rig.motors}) >= 20  # arrival times
-    assert rig.ctl.counters["duplicate_sensor_messages"] == 0 and rig.ctl._unstamped
+    assert rig.ctl.counters["duplicate_sensor_messages"] == 0 and rig.ctl.readings.unstamped
 
 
 def test_a_joint_named_twice_is_rejected_with_its_reason():
@@ -101,7 +101,7 @@ def test_a_joint_named_twice_is_rejected_with_its_reason():
         now = r.ctl.get_clock().now().nanoseconds
         r.pub.publish(contract.vector_msg([0.1, 0.2, 0.3], ["a", "b", "a"], now))
         assert r.spin_until(lambda: r.ctl.counters["rejected_sensor_messages"] >= 1, 5)
-        assert "joint name(s) a given twice" in r.ctl._last_rejection
+        assert "joint name(s) a given twice" in r.ctl.readings.last_rejection
         assert r.ctl.counters["steps"] == 0
     finally:
         r.close()
@@ -114,5 +114,5 @@ def test_a_stream_that_starts_at_time_zero_is_used_as_stamped(rig):
         rig.send([0.1 * (k % 5), 0.2], k * 10_000_000)
         rig.spin_for(0.02)
     assert rig.ctl.counters["steps"] >= 20, rig.ctl.counters
-    assert rig.ctl.counters["old_stamps"] == 0 and not rig.ctl._unstamped
+    assert rig.ctl.counters["old_stamps"] == 0 and not rig.ctl.readings.unstamped
     assert rig.answer(0) is not None  # the first step answered with its own stamp

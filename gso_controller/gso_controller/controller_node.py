@@ -24,7 +24,6 @@ that is damaged or not ours.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 
 import numpy as np
@@ -42,20 +41,13 @@ from gso_msgs_py.node_params import StartupError, check_overrides, declare
 
 from . import controller_params, state_file
 from .homeokinesis import CONTROLLERS, Controller, params_from_saved, warm_up
+from .intake import LockstepJoin, Refused, StampPolicy, Teaching, TeachingBoard
 from .teachers import apply_teaching
 
 MAX_TAKE = 5000  # sensor messages taken per realtime tick at most (the reader keeps 200)
 BIG_MESSAGE = 1 << 20  # bytes: a refused message this big is followed by a malloc_trim
 TEACHING_TOPICS = {"motor_target": contract.MOTOR_TARGET,
                    "sensor_target": contract.SENSOR_TARGET, "reward": contract.REWARD}
-
-
-@dataclasses.dataclass
-class Teaching:
-    kind: str  # what the teacher produces: teachers.PRODUCES
-    value: object  # np.ndarray or float; None: "nothing to teach at this step"
-    stamp: int  # ns, the step it is meant for
-    wall: float  # monotonic time of receipt
 
 
 def core_params(cfg: dict):
@@ -89,19 +81,16 @@ class HomeokineticNode(Node):
                          "save_failures": 0, "stale_events": 0,
                          "duplicate_sensor_messages": 0, "teaching_timeouts": 0,
                          "ticks_without_reading": 0, "superseded_sensor_messages": 0}
-        self._sensor: tuple[np.ndarray, int] | None = None  # newest usable (x, stamp)
         self._sensor_wall = time.monotonic()  # newest usable reading
         self._arrival_wall = -1e9  # newest sensor message of any kind
-        self._last_rejection = ""
-        self._unstamped = False  # an unstamped reading was seen (said once)
         self._stale = False
-        self._last_stamp = -1
-        self._reset_pending = False
         self._last_answer: JointState | None = None
-        self._teaching: dict[str, Teaching] = {}
         self._step_walls: list[float] = []
-        self._pending: tuple[int, float] | None = None  # (stamp, first seen) of a waiting step
-        self._teacher_absent = False
+        log = self.get_logger()
+        self.board = TeachingBoard()
+        self.readings = StampPolicy(self.mode, self.cfg["stamp_tolerance"], self.counters, log,
+                                    on_reset=self.board.clear)
+        self.join = LockstepJoin(self.board, self.counters, log)
         self._last_guidance_text: str | None = None
         self._last_save = time.monotonic()
         self._last_save_error = ""
@@ -290,51 +279,25 @@ class HomeokineticNode(Node):
             if self._sensor_map is not None:
                 scale, offset = self._sensor_map
                 x = scale * (x - offset)
-            now = self.get_clock().now().nanoseconds
-            if stamp == 0 and now > 0 and self.mode == "realtime" and (
-                    self._unstamped or self._last_stamp == 0):
-                # a second reading stamped 0: an unstamped robot (many hobby drivers), its
-                # arrival time stands in (the first may be a simulation's time 0)
-                if not self._unstamped:
-                    self._unstamped = True
-                    self.get_logger().warning("sensor messages carry no stamp (0): their "
-                                              "arrival time is used instead")
-                stamp = now
-            lead = round(self.cfg["stamp_tolerance"] * contract.NS_PER_S)
-            if now > 0 and stamp > now + lead:
-                raise contract.BadMessage(f"sensor message stamped {stamp / 1e9:.3f} s, "
-                                          f"ahead of the clock ({now / 1e9:.3f} s)")
         except contract.BadMessage as exc:
             self.watch.refused(exc, "sensor messages", "n_sensors is",
                                f"The controller does not run: start it with n_sensors:="
                                f"{getattr(exc, 'got', 0)} (and the robot's n_motors)")
-            return self._reject(str(exc))
-        if stamp < self._last_stamp:
-            # realtime: an old reading unless the clock went back too. Lock-step: the bridge
-            # is the only source of readings and a lower stamp is its reset or restart
-            if self.mode == "realtime" and self.get_clock().now().nanoseconds >= self._last_stamp:
-                self.counters["old_stamps"] += 1
-                return self._reject(f"sensor message stamped {stamp / 1e9:.3f} s, older "
-                                    f"than the last one used ({self._last_stamp / 1e9:.3f} s)",
-                                    counter=None)
-            # a new episode (bridge reset), not a transition to learn from
-            self.counters["clock_resets"] += 1
-            self.get_logger().info(f"time went back to {stamp / 1e9:.3f} s: reset, the next "
-                                   "step does not learn")
-            self._last_stamp = -1
-            self._reset_pending = True
-            self._teaching.clear()
-        return x, stamp
+            return self._reject(Refused(str(exc)))
+        try:
+            return self.readings.admit(x, stamp, self.get_clock().now().nanoseconds)
+        except Refused as refused:
+            return self._reject(refused)
 
-    def _reject(self, reason: str, counter: str | None = "rejected_sensor_messages") -> None:
-        if counter:
-            self.counters[counter] += 1
-        self._last_rejection = reason
-        self.throttled.warning("sensor", f"dropped: {reason}")
+    def _reject(self, refused: Refused) -> None:
+        if refused.counter:
+            self.counters[refused.counter] += 1
+        self.readings.last_rejection = refused.reason
+        self.throttled.warning("sensor", f"dropped: {refused.reason}")
         return None
 
     def _use(self, reading: tuple[np.ndarray, int]) -> None:
-        self._sensor = reading
+        self.readings.current = reading
         self._sensor_wall = time.monotonic()
         if self._stale:
             self._stale = False
@@ -350,43 +313,17 @@ class HomeokineticNode(Node):
         waiting = []
         while len(waiting) < MAX_TAKE and (data := contract.take_raw(self.sub_sensors)):
             waiting.append(data)
-        chosen, chosen_i = None, len(waiting)
-        for i in range(len(waiting) - 1, -1, -1):
-            reading = self._reading(waiting[i])
-            if reading is None:
-                continue
-            if reading[1] == self._last_stamp:
-                self._duplicate(reading[1])
-                if chosen is None:
-                    continue  # the reading already used: never learned twice
-                break
-            if chosen is None:
-                if self._sensor is None or reading[1] >= self._sensor[1] or \
-                        self._reset_pending:
-                    chosen, chosen_i = reading, i
-                continue
-            if reading[1] != chosen[1]:
-                break  # older: superseded
-            self._duplicate(chosen[1])  # the same stamp received earlier: that one wins
-            chosen, chosen_i = reading, i
+        chosen = self.readings.choose(waiting, self._reading)
         if chosen is not None:
             self._use(chosen)
-            self.counters["superseded_sensor_messages"] += chosen_i
-        return self._sensor is not None and self._sensor[1] != self._last_stamp
-
-    def _duplicate(self, stamp: int) -> None:
-        self.counters["duplicate_sensor_messages"] += 1
-        self._last_rejection = (f"a second reading stamped {stamp / 1e9:.3f} s (the first "
-                                "one is used)")
+        return self.readings.fresh()
 
     def _on_sensors(self, data: bytes) -> None:  # lockstep
         reading = self._reading(data)
         if reading is None:
             return
         self._use(reading)
-        stamp = reading[1]
-        if self._pending is None or self._pending[0] != stamp:
-            self._pending = (stamp, time.monotonic())  # a re-publication keeps the first time
+        self.join.seen(reading[1], time.monotonic())
         self._try_lockstep()
 
     def _on_teaching(self, kind: str, data: bytes) -> None:
@@ -404,8 +341,7 @@ class HomeokineticNode(Node):
             self.throttled.warning("teaching", f"dropped: {exc}")
             self._trim_due = self._trim_due or len(data) > BIG_MESSAGE
             return
-        self._teaching[kind] = Teaching(kind, value, stamp, time.monotonic())
-        self._teacher_absent = False
+        self.board.put(Teaching(kind, value, stamp, time.monotonic()))
         if self.mode == "lockstep":
             self._try_lockstep()
 
@@ -418,44 +354,27 @@ class HomeokineticNode(Node):
         """Teaching to apply at the step answering the sensor reading `stamp`."""
         if not self._guided(stamp):
             return []
-        now = time.monotonic()
-        out = []
-        for t in self._teaching.values():
-            if t.value is None:
-                continue  # "nothing to teach at this step"
-            if self.mode == "lockstep" and self.cfg["wait_for_teaching"]:
-                if t.stamp == stamp:
-                    out.append(t)
-            elif now - t.wall <= self.cfg["teaching_timeout"]:
-                out.append(t)
-        return out
+        return self.board.for_step(stamp, time.monotonic(), self._waits_for_teaching(),
+                                   self.cfg["teaching_timeout"])
+
+    def _waits_for_teaching(self) -> bool:
+        return self.mode == "lockstep" and self.cfg["wait_for_teaching"]
 
     def _try_lockstep(self) -> None:
-        if self._sensor is None or self._pending is None:
-            return
-        x, stamp = self._sensor
-        if stamp == self._last_stamp:
-            # the bridge asks again (our answer was lost): answer again, learn once
-            self.counters["duplicate_sensor_messages"] += 1
-            self._pending = None
+        reading = self.readings.current
+        verdict = self.join.decide(
+            reading, self.readings.last_stamp, time.monotonic(),
+            needs_teaching=bool(reading) and self.cfg["wait_for_teaching"]
+            and self._guided(reading[1]), wait=self.cfg["teaching_wait"])
+        if verdict == "again":  # the bridge asks again (our answer was lost): learn once
             if self._last_answer is not None:
                 self.pub_motors.publish(self._last_answer)
-            return
-        if (self.cfg["wait_for_teaching"] and not self._teacher_absent and self._guided(stamp)
-                and not any(t.stamp == stamp for t in self._teaching.values())):
-            if time.monotonic() - self._pending[1] < self.cfg["teaching_wait"]:
-                return  # wait (bounded from the first time this step was seen)
-            self._teacher_absent = True
-            self.counters["teaching_timeouts"] += 1
-            self.get_logger().warning(
-                f"no teaching for step {stamp / 1e9:.2f} s within {self.cfg['teaching_wait']} s: "
-                "stepping without it, and not waiting again until the teacher is back")
-        self._pending = None
-        self._step(x, stamp)
+        elif verdict == "step":
+            self._step(*reading)
 
     def _realtime_tick(self) -> None:
         if self._take_sensors() and not self._stale:
-            self._step(*self._sensor)
+            self._step(*self.readings.current)
         else:
             self.counters["ticks_without_reading"] += 1
 
@@ -468,12 +387,12 @@ class HomeokineticNode(Node):
             except ValueError as exc:
                 self.counters["rejected_teaching_messages"] += 1
                 self.throttled.warning("teaching", f"teaching not applied: {exc}")
-        if self._reset_pending:  # first reading after a clock reset: act, do not learn
-            self._reset_pending = False
+        if self.readings.reset_pending:  # first reading after a clock reset: act, not learn
+            self.readings.reset_pending = False
             y = ctl.step_no_learning(x)
         else:
             y = ctl.step(x)
-        self._last_stamp = stamp
+        self.readings.last_stamp = stamp
         self.counters["steps"] += 1
         self._step_walls.append(time.monotonic())
         answer = contract.vector_msg(y, self._motor_names(), stamp)
@@ -510,8 +429,8 @@ class HomeokineticNode(Node):
             return
         self._stale = True
         self.counters["stale_events"] += 1
-        why = (f"sensor messages rejected ({self._last_rejection})" if self._sensors_rejected()
-               else "no sensor messages")
+        why = (f"sensor messages rejected ({self.readings.last_rejection})"
+               if self._sensors_rejected() else "no sensor messages")
         if self.mode == "lockstep":
             # the bridge holds the physics until it gets an answer; a zero command
             # stamped like the last reading would be taken as that answer
@@ -520,7 +439,7 @@ class HomeokineticNode(Node):
             return
         self.get_logger().warning(
             f"{why} for {self.cfg['sensor_timeout']} s: learning stopped, motors zeroed")
-        stamp = self._sensor[1] if self._sensor else 0
+        stamp = self.readings.current[1] if self.readings.current else 0
         self.pub_motors.publish(contract.vector_msg(np.zeros(self.ctl.m),
                                                     self._motor_names(), stamp))
         if self.pub_commands is not None:
@@ -567,7 +486,7 @@ class HomeokineticNode(Node):
         rejecting = self._stale and self._sensors_rejected()
         if rejecting:
             status.level = DiagnosticStatus.ERROR
-            status.message = f"sensor messages rejected: {self._last_rejection}"
+            status.message = f"sensor messages rejected: {self.readings.last_rejection}"
         elif self._stale:
             status.level, status.message = DiagnosticStatus.ERROR, "sensors stale"
         elif self._last_save_error:
@@ -584,7 +503,7 @@ class HomeokineticNode(Node):
                   "findings": " | ".join(self.watch.findings.values()),
                   "sensor_age_s": f"{now - self._sensor_wall:.3f}",
                   "stale": self._stale and not rejecting, "sensors_rejected": rejecting,
-                  "last_rejection": self._last_rejection,
+                  "last_rejection": self.readings.last_rejection,
                   "last_save_error": self._last_save_error,
                   "rejected_steps": core.rejected_steps, "gamma": self.cfg["gamma"],
                   "learning_steps": self.ctl.t, "n_sensors": self.ctl.n,
@@ -605,7 +524,7 @@ class HomeokineticNode(Node):
 
     def _srv_reset(self, request, response):
         self.ctl.reset()
-        self._teaching.clear()
+        self.board.clear()
         response.success, response.message = True, "controller reset to its initial state"
         return response
 
