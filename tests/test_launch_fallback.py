@@ -63,6 +63,14 @@ launch:
     assert "__ns:=/robot1" in inner["cmd"] and "tag:=inner" in inner["cmd"]
     assert not any(a.startswith("__ns:=") for a in outer["cmd"])
     assert "tag:=outer-leaked" in outer["cmd"]
+    # a group whose value is the plain list of its children (the Jazzy docs' form; it was
+    # refused: "'group' needs attributes"): scoped, as with children:
+    listed = text.replace("- group:\n    children:\n", "- group:\n")
+    inner, outer = resolve(tmp_path, listed.replace(
+        "- group:\n    scoped: false\n    children:\n    - let: {name: y, value: leaked}\n",
+        "- let: {name: y, value: leaked}\n"))
+    assert "__ns:=/robot1" in inner["cmd"] and "tag:=inner" in inner["cmd"]
+    assert "tag:=outer-leaked" in outer["cmd"]
 
 
 def test_param_types_nested_params_ros_args_env_and_output_are_honoured(tmp_path):

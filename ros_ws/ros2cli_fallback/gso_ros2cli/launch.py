@@ -398,6 +398,8 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
         if len(keys) != 1:
             raise where.error(f"an entity is a mapping with one key, got {item!r}")
         kind, body = keys[0], item[keys[0]]
+        if kind == "group" and isinstance(body, list):  # a plain list: its children
+            body = {"children": body}
         _check(kind, body, where)
         where = Where(path, body.get("__line__", where.line))
         if not _applies(body, scope, where):
