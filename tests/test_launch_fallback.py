@@ -213,3 +213,18 @@ def test_hostile_files_and_values_are_one_line_each(tmp_path):
         with pytest.raises(CliError, match=message) as err:
             collect(str(path), Scope(dict(cli), dict(os.environ)), [])
         assert "\n" not in str(err.value) and time.monotonic() - t0 < 5, (path, err.value)
+
+
+def test_a_node_without_pkg_runs_a_path_or_a_program_on_path(tmp_path):
+    """(`node` without `pkg`, as launch_ros' own tests write it: a KeyError traceback.)"""
+    script = tmp_path / "talker.sh"
+    script.write_text("#!/bin/sh\necho hi\n")
+    script.chmod(0o755)
+    node, = resolve(tmp_path, f"launch:\n- node: {{exec: {script}, name: t}}\n")
+    assert node["cmd"][0] == str(script) and node["name"] == "t"
+    node, = resolve(tmp_path, "launch:\n- node: {exec: sh}\n")
+    assert os.path.basename(node["cmd"][0]) == "sh" and node["name"] == "sh"
+    with pytest.raises(CliError, match="test.launch.yaml:2: executable 'no_such_program_x'"):
+        resolve(tmp_path, "launch:\n- node: {exec: no_such_program_x}\n")
+    with pytest.raises(CliError, match="'node' needs 'exec'"):
+        resolve(tmp_path, "launch:\n- node: {pkg: gso_controller}\n")

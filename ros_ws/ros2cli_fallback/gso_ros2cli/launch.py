@@ -521,13 +521,24 @@ def _typed(value, kind: str, where: Where):
 
 
 def _node(body: dict, scope: Scope, where: Where) -> dict:
-    pkg, exe = substitute(body["pkg"], scope, where), substitute(body["exec"], scope, where)
-    try:
-        path = os.path.join(get_package_prefix(pkg), "lib", pkg, exe)
-    except (PackageNotFoundError, ValueError):
-        raise where.error(f"package '{pkg}' not found") from None
-    if not os.access(path, os.X_OK):
-        raise where.error(f"executable '{exe}' not found in package '{pkg}'")
+    if "exec" not in body:
+        raise where.error("'node' needs 'exec'")
+    exe = substitute(body["exec"], scope, where)
+    if "pkg" in body:
+        pkg = substitute(body["pkg"], scope, where)
+        try:
+            path = os.path.join(get_package_prefix(pkg), "lib", pkg, exe)
+        except (PackageNotFoundError, ValueError):
+            raise where.error(f"package '{pkg}' not found") from None
+        if not os.access(path, os.X_OK):
+            raise where.error(f"executable '{exe}' not found in package '{pkg}'")
+    else:  # no package: a path, or a program on PATH (as launch_ros runs it)
+        import shutil
+        path = exe if os.sep in exe else shutil.which(exe)
+        if not path or not os.access(path, os.X_OK):
+            raise where.error(f"executable '{exe}' not found (no 'pkg': a path or a "
+                              "program on PATH)")
+        exe = os.path.basename(path)
     cmd = [path, *command_line(body.get("args", ""), scope, where), "--ros-args"]
     name = substitute(body.get("name", exe), scope, where)
     if "name" in body:
