@@ -110,6 +110,10 @@ launch:
     ("- arg: {name: mode, default: slow, choices: [slow, medium]}",
      "'arg' has attribute(s) choices"),
     ("- arg: {name: mode, default: slow, choice: [slow]}", "'choice' needs {value: ...}"),
+    # text where launch_yaml wants text (it raises TypeError on a number or a bool)
+    ("- arg: {name: n, default: 0}", "'arg' attribute 'default' must be a string, got int 0"),
+    ("- node: {pkg: gso_controller, exec: homeokinetic, if: true}",
+     "'node' attribute 'if' must be a string, got bool True (quote it: if: 'true')"),
 ])
 def test_anything_the_launcher_would_read_differently_is_refused_with_key_and_line(
         tmp_path, entity, message):

@@ -323,6 +323,9 @@ ENTITIES = {
 OUTPUTS = ("log", "screen", "both")
 LISTS = {"param", "remap", "env", "arg", "children", "choice"}  # the attributes that are lists
 SCALARS = (str, int, float, bool, type(None))
+# what launch_yaml reads as text only (a number or a bool there is its TypeError)
+TEXT = {"if", "unless", "name", "default", "description", "value", "namespace", "file",
+        "pkg", "exec", "output", "cmd", "cwd"}
 
 
 def _check(kind: str, body: dict, where: Where) -> None:
@@ -346,6 +349,11 @@ def _check(kind: str, body: dict, where: Where) -> None:
         elif key != "__line__" and not isinstance(value, SCALARS):
             raise where.error(f"'{kind}' attribute '{key}' must be a string, got a "
                               f"{type(value).__name__}")
+        elif key in TEXT and not isinstance(value, str):
+            # (the real launcher raises TypeError on it: a file must run under both)
+            raise where.error(f"'{kind}' attribute '{key}' must be a string, got "
+                              f"{type(value).__name__} {value!r} (quote it: {key}: "
+                              f"'{_ros_value(value)}')")
 
 
 def _applies(body: dict, scope: Scope, where: Where) -> bool:
