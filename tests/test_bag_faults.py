@@ -216,3 +216,14 @@ def test_record_filters_service_events_and_all_as_rosbag2():
     assert bag.recordable("/other", both, 1) and bag.recordable("/only_this", both, 1)
     regex = parser.parse_args(["bag", "record", "-e", "^/only"])
     assert not bag.recordable("/other", regex, 1) and bag.recordable("/only_this", regex, 1)
+
+
+def test_a_single_mcap_file_is_a_bag_for_info_and_play(ros, good_bag):
+    """(rosbag2 opens a .mcap file given alone; it was refused.)"""
+    path = good_bag / "bag_1.mcap"
+    info = bag_cmd(ros, "info", str(path))
+    assert info.returncode == 0, info
+    assert "Files:             bag_1.mcap" in info.stdout and "Count: 10 |" in info.stdout
+    assert f"Bag size:          {path.stat().st_size / 1024:.1f} KiB" in info.stdout
+    play = bag_cmd(ros, "play", str(path))
+    assert play.returncode == 0 and play.stderr == "", play

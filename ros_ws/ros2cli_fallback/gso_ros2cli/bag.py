@@ -265,11 +265,21 @@ def reindex(bag: Path, quiet: bool = False) -> int:
     paths = sorted(bag.glob("*.mcap"), key=lambda p: (len(p.stem), p.stem))
     if not paths:
         raise CliError(f"No .mcap files in {bag} to reindex")
-    files, channels = [], {}
 
     def warn(text):
         if not quiet:
             print(f"[WARN] [ros2bag]: {text}", file=sys.stderr, flush=True)
+    meta = metadata_of(paths, warn)
+    write_metadata(bag, meta)
+    if not quiet:
+        print(f"[INFO] [ros2bag]: Reindexed {bag}: {meta['message_count']} message(s) in "
+              f"{len(paths)} file(s)", flush=True)
+    return 0
+
+
+def metadata_of(paths: list[Path], warn) -> dict:
+    """A bag's metadata from its .mcap files alone (what they hold that is readable)."""
+    files, channels = [], {}
     for path in paths:
         f = {"path": path.name, "start": None, "end": 0, "count": 0}
         for schema, channel, message in read_mcap(path, warn):
@@ -288,11 +298,18 @@ def reindex(bag: Path, quiet: bool = False) -> int:
             f["end"] = max(f["end"], message.log_time)
         f["start"] = f["end"] if f["start"] is None else f["start"]
         files.append(f)
-    write_metadata(bag, bag_metadata(files, channels))
-    if not quiet:
-        print(f"[INFO] [ros2bag]: Reindexed {bag}: {sum(f['count'] for f in files)} "
-              f"message(s) in {len(files)} file(s)", flush=True)
-    return 0
+    return bag_metadata(files, channels)
+
+
+def open_bag(path: str, warn=lambda _text: None) -> tuple[Path, dict]:
+    """(the folder the bag's files are in, its metadata): a bag folder, or a single .mcap
+    file as rosbag2 opens one (its metadata from the file itself)."""
+    p = Path(path)
+    if p.is_file() and p.suffix == ".mcap":
+        return p.parent, metadata_of([p], warn)
+    if not p.is_dir():
+        raise CliError(f"No storage could be initialized from the inputs: {path}")
+    return p, load_metadata(p)
 
 
 def recorded_qos(profiles: list) -> QoSProfile:
@@ -316,10 +333,10 @@ def play(args) -> int:
     from std_srvs.srv import Trigger
 
     from gso_msgs_py.dds import use_loopback_profile
-    bag = Path(args.bag_path)
-    if not bag.is_dir():
-        raise CliError(f"No storage could be initialized from the inputs: {args.bag_path}")
-    meta = load_metadata(bag)
+
+    def warn(text):
+        print(f"[WARN] [rosbag2_player]: {text}", file=sys.stderr, flush=True)
+    bag, meta = open_bag(args.bag_path)  # (a damaged file warns once, when it is played)
     remap = {}
     for item in args.remap:
         old, sep, new = item.partition(":=")
@@ -341,8 +358,6 @@ def play(args) -> int:
               and (args.publish_service_requests or not is_service_event(
                   t["topic_metadata"]["name"], t["topic_metadata"]["type"]))}
 
-    def warn(text):
-        print(f"[WARN] [rosbag2_player]: {text}", file=sys.stderr, flush=True)
     use_loopback_profile()
     rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
@@ -667,9 +682,10 @@ def is_service_event(name: str, type_name: str) -> bool:
 
 def info(path: str) -> int:
     """What rosbag2's `ros2 bag info` prints (rosbag2_py format_bag_metadata, Jazzy)."""
-    m = load_metadata(Path(path))
-    # (rosbag2 counts the bag's folder: its files and metadata.yaml)
-    size = sum(f.stat().st_size for f in Path(path).iterdir() if f.is_file())
+    folder, m = open_bag(path)
+    # (rosbag2 counts the bag's folder, metadata.yaml included; a single file: the file)
+    size = Path(path).stat().st_size if Path(path).is_file() else \
+        sum(f.stat().st_size for f in folder.iterdir() if f.is_file())
     start = int(m["starting_time"]["nanoseconds_since_epoch"])
     duration = int(m["duration"]["nanoseconds"])
     pad = " " * 19
