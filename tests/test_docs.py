@@ -51,3 +51,17 @@ def test_every_test_the_docs_name_exists():
             if name not in every:
                 missing.append(f"{doc.name}: {name}")
     assert not missing, missing
+
+
+def test_every_file_the_docs_link_to_exists():
+    """Relative links and images in README.md and docs/*.md point at files that are there
+    (figures and tables are regenerated and renamed; a stale link is a broken page)."""
+    import re
+    missing = []
+    for doc in [REPO / "README.md", *(REPO / "docs").glob("*.md")]:
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", doc.read_text()):
+            if "://" in target:
+                continue
+            if not (doc.parent / target).exists():
+                missing.append(f"{doc.name}: {target}")
+    assert not missing, missing

@@ -232,3 +232,20 @@ def test_a_second_stack_in_the_same_domain_is_said_once_loudly(ros):
     ros.probe.spin_for(2.5)
     assert ctl.output().count("2 publishers on /sensors") == 1
     assert first.output().count("2 nodes named /sim_bridge") == 1
+
+
+def test_an_incompatible_qos_peer_is_said_once_and_shown_in_diagnostics(ros):
+    """(A reliable reader of best-effort commands - a forward_command_controller - gets
+    nothing, and only rclpy's warning said so; /diagnostics showed all well.)"""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    ctl = controller(ros, 3, {"mode": "realtime", "motor_interface": "float64_multi_array",
+                              "command_reliability": "best_effort"})
+    got = watch(ros)
+    ros.probe.node.create_subscription(
+        Float64MultiArray, "commands", lambda _m: None,
+        QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    said = "a subscription on commands has an incompatible QoS (RELIABILITY)"
+    assert wait_output(ros, ctl, said), ctl.output()
+    assert ros.probe.spin_until(
+        lambda: said in diagnostics(got["diag"]).get("findings", ""), 10)
+    assert ctl.output().count(said) == 1

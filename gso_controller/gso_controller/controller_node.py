@@ -98,7 +98,8 @@ class HomeokineticNode(Node):
 
         qos = contract.stream_qos(self.mode)
         self.watch = GraphWatch(self, {contract.SENSORS: "the robot (one bridge)"})
-        self.pub_motors = self.create_publisher(JointState, contract.MOTORS, qos)
+        self.pub_motors = self.create_publisher(
+            JointState, contract.MOTORS, qos, event_callbacks=self.watch.events("motors", True))
         self.pub_commands = None
         if self.cfg["motor_interface"] == "float64_multi_array":
             if self.mode == "lockstep":
@@ -106,7 +107,8 @@ class HomeokineticNode(Node):
                                    "real time (its commands carry no stamp): use mode realtime")
             self.pub_commands = self.create_publisher(
                 Float64MultiArray, "commands",
-                contract.keep_last(10, reliable=self.cfg["command_reliability"] == "reliable"))
+                contract.keep_last(10, reliable=self.cfg["command_reliability"] == "reliable"),
+                event_callbacks=self.watch.events("commands", True))
         self.pub_errors = self.create_publisher(JointState, "~/errors", contract.MONITOR_QOS)
         self.pub_c = self.create_publisher(Float64MultiArray, "~/C", contract.MONITOR_QOS)
         self.pub_a = self.create_publisher(Float64MultiArray, "~/A", contract.MONITOR_QOS)
@@ -118,7 +120,8 @@ class HomeokineticNode(Node):
                 raw=True, callback_group=contract.TakenByTheNode())
         else:
             self.sub_sensors = self.create_subscription(
-                JointState, contract.SENSORS, self._on_sensors, qos, raw=True)
+                JointState, contract.SENSORS, self._on_sensors, qos, raw=True,
+                event_callbacks=self.watch.events("sensors", False))
         for kind, topic in TEACHING_TOPICS.items():
             self.create_subscription(JointState, topic,
                                      lambda data, k=kind: self._on_teaching(k, data),

@@ -47,3 +47,23 @@ class GraphWatch:
         if got is not None:
             self.report(f"size {what} {got}", f"{what} have {got} values, but {expected} "
                         f"{exc.expected}: every one is refused. {fix}")
+
+    def events(self, topic: str, publisher: bool):
+        """Event callbacks for a publisher (or subscription) on `topic` that say an
+        incompatible peer once, loudly, and keep it for /diagnostics (rclpy's default
+        only logs a warning; then nothing passes between the two, silently after)."""
+        from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+        from rclpy.qos import QoSPolicyKind
+
+        def incompatible(status) -> None:
+            try:
+                policy = QoSPolicyKind(status.last_policy_kind).name
+            except ValueError:
+                policy = str(status.last_policy_kind)
+            peer = "subscription" if publisher else "publisher"
+            self.report(f"qos {topic}", f"a {peer} on {topic} has an incompatible QoS "
+                        f"({policy}): no message passes between them. Give both sides "
+                        "matching QoS (e.g. command_reliability, or the reader's "
+                        "--qos-reliability)")
+        make = PublisherEventCallbacks if publisher else SubscriptionEventCallbacks
+        return make(incompatible_qos=incompatible)

@@ -51,7 +51,8 @@ class SimBridge(Node):
         self.mode = cfg["mode"]
         qos = contract.stream_qos(self.mode)
         self.watch = GraphWatch(self, {contract.MOTORS: "the controller"})
-        self.pub_sensors = self.create_publisher(JointState, contract.SENSORS, qos)
+        self.pub_sensors = self.create_publisher(
+            JointState, contract.SENSORS, qos, event_callbacks=self.watch.events("sensors", True))
         self.pub_odom = self.create_publisher(Odometry, contract.ODOM, qos)
         self.pub_clock = (self.create_publisher(ClockMsg, contract.CLOCK, 10)
                           if cfg["publish_clock"] else None)
@@ -59,7 +60,8 @@ class SimBridge(Node):
         self.pub_markers = self.create_publisher(MarkerArray, "~/markers", 10)
         self.pub_arena = self.create_publisher(MarkerArray, "~/arena", contract.LATCHED_QOS)
         self._next_marker_ns = 0
-        self.create_subscription(JointState, contract.MOTORS, self._on_motors, qos)
+        self.create_subscription(JointState, contract.MOTORS, self._on_motors, qos,
+                                 event_callbacks=self.watch.events("motors", False))
         self.create_service(Trigger, "~/reset", self._srv_reset)
         self.create_service(SetBool, "~/pause", self._srv_pause)
         self.create_service(Trigger, "~/step", self._srv_step)
