@@ -48,9 +48,21 @@ def fresh_domain() -> int:
             continue
         _claims.append((domain, f))
         while len(_claims) > HELD:
-            _claims.pop(0)[1].close()
+            old, lock = _claims.pop(0)
+            _stop_daemon(old)  # the CLI daemon our tests started there goes with the claim
+            lock.close()
         return domain
     raise RuntimeError(f"every ROS domain in {DOMAINS} is held by another process")
+
+
+def _stop_daemon(domain: int) -> None:
+    """End the fallback CLI's daemon of `domain` (started by a `ros2` call of a test in
+    it), so that the next holder of the domain starts its own."""
+    try:
+        from gso_ros2cli import daemon
+    except ImportError:  # a real ros2cli: its daemon is its own
+        return
+    daemon.ask({"call": "stop"}, timeout=1.0, environ=ros_env(domain))
 
 
 def ros_env(domain: int) -> dict:

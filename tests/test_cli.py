@@ -529,20 +529,25 @@ def test_param_dump_nests_dotted_names_as_ros2param(ros):
 def test_topic_pub_waits_for_a_subscriber_restamps_and_takes_ros2clis_flags(ros):
     """(`--once` with no subscriber published after 10 s where ros2cli waits, saying so;
     `header: auto` kept its first stamp; -p, -n, --keep-alive were missing.)"""
-    proc = subprocess.Popen(
-        ["ros2", "topic", "pub", "-t", "3", "-r", "20", "-p", "2", "-n", "stamper",
-         "--keep-alive", "0.5", "/stamped", "sensor_msgs/msg/JointState",
-         "{header: auto, name: [a]}"],
-        env=ros_env(ros.domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        start_new_session=True)
+    log = ros.tmp / "pub.out"
+    with open(log, "w") as f:
+        proc = subprocess.Popen(
+            ["ros2", "topic", "pub", "-t", "3", "-r", "20", "-p", "2", "-n", "stamper",
+             "--keep-alive", "0.5", "/stamped", "sensor_msgs/msg/JointState",
+             "{header: auto, name: [a]}"],
+            env=ros_env(ros.domain), stdout=f, stderr=subprocess.STDOUT, text=True,
+            start_new_session=True)
     try:
         assert wait_node(ros, "stamper"), "-n names the publishing node"
-        ros.probe.spin_for(1.5)
+        # (the subscriber comes only once the publisher says it waits for one)
+        assert ros.probe.spin_until(lambda: "Waiting for" in log.read_text(), 30), \
+            log.read_text()
+        ros.probe.spin_for(1.0)
         assert proc.poll() is None, "it waits for a subscriber, without a limit"
         got = []
         ros.probe.node.create_subscription(JointState, "/stamped", got.append, 10)
         assert ros.probe.spin_until(lambda: proc.poll() is not None and len(got) == 3, 30)
-        out = proc.communicate(timeout=10)[0]
+        out = log.read_text()
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGINT)

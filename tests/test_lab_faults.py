@@ -281,6 +281,7 @@ def test_a_wrong_start_parameter_ends_with_one_clear_line_and_exit_2(ros, pkg, e
 
 
 # ------------------------------------------------------------------ 7. stamps
+@pytest.mark.solo  # 60 readings 12 ms apart must be stepped on in real time
 def test_realtime_readings_older_than_the_last_used_are_rejected_not_learned(ros):
     controller(ros, {"n_sensors": 2})  # wall clock: stamps are wall times
     watch = Watch(ros)

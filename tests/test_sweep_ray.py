@@ -168,6 +168,10 @@ def test_a_sweep_joins_a_running_cluster_of_a_head_and_a_worker_node(local_refer
         # (not `ray stop`: it ends every Ray of the user on the machine, ours or not) all
         # that `ray start` left of ours: raylets, GCS, and their monitors and agents
         end(owned(os.environ[VAR], exclude=(os.getpid(),)))
+    # (a raylet the driver's ray.shutdown() has told to end may take a moment: bounded)
+    deadline = time.monotonic() + 30
+    while ray_processes() and time.monotonic() < deadline:
+        end(list(ray_processes()), grace=1.0)
     assert not ray_processes()
 
 

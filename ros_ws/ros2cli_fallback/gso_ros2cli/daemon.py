@@ -27,14 +27,14 @@ STABLE = 1.5  # and for this long its graph must not have changed (participants 
 IDLE_TIMEOUT = float(os.environ.get("GSO_ROS2CLI_DAEMON_IDLE", 2 * 3600.0))
 
 
-def socket_path() -> str:
+def socket_path(environ: dict | None = None) -> str:
     """One daemon per user, ROS domain and effective DDS policy: the policy every entry
     point applies (gso_msgs_py.dds), with the profile's resolved path - a command run
     with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST exported finds the same daemon."""
     from pathlib import Path
 
     from gso_msgs_py.dds import use_loopback_profile
-    env = dict(os.environ)
+    env = dict(os.environ if environ is None else environ)
     use_loopback_profile(env)
     profile = env.get("FASTRTPS_DEFAULT_PROFILES_FILE") or env.get(
         "FASTDDS_DEFAULT_PROFILES_FILE", "")
@@ -50,12 +50,13 @@ def socket_path() -> str:
                         f"gso_ros2cli_daemon_{os.getuid()}_{zlib.crc32(key.encode()):08x}.sock")
 
 
-def ask(request: dict, timeout: float = 2.0):
-    """The daemon's answer, or None when no daemon answers."""
+def ask(request: dict, timeout: float = 2.0, environ: dict | None = None):
+    """The daemon's answer (the daemon of `environ`'s domain and policy, default this
+    process's), or None when no daemon answers."""
     try:
         with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
             s.settimeout(timeout)
-            s.connect(socket_path())
+            s.connect(socket_path(environ))
             s.sendall(json.dumps(request).encode() + b"\n")
             data = b""
             while not data.endswith(b"\n"):
