@@ -83,10 +83,13 @@ def test_lockstep_teacher_death_costs_one_bounded_wait_and_guidance_resumes(ros)
     ros.start("gso_sim_bridge", "sim_bridge", {**params, "robot": "spherical"})
     got = watch(ros)
     assert ros.probe.spin_until(lambda: len(got["C"]) > 300, 60)
+    # (a teacher starved of CPU may have missed a wait already: one more for its death)
+    before = int(diagnostics(got["diag"]).get("teaching_timeouts", 0))
     teacher.kill()
     n = len(got["C"])
     assert ros.probe.spin_until(lambda: len(got["C"]) > n + 500, 30)  # not stalled
-    assert ros.probe.spin_until(lambda: diagnostics(got["diag"]).get("teaching_timeouts") == "1", 5)
+    assert ros.probe.spin_until(lambda: diagnostics(got["diag"]).get("teaching_timeouts")
+                                == str(before + 1), 5), (before, diagnostics(got["diag"]))
     ros.start("gso_controller", "teacher", {**params, "kind": "motor_teacher",
                                                  "n_motors": 3})
     guidance = []

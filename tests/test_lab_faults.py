@@ -138,11 +138,14 @@ def test_a_stopped_teacher_costs_one_bounded_wait_despite_the_bridge_re_publishi
                                                "lockstep_timeout": 0.2})
     watch = Watch(ros)
     assert watch.until(lambda: len(watch.c) > 200, 60)
+    # (a teacher starved of CPU may have missed a wait already: one more for the stop)
+    before = int(watch.diag().get("teaching_timeouts", 0))
     os.kill(teacher.proc.pid, signal.SIGSTOP)  # alive but silent (the old wait restarted
     try:                                       # at every re-publication: stalled for good)
         n = len(watch.c)
         assert watch.until(lambda: len(watch.c) > n + 300, 20), "stalled"
-        assert watch.until(lambda: watch.diag().get("teaching_timeouts") == "1", 5)
+        assert watch.until(lambda: watch.diag().get("teaching_timeouts") == str(before + 1),
+                           5), (before, watch.diag())
     finally:
         os.kill(teacher.proc.pid, signal.SIGCONT)
 
