@@ -17,6 +17,7 @@ from mcap.stream_reader import StreamReader
 from rclpy.serialization import serialize_message
 from rosproc import ros_env
 from sensor_msgs.msg import JointState
+from test_cli import ros2
 
 import gso_msgs_py as contract
 
@@ -58,11 +59,6 @@ def publish(ros, n: int, width: int = 1, seed: int = 0) -> None:
     ros.probe.node.destroy_publisher(pub)
 
 
-def bag_cmd(ros, *args, timeout=60):
-    return subprocess.run(["ros2", "bag", *args], env=ros_env(ros.domain), capture_output=True,
-                          text=True, timeout=timeout)
-
-
 def one_line(text: str) -> str:
     lines = text.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in text, text
@@ -80,7 +76,7 @@ def test_a_recorder_killed_with_sigkill_leaves_a_counted_readable_bag(ros, tmp_p
     rec.communicate(timeout=30)
     assert readable(bag / "bag_0.mcap") == 300
     assert meta_of(bag)["message_count"] == 300
-    info = bag_cmd(ros, "info", str(bag))
+    info = ros2(ros, "bag", "info", str(bag))
     assert info.returncode == 0 and "Count: 300 |" in info.stdout, info
     # the player reads the unfinished file as a stream: every message, one warning
     got = []
@@ -97,9 +93,9 @@ def test_a_recorder_killed_with_sigkill_leaves_a_counted_readable_bag(ros, tmp_p
     assert len(got) == 300
     # reindex makes metadata.yaml again from the file alone
     (bag / "metadata.yaml").unlink()
-    hint = bag_cmd(ros, "info", str(bag))
+    hint = ros2(ros, "bag", "info", str(bag))
     assert hint.returncode == 1 and "ros2 bag reindex" in one_line(hint.stderr)
-    again = bag_cmd(ros, "reindex", str(bag))
+    again = ros2(ros, "bag", "reindex", str(bag))
     assert again.returncode == 0, again
     assert meta_of(bag)["message_count"] == 300
     assert meta_of(bag)["topics_with_message_count"][0]["topic_metadata"]["type"] == \
@@ -151,7 +147,7 @@ def good_bag(tmp_path):
 
 
 def play_quietly(ros, bag, *flags):
-    return bag_cmd(ros, "play", str(bag), *flags)
+    return ros2(ros, "bag", "play", str(bag), *flags)
 
 
 def test_damaged_bags_play_what_is_readable_with_one_warning_each(ros, good_bag):
@@ -175,7 +171,7 @@ def test_damaged_bags_play_what_is_readable_with_one_warning_each(ros, good_bag)
     gone = play_quietly(ros, good_bag, *only_known)
     assert gone.returncode == 0 and "bag_0.mcap, listed in metadata.yaml, is missing" in \
         one_line(gone.stderr)
-    info = bag_cmd(ros, "info", str(good_bag))
+    info = ros2(ros, "bag", "info", str(good_bag))
     assert info.returncode == 0 and "bag_1.mcap" in info.stdout
 
 
@@ -184,7 +180,7 @@ def test_damaged_bags_play_what_is_readable_with_one_warning_each(ros, good_bag)
 def test_a_bad_metadata_file_is_one_line_for_info_and_play(ros, good_bag, text):
     (good_bag / "metadata.yaml").write_text(text)
     for verb in ("info", "play"):
-        res = bag_cmd(ros, verb, str(good_bag))
+        res = ros2(ros, "bag", verb, str(good_bag))
         assert res.returncode == 1, (verb, res)
         assert "is not a rosbag2 metadata file" in one_line(res.stderr)
 
@@ -192,7 +188,7 @@ def test_a_bad_metadata_file_is_one_line_for_info_and_play(ros, good_bag, text):
 def test_record_into_a_folder_that_cannot_be_made_is_one_line(ros, tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("x")
-    res = bag_cmd(ros, "record", "-o", str(blocker / "bag"), "/probe_data", timeout=30)
+    res = ros2(ros, "bag", "record", "-o", str(blocker / "bag"), "/probe_data", timeout=30)
     assert res.returncode == 1
     assert "Cannot create the output folder" in one_line(res.stderr)
 
@@ -221,9 +217,9 @@ def test_record_filters_service_events_and_all_as_rosbag2():
 def test_a_single_mcap_file_is_a_bag_for_info_and_play(ros, good_bag):
     """(rosbag2 opens a .mcap file given alone; it was refused.)"""
     path = good_bag / "bag_1.mcap"
-    info = bag_cmd(ros, "info", str(path))
+    info = ros2(ros, "bag", "info", str(path))
     assert info.returncode == 0, info
     assert "Files:             bag_1.mcap" in info.stdout and "Count: 10 |" in info.stdout
     assert f"Bag size:          {path.stat().st_size / 1024:.1f} KiB" in info.stdout
-    play = bag_cmd(ros, "play", str(path))
+    play = ros2(ros, "bag", "play", str(path))
     assert play.returncode == 0 and play.stderr == "", play

@@ -283,9 +283,10 @@ class HomeokineticNode(Node):
                 scale, offset = self._sensor_map
                 x = scale * (x - offset)
         except contract.BadMessage as exc:
-            self.watch.refused(exc, "sensor messages", "n_sensors is",
-                               f"The controller does not run: start it with n_sensors:="
-                               f"{getattr(exc, 'got', 0)} (and the robot's n_motors)")
+            self.watch.refused(exc, "sensor", lambda got, expected: (
+                f"sensor messages have {got} values, but n_sensors is {expected}: every one "
+                f"is refused. The controller does not run: start it with n_sensors:={got} "
+                "(and the robot's n_motors)"))
             return self._reject(Refused(str(exc)))
         try:
             return self.readings.admit(x, stamp, self.get_clock().now().nanoseconds)

@@ -39,14 +39,13 @@ class GraphWatch:
                            f"{who} should publish (ROS_DOMAIN_ID={domain}): readings from "
                            "different sources mix; give each run its own ROS_DOMAIN_ID")
 
-    def refused(self, exc: Exception, what: str, expected: str, fix: str) -> None:
+    def refused(self, exc: Exception, what: str, text) -> None:
         """Messages refused for their size (contract.SizeMismatch; other refusals are
-        only counted): said once per size, e.g. "sensor messages have 3 values, but
-        n_sensors is 2: every one is refused. <fix>"."""
+        only counted): said once per size. `text(got, expected)` gives the line; it is
+        called only then, so a flood of other bad messages formats nothing."""
         got = getattr(exc, "got", None)
-        if got is not None:
-            self.report(f"size {what} {got}", f"{what} have {got} values, but {expected} "
-                        f"{exc.expected}: every one is refused. {fix}")
+        if got is not None and f"size {what} {got}" not in self.findings:
+            self.report(f"size {what} {got}", text(got, exc.expected))
 
     def events(self, topic: str, publisher: bool):
         """Event callbacks for a publisher (or subscription) on `topic` that say an

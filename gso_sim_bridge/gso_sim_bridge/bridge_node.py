@@ -184,9 +184,10 @@ class SimBridge(Node):
         try:
             y = contract.vector_from_msg(msg, self.robot.m, "motor command")
         except contract.BadMessage as exc:
-            self.watch.refused(exc, "motor commands", f"the {self.cfg['robot']} robot's "
-                               "motors are", f"Start the controller with n_motors:="
-                               f"{self.robot.m} (and n_sensors:={self.robot.n})")
+            self.watch.refused(exc, "motor", lambda got, expected: (
+                f"motor commands have {got} values, but the {self.cfg['robot']} robot's "
+                f"motors are {expected}: every one is refused. Start the controller with "
+                f"n_motors:={expected} (and n_sensors:={self.robot.n})"))
             self.counters["rejected_motor_messages"] += 1
             self.throttled.warning("motor", f"dropped: {exc}")
             return

@@ -468,7 +468,6 @@ class SplitWriter:
         self.channels: dict[str, dict] = {}  # topic -> type, qos, hash, count
         self.writer = None
         self._flushed = time.monotonic()
-        self.kept = 0  # messages in flushed chunks (what a kill would leave readable)
 
     def _open(self, start: int) -> None:
         from mcap.writer import Writer
