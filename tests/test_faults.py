@@ -82,20 +82,25 @@ def test_lockstep_teacher_death_costs_one_bounded_wait_and_guidance_resumes(ros)
                                                            "n_motors": 3})
     ros.start("gso_sim_bridge", "sim_bridge", {**params, "robot": "spherical"})
     got = watch(ros)
-    assert ros.probe.spin_until(lambda: len(got["C"]) > 300, 60)
-    # (a teacher starved of CPU may have missed a wait already: one more for its death)
-    before = int(diagnostics(got["diag"]).get("teaching_timeouts", 0))
-    teacher.kill()
-    n = len(got["C"])
-    assert ros.probe.spin_until(lambda: len(got["C"]) > n + 500, 30)  # not stalled
-    assert ros.probe.spin_until(lambda: diagnostics(got["diag"]).get("teaching_timeouts")
-                                == str(before + 1), 5), (before, diagnostics(got["diag"]))
-    ros.start("gso_controller", "teacher", {**params, "kind": "motor_teacher",
-                                                 "n_motors": 3})
     guidance = []
     from std_msgs.msg import String
     ros.probe.node.create_subscription(String, "/homeokinetic/guidance", guidance.append,
                                        contract.LATCHED_QOS)
+    # the teacher is in use (on a loaded machine it can start after hundreds of steps)
+    assert ros.probe.spin_until(lambda: guidance and guidance[-1].data.startswith("motor"), 60)
+    assert ros.probe.spin_until(lambda: len(got["C"]) > 300, 60)
+    before = int(diagnostics(got["diag"]).get("teaching_timeouts", 0))
+    teacher.kill()
+    n = len(got["C"])
+    assert ros.probe.spin_until(lambda: len(got["C"]) > n + 500, 30)  # not stalled
+    timeouts = lambda: int(diagnostics(got["diag"]).get("teaching_timeouts", 0))  # noqa: E731
+    assert ros.probe.spin_until(lambda: timeouts() >= before + 1, 5), diagnostics(got["diag"])
+    settled = timeouts()
+    ros.probe.spin_for(2.5)  # teacher still gone: no further waits (the cost is bounded)
+    assert timeouts() == settled, (settled, diagnostics(got["diag"]))
+    del guidance[:]
+    ros.start("gso_controller", "teacher", {**params, "kind": "motor_teacher",
+                                                 "n_motors": 3})
     assert ros.probe.spin_until(lambda: guidance and guidance[-1].data.startswith("motor"), 30)
 
 
