@@ -60,17 +60,17 @@ launch:
          param: [{name: tag, value: "$(var x)-$(var y)"}]}
 """
     inner, outer = resolve(tmp_path, text)
-    assert "__ns:=/robot1" in inner["cmd"] and "tag:=inner" in inner["cmd"]
+    assert "__ns:=/robot1" in inner["cmd"] and 'tag:="inner"' in inner["cmd"]
     assert not any(a.startswith("__ns:=") for a in outer["cmd"])
-    assert "tag:=outer-leaked" in outer["cmd"]
+    assert 'tag:="outer-leaked"' in outer["cmd"]
     # a group whose value is the plain list of its children (the Jazzy docs' form; it was
     # refused: "'group' needs attributes"): scoped, as with children:
     listed = text.replace("- group:\n    children:\n", "- group:\n")
     inner, outer = resolve(tmp_path, listed.replace(
         "- group:\n    scoped: false\n    children:\n    - let: {name: y, value: leaked}\n",
         "- let: {name: y, value: leaked}\n"))
-    assert "__ns:=/robot1" in inner["cmd"] and "tag:=inner" in inner["cmd"]
-    assert "tag:=outer-leaked" in outer["cmd"]
+    assert "__ns:=/robot1" in inner["cmd"] and 'tag:="inner"' in inner["cmd"]
+    assert 'tag:="outer-leaked"' in outer["cmd"]
 
 
 def test_param_types_nested_params_ros_args_env_and_output_are_honoured(tmp_path):
@@ -84,13 +84,13 @@ launch:
     ros_args: "--log-level debug"
     env: [{name: GSO_OTHER, value: "1"}]
     param:
-    - {name: gamma, value: "1", type: float}
-    - {name: motor_names, value: "[a, b]", type: list_of_str}
+    - {name: gamma, value: 1.0, type: float}
+    - {name: motor_names, value: [a, b], type: list_of_str}
     - {name: group, param: [{name: inner, value: 3}]}
 """
     (node,) = resolve(tmp_path, text)
     cmd = node["cmd"]
-    assert "gamma:=1.0" in cmd and "motor_names:=[a, b]" in cmd and "group.inner:=3" in cmd
+    assert "gamma:=1.0" in cmd and 'motor_names:=["a", "b"]' in cmd and "group.inner:=3" in cmd
     assert cmd[-2:] == ["--log-level", "debug"]
     assert node["env"]["GSO_TEST_VAR"] == "from-set-env" and node["env"]["GSO_OTHER"] == "1"
     assert node["output"] == "screen"
@@ -197,7 +197,7 @@ def test_hostile_files_and_values_are_one_line_each(tmp_path):
         "launch:\n- arg: {name: gamma, default: '0.1'}\n- node: {pkg: gso_controller, "
         "exec: homeokinetic, param: [{name: gamma, value: $(var gamma)}]}\n")
     cases.append((tmp_path / "g.launch.yaml", {"gamma": "{a: 1}"},
-                  "parameter 'gamma': '{a: 1}' is not a parameter value"))
+                  "parameter 'gamma': '{a: 1}' read as YAML is a dict"))
     levels = ["a: &a [" + ",".join(['"x"'] * 9) + "]"]
     for prev, name in zip("abcdefg", "bcdefgh", strict=True):
         levels.append(f"{name}: &{name} [" + ",".join([f"*{prev}"] * 9) + "]")
@@ -232,3 +232,35 @@ def test_a_node_without_pkg_runs_a_path_or_a_program_on_path(tmp_path):
         resolve(tmp_path, "launch:\n- node: {exec: no_such_program_x}\n")
     with pytest.raises(CliError, match="'node' needs 'exec'"):
         resolve(tmp_path, "launch:\n- node: {pkg: gso_controller}\n")
+
+
+def test_nodes_get_what_the_upstream_launch_gave_them(tmp_path):
+    """Every case of tests/data/launch/node_cases.yaml against what a node got from the
+    upstream `ros2 launch` (Jazzy; recorded by record_nodes.py): argv, name, namespace,
+    each parameter with its type, remaps - or a refusal where upstream refused the file.
+    Ours is resolved here and its command run as the launcher runs it."""
+    import yaml
+    data = json.loads((REPO / "tests/data/launch/node_cases.json").read_text())
+    cases = yaml.safe_load((REPO / "tests/data/launch/node_cases.yaml").read_text())
+    assert [c["case"] for c in cases] == [c["case"] for c in data["cases"]], "re-record"
+    report = str(REPO / "tests/data/launch/report_node.py")
+    from rosproc import fresh_domain
+    env = ros_env(fresh_domain())
+    wrong = []
+    for case, recorded in zip(cases, data["cases"]):
+        path = tmp_path / "case.launch.yaml"
+        path.write_text(case["launch"].replace("REPORT", report))
+        got = None
+        try:
+            entities: list = []
+            collect(str(path), Scope({}, dict(os.environ)), entities)
+        except CliError as exc:
+            assert "\n" not in str(exc) and str(exc).startswith("launch: "), exc
+        else:
+            res = subprocess.run(entities[0]["cmd"], env=env, capture_output=True, text=True,
+                                 timeout=60)
+            lines = [x for x in res.stdout.splitlines() if x.startswith("REPORT ")]
+            got = json.loads(lines[0][7:]) if lines else {"failed": res.stderr[-300:]}
+        if got != recorded["got"]:
+            wrong.append(f"{case['case']}:\n  upstream {recorded['got']}\n  ours     {got}")
+    assert not wrong, "\n".join(wrong)

@@ -19,6 +19,7 @@ leaves no orphan; a launcher killed outright (SIGKILL) takes its nodes with it
 
 from __future__ import annotations
 
+import json
 import os
 import shlex
 import signal
@@ -301,8 +302,9 @@ def _yaml_value(text: str):
 def _ros_value(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
-    if isinstance(value, str):
-        return value or "''"
+    if isinstance(value, str) or (isinstance(value, list) and value and
+                                  isinstance(value[0], str)):
+        return json.dumps(value)  # quoted: rcl reads '100' as the string it is
     return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip()
 
 
@@ -440,7 +442,9 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
                 scope.env.pop(name, None)
         elif kind in ("push-ros-namespace", "push_ros_namespace"):
             ns = substitute(str(body["namespace"]), scope, where).strip("/")
-            scope.namespace = f"{scope.namespace}/{ns}".strip("/") if ns else scope.namespace
+            absolute = substitute(str(body["namespace"]), scope, where).startswith("/")
+            scope.namespace = ns if absolute else (
+                f"{scope.namespace}/{ns}".strip("/") if ns else scope.namespace)
         elif kind == "group":
             inner = scope.child(_truth(body.get("forwarding", "true"), where)) \
                 if _truth(body.get("scoped", "true"), where) else scope
@@ -489,43 +493,72 @@ def _param_args(params: list, scope: Scope, where: Where, prefix: str = "") -> l
         if "param" in p:
             out += _param_args(p["param"], scope, where, name + ".")
             continue
-        raw = p["value"]
-        value = substitute(raw, scope, where) if isinstance(raw, str) else raw
-        kind = p.get("type")
-        if kind is not None:
-            value = _typed(value, kind, where)
-        elif isinstance(raw, str):
-            value = _yaml_value(value)
-        if not _parameter_value(value):
-            shown = substitute(raw, scope, where) if isinstance(raw, str) else "a " + \
-                type(raw).__name__
-            raise where.error(f"parameter '{name}': {shown!r} is not a parameter value (a "
-                              "string, number, bool or a list of one of them)")
+        value = _param_value(p["value"], p.get("type"), scope, where, name)
         out += ["-p", f"{name}:={_ros_value(value)}"]
     return out
 
 
-def _parameter_value(value) -> bool:
-    """What a ROS parameter can hold (launch_ros refuses the rest: 'output type is not
-    allowed')."""
-    if isinstance(value, list):
-        return all(isinstance(v, (str, int, float, bool)) for v in value) and len(
-            {bool if isinstance(v, bool) else str if isinstance(v, str) else float
-             for v in value}) <= 1
-    return isinstance(value, (str, int, float, bool))
+SCALAR_TYPES = {"str": str, "int": int, "float": float, "bool": bool}
+PARAM_TYPES = (*SCALAR_TYPES, *(f"list_of_{t}" for t in SCALAR_TYPES), "yaml")
 
 
-def _typed(value, kind: str, where: Where):
-    """A parameter value with its declared type (launch_ros: str, int, float, bool and
-    their list forms), as a real launch would pass it."""
-    scalar = {"str": str, "int": int, "float": float, "bool": lambda v: _truth(v, where)}
-    try:
-        if kind.startswith("list_of_"):
-            items = value if isinstance(value, list) else _yaml_value(str(value))
-            return [scalar[kind[8:]](v) for v in items]
-        return scalar[kind](value)
-    except (KeyError, ValueError, TypeError):
-        raise where.error(f"param value {value!r} is not of type {kind}") from None
+def _has_substitution(text, where: Where) -> bool:
+    return isinstance(text, str) and any(
+        not isinstance(piece, str) for piece in parse_template(text, where))
+
+
+def _param_value(raw, kind: str | None, scope: Scope, where: Where, name: str):
+    """A parameter's value as launch_ros' YAML frontend makes it (measured against it:
+    tests/data/launch/node_cases.json). The value keeps its YAML type - a quoted '100'
+    is a string - and `type` must then be that type exactly; only text that holds a
+    substitution is read after substituting, as YAML (or as `type` says)."""
+    def refuse(why: str):
+        return where.error(f"parameter '{name}': {why}")
+    if kind is not None and kind not in PARAM_TYPES:
+        raise refuse(f"type {kind!r} is not one of {', '.join(PARAM_TYPES)}")
+    if isinstance(raw, list):
+        if kind is not None and not kind.startswith("list_of_") and kind != "yaml":
+            raise refuse(f"a list where type {kind} takes one value")
+        if not raw:
+            raise refuse("an empty list (a parameter's type cannot be told from it)")
+        item_kind = kind[8:] if kind and kind.startswith("list_of_") else None
+        value = [_scalar_param(v, item_kind, scope, where, refuse) for v in raw]
+        if len({type(v) for v in value}) > 1:
+            raise refuse(f"the list {raw!r} mixes types (a parameter list has one type)")
+        return value
+    if kind is not None and kind.startswith("list_of_"):
+        raise refuse(f"type {kind} takes a YAML list, got {raw!r}")
+    value = _scalar_param(raw, None if kind == "yaml" else kind, scope, where, refuse)
+    if isinstance(value, list) and len({type(v) for v in value}) > 1:
+        raise refuse(f"{value!r} mixes types (a parameter list has one type)")
+    return value
+
+
+def _scalar_param(raw, kind: str | None, scope: Scope, where: Where, refuse):
+    if _has_substitution(raw, where):
+        text = substitute(raw, scope, where)
+        if kind == "str":
+            return text
+        value = _yaml_value(text)
+        if kind is None:
+            if isinstance(value, list) and all(isinstance(v, SCALARS) for v in value):
+                return value
+            if isinstance(value, (dict, list)) or value is None:
+                raise refuse(f"{text!r} read as YAML is a {type(value).__name__}, not a "
+                             "parameter value")
+            return value
+        if kind == "float" and type(value) is int:
+            return float(value)
+        if type(value) is not SCALAR_TYPES[kind]:
+            raise refuse(f"{text!r} is not of type {kind}")
+        return value
+    if raw is None or isinstance(raw, dict):
+        raise refuse(f"{raw!r} is not a parameter value (a string, number, bool or a list "
+                     "of one of them)")
+    if kind is not None and type(raw) is not SCALAR_TYPES[kind]:
+        raise refuse(f"{raw!r} is a {type(raw).__name__}, type says {kind} (launch does not "
+                     "convert a value written without a substitution)")
+    return raw
 
 
 def _node(body: dict, scope: Scope, where: Where) -> dict:

@@ -1,0 +1,223 @@
+# Launch files run by both the upstream `ros2 launch` (record_nodes.py writes what the node
+# got into node_cases.json) and ours (tests/test_launch_fallback.py). REPORT is replaced by
+# the path of report_node.py. Each case is one YAML launch file.
+- case: param types, untyped and typed
+  launch: |
+    launch:
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: int_plain, value: 100}
+        - {name: int_quoted, value: '100'}
+        - {name: int_as_str, value: '100', type: str}
+        - {name: bool_as_str, value: 'true', type: str}
+        - {name: float_quoted, value: "0.01"}
+        - {name: float_plain, value: 0.01}
+        - {name: bool_plain, value: true}
+        - {name: text, value: hello}
+        - {name: list_plain, value: [1, 2, 3]}
+        - {name: list_quoted, value: '[1, 2, 3]'}
+        - {name: list_str, value: [a, b]}
+        - {name: list_of_str, value: [a, b], type: list_of_str}
+        - {name: list_of_int, value: [1, 2], type: list_of_int}
+        - {name: int_typed, value: 5, type: int}
+        - {name: float_typed, value: 5.5, type: float}
+        - {name: bool_typed, value: true, type: bool}
+        - {name: list_bool, value: [true, false]}
+        - {name: colon_text, value: 'a: 1'}
+        - {name: empty_quoted, value: ''}
+        - {name: as_yaml, value: '[1, 2]', type: yaml}
+        - {name: yaml_int, value: '7', type: yaml}
+- case: param values from substitutions
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - arg: {name: word, default: 'abc'}
+    - arg: {name: lst, default: '[1, 2]'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: from_var, value: $(var n)}
+        - {name: from_var_str, value: $(var n), type: str}
+        - {name: word, value: $(var word)}
+        - {name: lst, value: $(var lst)}
+        - {name: mixed, value: 'x$(var n)'}
+        - {name: spaced, value: '$(var n)  '}
+        - {name: to_int, value: $(var n), type: int}
+        - {name: to_float, value: $(var n), type: float}
+        - {name: to_yaml, value: $(var n), type: yaml}
+        - {name: in_list, value: [$(var n), 2]}
+        - {name: in_str_list, value: [a, $(var n)], type: list_of_str}
+        - name: group
+          param:
+          - {name: inner, value: 2}
+- case: args split as a shell splits them
+  launch: |
+    launch:
+    - node:
+        exec: REPORT
+        output: screen
+        args: "--greeting 'hello world' --n 2"
+- case: ros_args split as a shell splits them
+  launch: |
+    launch:
+    - node:
+        exec: REPORT
+        output: screen
+        ros_args: "-p 'greeting:=hello world' -r chatter:=talk"
+- case: name, namespace, remap
+  launch: |
+    launch:
+    - node:
+        exec: REPORT
+        output: screen
+        name: renamed
+        namespace: space
+        remap:
+        - {from: chatter, to: other}
+- case: absolute namespace inside a pushed namespace
+  launch: |
+    launch:
+    - group:
+        - push_ros_namespace: {namespace: outer}
+        - node: {exec: REPORT, output: screen, namespace: /abs}
+- case: relative namespace inside a pushed namespace
+  launch: |
+    launch:
+    - group:
+        - push_ros_namespace: {namespace: outer}
+        - node: {exec: REPORT, output: screen, namespace: inner}
+- case: nested pushed namespaces
+  launch: |
+    launch:
+    - group:
+        - push_ros_namespace: {namespace: a}
+        - group:
+            - push_ros_namespace: {namespace: b}
+            - node: {exec: REPORT, output: screen}
+- case: a pushed absolute namespace
+  launch: |
+    launch:
+    - group:
+        - push_ros_namespace: {namespace: a}
+        - push_ros_namespace: {namespace: /b}
+        - node: {exec: REPORT, output: screen}
+- case: "refused: {name: p, value: [1, 2], type: list_of_str}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: [1, 2], type: list_of_str}
+- case: "refused: {name: p, value: '1', type: number}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: '1', type: number}
+- case: "refused: {name: p, value: '[1, 2]', type: list_of_int}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: '[1, 2]', type: list_of_int}
+- case: "refused: {name: p, value: '5', type: int}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: '5', type: int}
+- case: "refused: {name: p, value: 5, type: float}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: 5, type: float}
+- case: "refused: {name: p, value: 5, type: str}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: 5, type: str}
+- case: "refused: {name: p, value: [1, 2], type: list_of_float}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: [1, 2], type: list_of_float}
+- case: "refused: {name: p, value: [1, 2.5]}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: [1, 2.5]}
+- case: "refused: {name: p, value: [a, 1]}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: [a, 1]}
+- case: "refused: {name: p, value: ['$(var n)', '4']}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: ['$(var n)', '4']}
+- case: "refused: {name: p, value: $(var n), type: bool}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: $(var n), type: bool}
+- case: "refused: {name: p, value: $(var n), type: list_of_int}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: $(var n), type: list_of_int}
+- case: "refused: {name: p, value: '$(var n): 1'}"
+  launch: |
+    launch:
+    - arg: {name: n, default: '3'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: p, value: '$(var n): 1'}
