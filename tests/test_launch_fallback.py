@@ -99,7 +99,10 @@ launch:
 @pytest.mark.parametrize("entity, message", [
     ("- node: {pkg: gso_controller, exec: homeokinetic, respawn: true}",
      "test.launch.yaml:3: 'node' has attribute(s) respawn"),
-    ("- timer: {period: 1.0}", "test.launch.yaml:3: entity 'timer' is not supported"),
+    ("- set_parameter: {name: a, value: '1'}",
+     "test.launch.yaml:3: entity 'set_parameter' is not supported"),
+    ("- timer: {children: []}", "test.launch.yaml:3: 'timer' needs 'period'"),
+    ("- timer: {period: soon, children: []}", "timer period 'soon' is not a number"),
     ("- node: {pkg: gso_controller, exec: homeokinetic, output: loud}",
      "test.launch.yaml:3: output 'loud'"),
     ("- executable: {cmd: \"echo $(command ls)\"}", "substitution $(command ...)"),
@@ -225,7 +228,8 @@ def test_a_node_without_pkg_runs_a_path_or_a_program_on_path(tmp_path):
     script.write_text("#!/bin/sh\necho hi\n")
     script.chmod(0o755)
     node, = resolve(tmp_path, f"launch:\n- node: {{exec: {script}, name: t}}\n")
-    assert node["cmd"][0] == str(script) and node["name"] == "t"
+    assert node["cmd"][0] == str(script) and "__node:=t" in node["cmd"]
+    assert node["name"] == "talker.sh"  # (the output's label: the executable, as launch)
     node, = resolve(tmp_path, "launch:\n- node: {exec: sh}\n")
     assert os.path.basename(node["cmd"][0]) == "sh" and node["name"] == "sh"
     with pytest.raises(CliError, match="test.launch.yaml:2: executable 'no_such_program_x'"):
@@ -236,7 +240,7 @@ def test_a_node_without_pkg_runs_a_path_or_a_program_on_path(tmp_path):
 
 def test_nodes_get_what_the_upstream_launch_gave_them(tmp_path):
     """Every case of tests/data/launch/node_cases.yaml against what a node got from the
-    upstream `ros2 launch` (Jazzy; recorded by record_nodes.py): argv, name, namespace,
+    upstream `ros2 launch` (Jazzy; recorded by record_launch.py): argv, name, namespace,
     each parameter with its type, remaps - or a refusal where upstream refused the file.
     Ours is resolved here and its command run as the launcher runs it."""
     import yaml
@@ -263,4 +267,31 @@ def test_nodes_get_what_the_upstream_launch_gave_them(tmp_path):
             got = json.loads(lines[0][7:]) if lines else {"failed": res.stderr[-300:]}
         if got != recorded["got"]:
             wrong.append(f"{case['case']}:\n  upstream {recorded['got']}\n  ours     {got}")
+    assert not wrong, "\n".join(wrong)
+
+
+def test_the_launcher_prints_what_the_upstream_launch_printed(tmp_path):
+    """Every case of tests/data/launch/output_cases.yaml (group scoped / forwarding / keep,
+    timer, exec_name, process labels, the died line) run by our `ros2 launch`: the same
+    process lines as the upstream printed (record_launch.py), or refused where it refused."""
+    import shutil
+
+    import yaml
+    sys.path.insert(0, str(REPO / "tests/data/launch"))
+    from record_launch import launch, output_lines
+    from rosproc import fresh_domain
+    data = json.loads((REPO / "tests/data/launch/output_cases.json").read_text())
+    cases = yaml.safe_load((REPO / "tests/data/launch/output_cases.yaml").read_text())
+    assert [c["case"] for c in cases] == [c["case"] for c in data["cases"]], "re-record"
+    env = ros_env(fresh_domain())
+    ros2 = shutil.which("ros2", path=env["PATH"])
+    wrong = []
+    for case, recorded in zip(cases, data["cases"]):
+        res = launch(ros2, case["launch"], env)
+        got = output_lines(res)
+        if got is None:
+            assert res.returncode != 0 and res.stdout + res.stderr, case["case"]
+        if got != recorded["got"]:
+            wrong.append(f"{case['case']}:\n  upstream {recorded['got']}\n  ours     {got}"
+                         f"\n  {res.stderr[-300:]}")
     assert not wrong, "\n".join(wrong)

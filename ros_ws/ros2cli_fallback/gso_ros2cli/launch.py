@@ -1,12 +1,12 @@
 """ros2 launch <package> <file> [name:=value ...] | ros2 launch <path> [...]
 
 The ROS 2 YAML launch frontend's common vocabulary, read as launch/launch_ros (Jazzy)
-read it: `arg` (name, default, description, choices), `let`, `group` (scoped,
-forwarding, children), `push-ros-namespace`, `include` (file, arg; not scoped),
-`node` (pkg, exec, name, namespace, output, args, ros_args, param with name/value/type,
-nested params and `from:` files, remap, env), `executable` (cmd, cwd, name,
-output, env, shell), `set_env`, `unset_env`; `if` / `unless` on every entity (true/false/1/0);
-substitutions $(var), $(env NAME [default]), $(find-pkg-share),
+read it: `arg` (name, default, description, choice), `let`, `group` (scoped,
+forwarding, keep, children), `timer` (period, children), `push-ros-namespace`, `include`
+(file, arg; not scoped), `node` (pkg, exec, exec_name, name, namespace, output, args,
+ros_args, param with name/value/type, nested params and `from:` files, remap, env),
+`executable` (cmd, cwd, name, output, env, shell), `set_env`, `unset_env`; `if` / `unless`
+on every entity (true/false/1/0); substitutions $(var), $(env NAME [default]), $(find-pkg-share),
 $(find-pkg-prefix), $(eval), $(dirname), $(filename), $(not/and/or), nested. Anything
 else is refused with the file, the line and the key - never silently ignored. `output`:
 screen (stdout and stderr to the screen), log (the default, as in launch: stdout to the
@@ -59,11 +59,13 @@ class Scope:
     """Launch configurations (the values of $(var ...)), the environment for processes
     and the ROS namespace: a group with scoped: true works on a copy."""
 
-    def __init__(self, configs: dict, env: dict, namespace: str = ""):
+    def __init__(self, configs: dict, env: dict, namespace: str = "", delay: float = 0.0):
         self.configs, self.env, self.namespace = configs, env, namespace
+        self.delay = delay  # s after the start that a process here starts (timer)
 
     def child(self, forwarding: bool = True) -> Scope:
-        return Scope(dict(self.configs) if forwarding else {}, dict(self.env), self.namespace)
+        return Scope(dict(self.configs) if forwarding else {}, dict(self.env), self.namespace,
+                     self.delay)
 
 
 class Where:
@@ -314,20 +316,21 @@ COMMON = {"if", "unless", "__line__"}
 ENTITIES = {
     "arg": {"name", "default", "description", "choice"},
     "let": {"name", "value"},
-    "group": {"scoped", "forwarding", "children"},
+    "group": {"scoped", "forwarding", "keep", "children"},
+    "timer": {"period", "children"},
     "push-ros-namespace": {"namespace"}, "push_ros_namespace": {"namespace"},
     "include": {"file", "arg"},
-    "node": {"pkg", "exec", "name", "namespace", "output", "args", "ros_args", "param",
-             "remap", "env"},
+    "node": {"pkg", "exec", "exec_name", "name", "namespace", "output", "args", "ros_args",
+             "param", "remap", "env"},
     "executable": {"cmd", "cwd", "name", "output", "env", "shell"},
     "set_env": {"name", "value"}, "unset_env": {"name"},
 }
 OUTPUTS = ("log", "screen", "both")
-LISTS = {"param", "remap", "env", "arg", "children", "choice"}  # the attributes that are lists
+LISTS = {"param", "remap", "env", "arg", "children", "choice", "keep"}  # the attributes that are lists
 SCALARS = (str, int, float, bool, type(None))
 # what launch_yaml reads as text only (a number or a bool there is its TypeError)
 TEXT = {"if", "unless", "name", "default", "description", "value", "namespace", "file",
-        "pkg", "exec", "output", "cmd", "cwd"}
+        "pkg", "exec", "exec_name", "output", "cmd", "cwd"}
 
 
 def _check(kind: str, body: dict, where: Where) -> None:
@@ -356,6 +359,17 @@ def _check(kind: str, body: dict, where: Where) -> None:
             raise where.error(f"'{kind}' attribute '{key}' must be a string, got "
                               f"{type(value).__name__} {value!r} (quote it: {key}: "
                               f"'{_ros_value(value)}')")
+
+
+def _flag(body: dict, key: str, where: Where) -> bool:
+    """A group's scoped / forwarding as launch_yaml reads it: a YAML bool is itself, and
+    text is true unless empty - so `scoped: 'false'` is true there too (said here)."""
+    value = body.get(key, True)
+    if isinstance(value, str) and value.strip().lower() in ("false", "0", "no", "off"):
+        print(f"[WARNING] [launch]: {where.path}:{where.line}: {key}: '{value}' is text, which "
+              f"launch takes as true; write {key}: false (no quotes) for false",
+              file=sys.stderr, flush=True)
+    return bool(value)
 
 
 def _applies(body: dict, scope: Scope, where: Where) -> bool:
@@ -408,7 +422,7 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
         if len(keys) != 1:
             raise where.error(f"an entity is a mapping with one key, got {item!r}")
         kind, body = keys[0], item[keys[0]]
-        if kind == "group" and isinstance(body, list):  # a plain list: its children
+        if kind in ("group", "timer") and isinstance(body, list):  # a list: its children
             body = {"children": body}
         _check(kind, body, where)
         where = Where(path, body.get("__line__", where.line))
@@ -446,8 +460,26 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
             scope.namespace = ns if absolute else (
                 f"{scope.namespace}/{ns}".strip("/") if ns else scope.namespace)
         elif kind == "group":
-            inner = scope.child(_truth(body.get("forwarding", "true"), where)) \
-                if _truth(body.get("scoped", "true"), where) else scope
+            forwarding = _flag(body, "forwarding", where)
+            inner = scope.child(forwarding) if _flag(body, "scoped", where) else scope
+            for kept in body.get("keep", []):  # (launch: evaluated outside, set inside)
+                if not isinstance(kept, dict) or set(kept) - {"__line__"} != {"name", "value"}:
+                    raise where.error("each 'keep' of a group is {name: ..., value: ...}")
+                inner.configs[substitute(str(kept["name"]), scope, where)] = substitute(
+                    str(kept["value"]), scope, where)
+            _entities(body.get("children") or [], path, inner, entities, shown, including)
+        elif kind == "timer":
+            if "period" not in body:
+                raise where.error("'timer' needs 'period' (seconds)")
+            period = substitute(str(body["period"]), scope, where)
+            try:
+                seconds = float(period)
+            except ValueError:
+                raise where.error(f"timer period {period!r} is not a number") from None
+            if not 0 <= seconds < 1e9:
+                raise where.error(f"timer period {seconds} must be >= 0 s")
+            # (not scoped: its children act in the same configurations, later)
+            inner = Scope(scope.configs, scope.env, scope.namespace, scope.delay + seconds)
             _entities(body.get("children") or [], path, inner, entities, shown, including)
         elif kind == "include":
             # (not scoped, as in launch: what the included file declares stays visible)
@@ -455,8 +487,8 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
                 scope.configs[a["name"]] = substitute(str(a["value"]), scope, where)
             collect(substitute(body["file"], scope, where), scope, entities, shown, including)
         elif shown is None:
-            entities.append(_node(body, scope, where) if kind == "node"
-                            else _executable(body, scope, where))
+            entities.append({**(_node(body, scope, where) if kind == "node"
+                                else _executable(body, scope, where)), "delay": scope.delay})
 
 
 def _output(body: dict, scope: Scope, where: Where) -> str:
@@ -581,9 +613,9 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
                               "program on PATH)")
         exe = os.path.basename(path)
     cmd = [path, *command_line(body.get("args", ""), scope, where), "--ros-args"]
-    name = substitute(body.get("name", exe), scope, where)
     if "name" in body:
-        cmd += ["-r", f"__node:={name}"]
+        cmd += ["-r", f"__node:={substitute(body['name'], scope, where)}"]
+    label = substitute(body.get("exec_name", exe), scope, where)  # (launch: not the node name)
     ns = substitute(str(body.get("namespace", "")), scope, where).strip("/")
     full_ns = "/".join(x for x in (scope.namespace, ns) if x) if not str(
         body.get("namespace", "")).startswith("/") else ns
@@ -593,7 +625,7 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
     for r in body.get("remap", []):
         cmd += ["-r", f"{substitute(r['from'], scope, where)}:={substitute(r['to'], scope, where)}"]
     cmd += command_line(body.get("ros_args", ""), scope, where)
-    return {"name": name, "cmd": cmd, "output": _output(body, scope, where),
+    return {"name": label, "cmd": cmd, "output": _output(body, scope, where),
             "env": _process_env(body, scope, where), "cwd": None}
 
 
@@ -691,7 +723,11 @@ def supervise(entities: list[dict]) -> int:
     print(f"[INFO] [launch]: All log files can be found below {os.path.dirname(log.name)}",
           flush=True)
     print("[INFO] [launch]: Default logging verbosity is set to INFO", flush=True)
-    for ent in entities:
+    started = time.monotonic()
+    waiting = sorted(entities, key=lambda e: e.get("delay", 0.0))  # (stable: file order)
+
+    def start(ent: dict) -> None:
+        nonlocal pumps
         label = f"{ent['name']}-{len(procs) + 1}"
         p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              start_new_session=True, preexec_fn=_die_with_parent,
@@ -706,6 +742,11 @@ def supervise(entities: list[dict]) -> int:
             mine.append(pump)
         pumps += mine
         procs.append((label, p, mine))
+
+    def start_due() -> None:
+        while waiting and time.monotonic() - started >= waiting[0].get("delay", 0.0):
+            start(waiting.pop(0))
+    start_due()
     reported: set[int] = set()
     code = 0
 
@@ -721,12 +762,13 @@ def supervise(entities: list[dict]) -> int:
             if rc not in (0, -signal.SIGINT):
                 code = 1
             print(f"[INFO] [{label}]: process has finished cleanly [pid {p.pid}]" if rc == 0
-                  else f"[ERROR] [{label}]: process has died [pid {p.pid}, exit code {rc}]",
-                  flush=True)
+                  else f"[ERROR] [{label}]: process has died [pid {p.pid}, exit code {rc}, "
+                  f"cmd '{' '.join(p.args)}'].", flush=True)
 
-    while not stop.is_set() and any(p.poll() is None for _, p, _ in procs):
+    while not stop.is_set() and (waiting or any(p.poll() is None for _, p, _ in procs)):
         report_ended()
-        stop.wait(0.1)
+        stop.wait(0.05)
+        start_due()
     if received:
         name = {signal.SIGINT: "user interrupted with ctrl-c (SIGINT)"}.get(
             received[0], f"signal {signal.Signals(received[0]).name} received")

@@ -1,4 +1,4 @@
-# Launch files run by both the upstream `ros2 launch` (record_nodes.py writes what the node
+# Launch files run by both the upstream `ros2 launch` (record_launch.py writes what the node
 # got into node_cases.json) and ours (tests/test_launch_fallback.py). REPORT is replaced by
 # the path of report_node.py. Each case is one YAML launch file.
 - case: param types, untyped and typed

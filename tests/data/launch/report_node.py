@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """A node that says what its launcher gave it, as one line, then ends: its argv without
 the ROS arguments, name, namespace, every parameter with its type, and where the
-relative topic `chatter` resolves to (remaps). Used by record_nodes.py (upstream) and
+relative topic `chatter` resolves to (remaps). Used by record_launch.py (upstream) and
 tests/test_launch_fallback.py (ours) on the same launch files."""
 import json
 import sys

@@ -1,0 +1,88 @@
+# Launch files whose processes' output both launchers must print alike (groups, keep,
+# scoped text, timer, exec_name, process labels, the died line). Recorded from the upstream
+# `ros2 launch` by record_launch.py into output_cases.json; REPORT is report_node.py.
+- case: scoped given as the text 'false' is true
+  launch: |
+    launch:
+    - arg: {name: x, default: outer}
+    - group:
+        scoped: 'false'
+        children:
+        - let: {name: y, value: leaked}
+    - executable: {cmd: "echo A $(var x)", output: screen}
+- case: scoped given as the text 'false' keeps its let inside
+  launch: |
+    launch:
+    - group:
+        scoped: 'false'
+        children:
+        - let: {name: y, value: leaked}
+    - executable: {cmd: "echo E $(var y)", output: screen}
+- case: scoped false (a YAML bool) lets its let out
+  launch: |
+    launch:
+    - group:
+        scoped: false
+        children:
+        - let: {name: y, value: leaked}
+    - executable: {cmd: "echo F $(var y)", output: screen}
+- case: forwarding false with keep
+  launch: |
+    launch:
+    - arg: {name: x, default: outer}
+    - let: {name: z, value: zz}
+    - group:
+        forwarding: false
+        keep: [{name: x, value: "$(var x)"}, {name: w, value: "$(var z)-w"}]
+        children:
+        - executable: {cmd: "echo B $(var x) $(var w)", output: screen}
+    - executable: {cmd: "echo B2 $(var z)", output: screen}
+- case: forwarding false hides what keep does not name
+  launch: |
+    launch:
+    - let: {name: z, value: zz}
+    - group:
+        forwarding: false
+        keep: [{name: w, value: "$(var z)-w"}]
+        children:
+        - executable: {cmd: "echo B $(var z)", output: screen}
+- case: keep with forwarding adds to what is forwarded
+  launch: |
+    launch:
+    - let: {name: z, value: zz}
+    - group:
+        keep: [{name: w, value: "w"}]
+        children:
+        - executable: {cmd: "echo B3 $(var z) $(var w)", output: screen}
+- case: keep without a value
+  launch: |
+    launch:
+    - group:
+        keep: [{name: w}]
+        children:
+        - executable: {cmd: "echo K", output: screen}
+- case: exec_name labels a node's output, a timer starts later
+  launch: |
+    launch:
+    - node: {exec: REPORT, exec_name: nodelabel, output: screen}
+    - timer:
+        period: 1.5
+        children:
+        - executable: {cmd: "echo T", output: screen}
+- case: a timer's period from a substitution
+  launch: |
+    launch:
+    - timer:
+        period: '$(eval 0.5)'
+        children:
+        - executable: {cmd: "echo T2", output: screen}
+- case: exec_name on an executable
+  launch: |
+    launch:
+    - executable: {cmd: "echo D", exec_name: mylabel, output: screen}
+- case: labels are the executable not the node name, and a death says its cmd
+  launch: |
+    launch:
+    - node: {exec: REPORT, name: renamed, output: screen}
+    - executable: {cmd: "sh -c 'exit 3'", name: named_exe, output: screen}
+    - executable: {cmd: "sh -c 'echo x; exit 4'", output: screen}

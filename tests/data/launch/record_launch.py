@@ -1,0 +1,68 @@
+"""Record what the upstream `ros2 launch` (launch/launch_ros, Jazzy) does with the cases of
+node_cases.yaml (what a node gets: argv, name, namespace, typed parameters, remaps) and
+output_cases.yaml (the lines its processes and the launcher print); writes node_cases.json
+and output_cases.json beside them, which tests/test_launch_fallback.py compares our
+fallback against. A file upstream refuses is recorded as null.
+
+Run with the upstream ros2 first on PATH (see README.md here), e.g.
+    PATH=/path/to/upstream/bin:$PATH python tests/data/launch/record_launch.py
+The node is report_node.py: it prints one REPORT line and ends.
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import yaml
+
+HERE = Path(__file__).parent
+RECORDED_WITH = ("launch 3.4.3, launch_ros 0.26.6 (ros2/launch, ros2/launch_ros jazzy "
+                 "branches)")
+
+
+def launch(ros2: str, text: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "case.launch.yaml"
+        path.write_text(text.replace("REPORT", str(HERE / "report_node.py")))
+        return subprocess.run([ros2, "launch", str(path)], capture_output=True, text=True,
+                              timeout=60, env=env or dict(os.environ))
+
+
+def report(res: subprocess.CompletedProcess) -> dict | None:
+    for line in res.stdout.splitlines():
+        if "REPORT " in line:
+            return json.loads(line[line.index("REPORT ") + 7:])
+    return None
+
+
+def output_lines(res: subprocess.CompletedProcess) -> list[str] | None:
+    """The process lines, sorted (processes interleave), pids as N; the launcher's own
+    [launch] lines are left out. None: the file was refused (nothing started)."""
+    lines = res.stdout.splitlines() + res.stderr.splitlines()
+    kept = sorted(re.sub(r"pid \[?\d+", "pid N", x).replace(str(HERE / "report_node.py"),
+                                                               "REPORT")
+                  for x in lines if x.startswith("[") and "[launch]" not in x)
+    return kept or None
+
+
+def main() -> None:
+    ros2 = shutil.which("ros2")
+    print(f"recording with {ros2}", file=sys.stderr)
+    for name, what in (("node_cases", report), ("output_cases", output_lines)):
+        out = []
+        for case in yaml.safe_load((HERE / f"{name}.yaml").read_text()):
+            got = what(launch(ros2, case["launch"]))
+            out.append({"case": case["case"], "got": got})
+            print(f"{case['case']}: {got}", file=sys.stderr)
+        (HERE / f"{name}.json").write_text(json.dumps(
+            {"recorded_with": RECORDED_WITH, "cases": out}, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
