@@ -214,7 +214,18 @@ def test_hostile_files_and_values_are_one_line_each(tmp_path):
                                           "    return LaunchDescription([])\n")
     cases.append((tmp_path / "p.launch.py", {}, "is a Python launch file: .*real `ros2 launch`"))
     (tmp_path / "x.launch.xml").write_text('<launch><node pkg="a" exec="b"/></launch>\n')
-    cases.append((tmp_path / "x.launch.xml", {}, "is an XML launch file: .*YAML frontend only"))
+    cases.append((tmp_path / "x.launch.xml", {}, r"x.launch.xml:1: package 'a' not found"))
+    bomb = ('<?xml version="1.0"?>\n<!DOCTYPE l [<!ENTITY a "aaaaaaaaaa">'
+            '<!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;">]>\n<launch><arg name="x" '
+            'default="&b;"/></launch>\n')
+    (tmp_path / "bomb.launch.xml").write_text(bomb)
+    cases.append((tmp_path / "bomb.launch.xml", {}, "bomb.launch.xml:2: a DOCTYPE is not allowed"))
+    (tmp_path / "cut.launch.xml").write_text('<launch><node pkg="a" exec=')
+    cases.append((tmp_path / "cut.launch.xml", {}, "cut.launch.xml is not valid XML"))
+    (tmp_path / "odd.launch.xml").write_text('<launch><node exec="sh"><what/></node></launch>')
+    cases.append((tmp_path / "odd.launch.xml", {}, r"odd.launch.xml:1: <what> inside <node>"))
+    (tmp_path / "root.launch.xml").write_text('<robot/>')
+    cases.append((tmp_path / "root.launch.xml", {}, "the root element is <robot>"))
     for path, cli, message in cases:
         t0 = time.monotonic()
         with pytest.raises(CliError, match=message) as err:
@@ -251,9 +262,9 @@ def test_nodes_get_what_the_upstream_launch_gave_them(tmp_path):
     from rosproc import fresh_domain
     env = ros_env(fresh_domain())
     wrong = []
-    for case, recorded in zip(cases, data["cases"]):
-        path = tmp_path / "case.launch.yaml"
-        path.write_text(case["launch"].replace("REPORT", report))
+    for case, recorded in zip(cases, data["cases"], strict=True):
+        path = tmp_path / ("case.launch.xml" if "xml" in case else "case.launch.yaml")
+        path.write_text(case.get("launch", case.get("xml")).replace("REPORT", report))
         got = None
         try:
             entities: list = []
@@ -286,8 +297,8 @@ def test_the_launcher_prints_what_the_upstream_launch_printed(tmp_path):
     env = ros_env(fresh_domain())
     ros2 = shutil.which("ros2", path=env["PATH"])
     wrong = []
-    for case, recorded in zip(cases, data["cases"]):
-        res = launch(ros2, case["launch"], env)
+    for case, recorded in zip(cases, data["cases"], strict=True):
+        res = launch(ros2, case, env)
         got = output_lines(res)
         if got is None:
             assert res.returncode != 0 and res.stdout + res.stderr, case["case"]

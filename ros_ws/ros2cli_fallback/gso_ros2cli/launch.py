@@ -312,7 +312,7 @@ def _ros_value(value) -> str:
 
 # The YAML frontend's vocabulary this launcher implements, by entity: its attributes.
 # Anything else is refused with its key and line (never silently ignored).
-COMMON = {"if", "unless", "__line__"}
+COMMON = {"if", "unless", "__line__", "__xml__"}  # (__xml__: read from an XML file)
 ENTITIES = {
     "arg": {"name", "default", "description", "choice"},
     "let": {"name", "value"},
@@ -326,7 +326,8 @@ ENTITIES = {
     "set_env": {"name", "value"}, "unset_env": {"name"},
 }
 OUTPUTS = ("log", "screen", "both")
-LISTS = {"param", "remap", "env", "arg", "children", "choice", "keep"}  # the attributes that are lists
+# the attributes that are lists
+LISTS = {"param", "remap", "env", "arg", "children", "choice", "keep"}
 SCALARS = (str, int, float, bool, type(None))
 # what launch_yaml reads as text only (a number or a bool there is its TypeError)
 TEXT = {"if", "unless", "name", "default", "description", "value", "namespace", "file",
@@ -387,15 +388,23 @@ def collect(path: str, scope: Scope, entities: list, shown: list | None = None,
     """Resolve a launch file into processes, in order, as `ros2 launch` would. including:
     the files that include this one (a file that includes itself is refused)."""
     real = os.path.realpath(path)
-    frontend = {".py": "a Python launch file", ".xml": "an XML launch file"}.get(
-        os.path.splitext(path)[1].lower())
-    if frontend:  # (a clear line, never "not valid YAML")
-        raise CliError(f"launch: {path} is {frontend}: this fallback reads the YAML frontend "
-                       "only (*.launch.yaml); run it with the real `ros2 launch` of a ROS 2 "
-                       "Jazzy install (ros-jazzy-launch-ros)")
+    kind = os.path.splitext(path)[1].lower()
+    if kind == ".py":  # (a clear line, never "not valid YAML")
+        raise CliError(f"launch: {path} is a Python launch file: this fallback reads the "
+                       "YAML and XML frontends (*.launch.yaml, *.launch.xml); run it with "
+                       "the real `ros2 launch` of a ROS 2 Jazzy install (ros-jazzy-launch-ros)")
     if real in including:
         chain = " -> ".join([*including[including.index(real):], real])
         raise CliError(f"launch: {path} includes itself ({chain})")
+    if kind == ".xml":
+        try:
+            with open(path, "rb") as f:
+                data = f.read(1 << 24)
+        except OSError as exc:
+            raise CliError(f"launch: cannot read {path}: {exc.strerror or exc}") from None
+        from .launch_xml import parse
+        _entities(parse(path, data), path, scope, entities, shown, (*including, real))
+        return
     try:
         with open(path, "rb") as f:
             text = f.read(1 << 24).decode("utf-8")
@@ -444,6 +453,9 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
                                   "(Jazzy's form: choice: [{value: a}, {value: b}])")
             choices = [str(c["value"]) for c in choice]
             if choices and name in scope.configs and scope.configs[name] not in choices:
+                print(f'[ERROR] [launch.actions.declare_launch_argument]: Argument "{name}" '
+                      f'provided value "{scope.configs[name]}" is not valid. Valid options '
+                      f'are: {choices}', file=sys.stderr, flush=True)  # (launch's line)
                 raise where.error(f"argument '{name}' is '{scope.configs[name]}', not one of "
                                   f"{choices}")
         elif kind == "let":
@@ -463,7 +475,7 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
             forwarding = _flag(body, "forwarding", where)
             inner = scope.child(forwarding) if _flag(body, "scoped", where) else scope
             for kept in body.get("keep", []):  # (launch: evaluated outside, set inside)
-                if not isinstance(kept, dict) or set(kept) - {"__line__"} != {"name", "value"}:
+                if not isinstance(kept, dict) or set(kept) - COMMON != {"name", "value"}:
                     raise where.error("each 'keep' of a group is {name: ..., value: ...}")
                 inner.configs[substitute(str(kept["name"]), scope, where)] = substitute(
                     str(kept["value"]), scope, where)
@@ -525,7 +537,12 @@ def _param_args(params: list, scope: Scope, where: Where, prefix: str = "") -> l
         if "param" in p:
             out += _param_args(p["param"], scope, where, name + ".")
             continue
-        value = _param_value(p["value"], p.get("type"), scope, where, name)
+        if "value" not in p:
+            raise where.error(f"parameter '{name}' has no value")
+        raw, as_text = p["value"], bool(p.get("__xml__"))
+        if as_text and "value-sep" in p:  # (XML: one text, split into the list's items)
+            raw = raw.split(p["value-sep"]) if raw else []
+        value = _param_value(raw, p.get("type"), scope, where, name, as_text)
         out += ["-p", f"{name}:={_ros_value(value)}"]
     return out
 
@@ -539,11 +556,13 @@ def _has_substitution(text, where: Where) -> bool:
         not isinstance(piece, str) for piece in parse_template(text, where))
 
 
-def _param_value(raw, kind: str | None, scope: Scope, where: Where, name: str):
+def _param_value(raw, kind: str | None, scope: Scope, where: Where, name: str,
+                 as_text: bool = False):
     """A parameter's value as launch_ros' YAML frontend makes it (measured against it:
     tests/data/launch/node_cases.json). The value keeps its YAML type - a quoted '100'
     is a string - and `type` must then be that type exactly; only text that holds a
-    substitution is read after substituting, as YAML (or as `type` says)."""
+    substitution is read after substituting, as YAML (or as `type` says). as_text (XML,
+    where every value is text): every value is read so."""
     def refuse(why: str):
         return where.error(f"parameter '{name}': {why}")
     if kind is not None and kind not in PARAM_TYPES:
@@ -554,20 +573,22 @@ def _param_value(raw, kind: str | None, scope: Scope, where: Where, name: str):
         if not raw:
             raise refuse("an empty list (a parameter's type cannot be told from it)")
         item_kind = kind[8:] if kind and kind.startswith("list_of_") else None
-        value = [_scalar_param(v, item_kind, scope, where, refuse) for v in raw]
+        value = [_scalar_param(v, item_kind, scope, where, refuse, as_text) for v in raw]
         if len({type(v) for v in value}) > 1:
             raise refuse(f"the list {raw!r} mixes types (a parameter list has one type)")
         return value
     if kind is not None and kind.startswith("list_of_"):
         raise refuse(f"type {kind} takes a YAML list, got {raw!r}")
-    value = _scalar_param(raw, None if kind == "yaml" else kind, scope, where, refuse)
+    value = _scalar_param(raw, None if kind == "yaml" else kind, scope, where, refuse,
+                          as_text)
     if isinstance(value, list) and len({type(v) for v in value}) > 1:
         raise refuse(f"{value!r} mixes types (a parameter list has one type)")
     return value
 
 
-def _scalar_param(raw, kind: str | None, scope: Scope, where: Where, refuse):
-    if _has_substitution(raw, where):
+def _scalar_param(raw, kind: str | None, scope: Scope, where: Where, refuse,
+                  as_text: bool = False):
+    if (as_text and isinstance(raw, str)) or _has_substitution(raw, where):
         text = substitute(raw, scope, where)
         if kind == "str":
             return text

@@ -221,3 +221,51 @@
         output: screen
         param:
         - {name: p, value: '$(var n): 1'}
+- case: "xml: param values and types"
+  xml: |
+    <launch>
+      <arg name="n" default="3"/>
+      <node exec="REPORT" output="screen" name="x_node" namespace="ns" args="--a 'b c'">
+        <param name="int_text" value="100"/>
+        <param name="float_text" value="0.01"/>
+        <param name="bool_text" value="true"/>
+        <param name="word" value="hello"/>
+        <param name="as_str" value="100" type="str"/>
+        <param name="from_var" value="$(var n)"/>
+        <param name="from_var_str" value="$(var n)" type="str"/>
+        <param name="listed" value="2, 5, 8" value-sep=", "/>
+        <param name="listed_f" value="2., 5., 8." value-sep=", "/>
+        <param name="listed_s" value="'2', '5', '8'" value-sep=", "/>
+        <param name="listed_str" value="2, 5, 8" value-sep=", " type="list_of_str"/>
+        <param name="yaml_list" value="[1, 2]"/>
+        <param name="empty" value="''"/>
+        <param name="group">
+          <param name="inner" value="2"/>
+        </param>
+        <remap from="chatter" to="talk"/>
+      </node>
+    </launch>
+- case: "xml: groups, namespaces, let, include-free"
+  xml: |
+    <launch>
+      <let name="who" value="world"/>
+      <group>
+        <push-ros-namespace namespace="outer"/>
+        <node exec="REPORT" output="screen">
+          <param name="greeting" value="hello-$(var who)"/>
+        </node>
+      </group>
+    </launch>
+- case: "xml: an unknown attribute"
+  xml: |
+    <launch>
+      <node exec="REPORT" output="screen" respawn_me="true"/>
+    </launch>
+- case: "xml: a param type int on text"
+  xml: |
+    <launch>
+      <node exec="REPORT" output="screen">
+        <param name="p" value="5" type="int"/>
+        <param name="q" value="5" type="float"/>
+      </node>
+    </launch>

@@ -86,3 +86,36 @@
     - node: {exec: REPORT, name: renamed, output: screen}
     - executable: {cmd: "sh -c 'exit 3'", name: named_exe, output: screen}
     - executable: {cmd: "sh -c 'echo x; exit 4'", output: screen}
+- case: "xml: scoped false lets its let out, forwarding false with keep, timer"
+  xml: |
+    <launch>
+      <let name="z" value="zz"/>
+      <group scoped="false">
+        <let name="y" value="leaked"/>
+      </group>
+      <group forwarding="false">
+        <keep name="w" value="$(var z)-w"/>
+        <executable cmd="echo X1 $(var w)" output="screen"/>
+      </group>
+      <timer period="0.5">
+        <executable cmd="echo X2 $(var y)" output="screen"/>
+      </timer>
+    </launch>
+- case: "xml: an arg with choices"
+  xml: |
+    <launch>
+      <arg name="mode" default="slow">
+        <choice value="slow"/>
+        <choice value="fast"/>
+      </arg>
+      <executable cmd="echo X3 $(var mode)" output="screen"/>
+    </launch>
+- case: "xml: an arg outside its choices"
+  xml: |
+    <launch>
+      <arg name="mode" default="medium">
+        <choice value="slow"/>
+        <choice value="fast"/>
+      </arg>
+      <executable cmd="echo X4 $(var mode)" output="screen"/>
+    </launch>

@@ -26,10 +26,13 @@ RECORDED_WITH = ("launch 3.4.3, launch_ros 0.26.6 (ros2/launch, ros2/launch_ros 
                  "branches)")
 
 
-def launch(ros2: str, text: str, env: dict | None = None) -> subprocess.CompletedProcess:
+def launch(ros2: str, case: dict, env: dict | None = None) -> subprocess.CompletedProcess:
+    """Run a case (its `launch` text: YAML; its `xml` text: XML) with `ros2 launch`."""
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "case.launch.yaml"
-        path.write_text(text.replace("REPORT", str(HERE / "report_node.py")))
+        kind = "xml" if "xml" in case else "yaml"
+        path = Path(tmp) / f"case.launch.{kind}"
+        path.write_text(case.get("launch", case.get("xml")).replace(
+            "REPORT", str(HERE / "report_node.py")))
         return subprocess.run([ros2, "launch", str(path)], capture_output=True, text=True,
                               timeout=60, env=env or dict(os.environ))
 
@@ -57,7 +60,7 @@ def main() -> None:
     for name, what in (("node_cases", report), ("output_cases", output_lines)):
         out = []
         for case in yaml.safe_load((HERE / f"{name}.yaml").read_text()):
-            got = what(launch(ros2, case["launch"]))
+            got = what(launch(ros2, case))
             out.append({"case": case["case"], "got": got})
             print(f"{case['case']}: {got}", file=sys.stderr)
         (HERE / f"{name}.json").write_text(json.dumps(
