@@ -1,8 +1,9 @@
 """ros2 bag record -o DIR (TOPICS... | -a), ros2 bag info DIR, ros2 bag play DIR
 
-Writes rosbag2's MCAP storage: DIR/DIR_0.mcap with the CDR bytes as received
-(raw subscriptions, no re-serialisation), `ros2msg` schemas with their
-dependencies, and DIR/metadata.yaml, so Foxglove and real rosbag2 read it.
+Writes rosbag2's MCAP storage (DIR/DIR_0.mcap, the default) or its sqlite3 storage
+(`-s sqlite3`: DIR/DIR_0.db3) with the CDR bytes as received (raw subscriptions, no
+re-serialisation), `ros2msg` schemas with their dependencies, and DIR/metadata.yaml, so
+Foxglove, rosbags and real rosbag2 read it; plays and reads both (bag_storage.py).
 """
 
 from __future__ import annotations
@@ -10,24 +11,30 @@ from __future__ import annotations
 import argparse
 import re
 import signal
-import struct
 import sys
 import threading
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import yaml
-from ament_index_python.packages import get_package_share_directory
 from rclpy.qos import QoSProfile
 
 from gso_msgs_py import drain
 
+from .bag_storage import (
+    SUFFIX,
+    WRITERS,
+    SplitWriter,
+    bag_metadata,
+    read_file,
+    schema_text,
+    storage_files,
+)
 from .common import CliError, CliNode, get_interface, hidden, matching_qos, qos_for_topic
 
-NS_PER_S = 1_000_000_000
+__all__ = ["SplitWriter", "bag_metadata", "schema_text"]  # (tests use them from here)
 
-SEPARATOR = "=" * 80
+NS_PER_S = 1_000_000_000
 
 
 def add_parser(sub):
@@ -50,15 +57,15 @@ def add_parser(sub):
                    help="split the bag into files of at most this many seconds (0: one file)")
     v.add_argument("--node-name", default="rosbag2_recorder")
     v.add_argument("-o", "--output")
-    v.add_argument("-s", "--storage", default="mcap", choices=["mcap"])
+    v.add_argument("-s", "--storage", default="mcap", choices=sorted(SUFFIX))
     v = verbs.add_parser("info")
     v.add_argument("bag_path")
     v = verbs.add_parser("reindex", help="Reconstruct metadata.yaml from the bag's files")
     v.add_argument("bag_path")
-    v.add_argument("-s", "--storage", default="mcap", choices=["mcap"])
+    v.add_argument("-s", "--storage", default="mcap", choices=sorted(SUFFIX))
     v = verbs.add_parser("play")
     v.add_argument("bag_path")
-    v.add_argument("-s", "--storage", default="mcap", choices=["mcap"])
+    v.add_argument("-s", "--storage", default="mcap", choices=sorted(SUFFIX))
     v.add_argument("-r", "--rate", type=_positive, default=1.0)
     v.add_argument("--topics", nargs="+", default=[], metavar="topic")
     v.add_argument("-e", "--regex", default="")
@@ -92,35 +99,7 @@ def _positive(text: str) -> float:
     return value
 
 
-def _msg_text(type_name: str) -> str:
-    pkg, kind, name = type_name.split("/")
-    path = Path(get_package_share_directory(pkg)) / kind / f"{name}.{kind}"
-    return path.read_text()
-
-
-def schema_text(type_name: str) -> str:
-    """The .msg text with every dependency appended, as rosbag2 stores it."""
-    parts = [_msg_text(type_name).rstrip("\n")]
-    seen = {type_name}
-    todo = [get_interface(type_name)]
-    while todo:
-        cls = todo.pop()
-        for ftype in cls.get_fields_and_field_types().values():
-            inner = ftype.split("<", 1)[-1].rstrip(">").split("[")[0].split(",")[0]
-            if "/" not in inner:
-                continue
-            pkg, name = inner.split("/")
-            full = f"{pkg}/msg/{name}"
-            if full in seen:
-                continue
-            seen.add(full)
-            parts.append(f"{SEPARATOR}\nMSG: {pkg}/{name}\n" + _msg_text(full).rstrip("\n"))
-            todo.append(get_interface(full))
-    return "\n".join(parts) + "\n"
-
-
-# rosbag2's metadata (Jazzy: version 9), as rosbag2_storage's yaml.hpp / qos.cpp write it
-METADATA_VERSION = 9
+# rosbag2's offered QoS in metadata (Jazzy: version 9), as rosbag2_storage's qos.cpp writes it
 INFINITE = {"sec": 9223372036, "nsec": 854775807}  # RMW_DURATION_INFINITE
 POLICY_NAMES = {  # rmw_qos_*_policy_to_str; discovery does not carry history and depth
     "history": {0: "system_default", 1: "keep_last", 2: "keep_all"},
@@ -152,31 +131,6 @@ def qos_entry(qos) -> dict:
             "avoid_ros_namespace_conventions": bool(qos.avoid_ros_namespace_conventions)}
 
 
-def bag_metadata(files: list[dict], channels: dict, counts: dict | None = None) -> dict:
-    """rosbag2_storage::BagMetadata as rosbag2 encodes it (version 9), over `files`
-    (path, start, end, count); counts: per-topic counts if not the channels' own."""
-    counts = {t: c["count"] for t, c in channels.items()} if counts is None else counts
-    start = min((f["start"] for f in files), default=0)
-    end = max((f["end"] for f in files), default=0)
-    return {
-        "version": METADATA_VERSION, "storage_identifier": "mcap",
-        "duration": {"nanoseconds": max(0, end - start)},
-        "starting_time": {"nanoseconds_since_epoch": start},
-        "message_count": sum(f["count"] for f in files),
-        "topics_with_message_count": [
-            {"topic_metadata": {"name": t, "type": c["type"], "serialization_format": "cdr",
-                                "offered_qos_profiles": c["qos"],
-                                "type_description_hash": c["hash"]},
-             "message_count": counts.get(t, 0)} for t, c in sorted(channels.items())
-            if t in counts],
-        "compression_format": "", "compression_mode": "",
-        "relative_file_paths": [f["path"] for f in files],
-        "files": [{"path": f["path"], "starting_time": {"nanoseconds_since_epoch": f["start"]},
-                   "duration": {"nanoseconds": max(0, f["end"] - f["start"])},
-                   "message_count": f["count"]} for f in files],
-        "custom_data": None, "ros_distro": "jazzy"}
-
-
 def main(args) -> int:
     if args.verb == "play":
         return play(args)
@@ -190,7 +144,7 @@ def load_metadata(bag: Path) -> dict:
     path = bag / "metadata.yaml"
     if not path.is_file():
         hint = (f" (an interrupted recording? `ros2 bag reindex {bag}` rebuilds it)"
-                if any(bag.glob("*.mcap")) else "")
+                if storage_files(bag) else "")
         raise CliError(f"Could not read metadata for {bag}: no metadata.yaml{hint}")
     try:
         meta = yaml.safe_load(path.read_text())["rosbag2_bagfile_information"]
@@ -201,70 +155,18 @@ def load_metadata(bag: Path) -> dict:
     except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError) as exc:
         what = f"missing {exc}" if isinstance(exc, KeyError) else type(exc).__name__
         raise CliError(f"{path} is not a rosbag2 metadata file ({what}); "
-                       f"`ros2 bag reindex {bag}` rebuilds it from the .mcap files") from None
+                       f"`ros2 bag reindex {bag}` rebuilds it from the bag's files") from None
     return meta
-
-
-def read_mcap(path: Path, warn) -> Iterator:
-    """(schema, channel, message) of every readable message of one MCAP file: a complete file in
-    log-time order through its index; a file without one (a recorder killed, a disk
-    full) or cut short, in file order up to where it breaks, with one warning."""
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
-    from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
-    try:
-        f = open(path, "rb")  # noqa: SIM115 - closed below
-    except OSError as exc:
-        warn(f"{path.name}: {exc.strerror or exc}; skipped")
-        return
-    with f:
-        try:
-            indexed = make_reader(f).get_summary() is not None
-        except (McapError, EOFError, ValueError, struct.error):
-            indexed = False  # no usable index: read it as a stream
-        if indexed:
-            f.seek(0)
-            count = 0
-            try:
-                for item in make_reader(f).iter_messages(log_time_order=True):
-                    count += 1
-                    yield item
-                return
-            except Exception as exc:  # noqa: BLE001 - a damaged chunk in an indexed file
-                warn(f"{path.name} is damaged ({type(exc).__name__}): {count} message(s) "
-                     f"read from it")
-                return
-        f.seek(0)
-        schemas, channels, count = {}, {}, 0
-        try:
-            for record in StreamReader(f, record_size_limit=1 << 30).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Message) and record.channel_id in channels:
-                    count += 1
-                    channel = channels[record.channel_id]
-                    yield schemas.get(channel.schema_id), channel, record
-            return  # complete after all
-        except Exception as exc:  # noqa: BLE001 - any broken tail (cut, bad chunk)
-            if path.stat().st_size == 0:
-                warn(f"{path.name} is empty: nothing to read from it")
-                return
-            reason = type(exc).__name__
-        warn(f"{path.name} is not finished (an interrupted recording? it ends with "
-             f"{reason}): {count} message(s) read from it")
 
 
 def reindex(bag: Path, quiet: bool = False) -> int:
     """rosbag2's `ros2 bag reindex`: metadata.yaml made again from the readable messages
-    of the bag's .mcap files (<bag>_0.mcap, <bag>_1.mcap, ... in order)."""
+    of the bag's storage files (<bag>_0.mcap or .db3, <bag>_1..., in order)."""
     if not bag.is_dir():
         raise CliError(f"Bag directory {bag} does not exist")
-    paths = sorted(bag.glob("*.mcap"), key=lambda p: (len(p.stem), p.stem))
+    paths = storage_files(bag)
     if not paths:
-        raise CliError(f"No .mcap files in {bag} to reindex")
+        raise CliError(f"No .mcap or .db3 files in {bag} to reindex")
 
     def warn(text):
         if not quiet:
@@ -278,11 +180,11 @@ def reindex(bag: Path, quiet: bool = False) -> int:
 
 
 def metadata_of(paths: list[Path], warn) -> dict:
-    """A bag's metadata from its .mcap files alone (what they hold that is readable)."""
+    """A bag's metadata from its storage files alone (what they hold that is readable)."""
     files, channels = [], {}
     for path in paths:
         f = {"path": path.name, "start": None, "end": 0, "count": 0}
-        for schema, channel, message in read_mcap(path, warn):
+        for schema, channel, message in read_file(path, warn):
             meta = channel.metadata or {}
             try:
                 qos = yaml.safe_load(meta.get("offered_qos_profiles", "")) or []
@@ -298,18 +200,22 @@ def metadata_of(paths: list[Path], warn) -> dict:
             f["end"] = max(f["end"], message.log_time)
         f["start"] = f["end"] if f["start"] is None else f["start"]
         files.append(f)
-    return bag_metadata(files, channels)
+    return bag_metadata(files, channels, storage="sqlite3" if paths and paths[0].suffix ==
+                        ".db3" else "mcap")
 
 
 def open_bag(path: str, warn=lambda _text: None) -> tuple[Path, dict]:
     """(the folder the bag's files are in, its metadata): a bag folder, or a single .mcap
-    file as rosbag2 opens one (its metadata from the file itself)."""
+    or .db3 file as rosbag2 opens one (its metadata from the file itself)."""
     p = Path(path)
-    if p.is_file() and p.suffix == ".mcap":
+    if p.is_file() and p.suffix in (".mcap", ".db3"):
         return p.parent, metadata_of([p], warn)
     if not p.is_dir():
         raise CliError(f"No storage could be initialized from the inputs: {path}")
     return p, load_metadata(p)
+
+
+PLAYER_DEPTH = 1000  # a reliable subscriber that matches late is repaired from this history
 
 
 def recorded_qos(profiles: list) -> QoSProfile:
@@ -318,7 +224,8 @@ def recorded_qos(profiles: list) -> QoSProfile:
     recorded: reliable)."""
     return matching_qos([(q.get("reliability") == "reliable",
                           q.get("durability") == "transient_local") for q in profiles],
-                        max([10] + [int(q.get("depth", 0)) for q in profiles]), True)
+                        max([PLAYER_DEPTH] + [int(q.get("depth", 0)) for q in profiles]),
+                        True)
 
 
 def play(args) -> int:
@@ -399,7 +306,7 @@ def play(args) -> int:
             warn(f"{path.name}, listed in metadata.yaml, is missing: its messages are not "
                  f"played")
     try:
-        executor.spin_once(timeout_sec=0.3)  # let subscribers match before the first message
+        _wait_for_subscribers(node, executor, pubs, stop)
         while not stop.is_set():
             if args.delay > 0:
                 stop.wait(args.delay)
@@ -418,6 +325,22 @@ def play(args) -> int:
     return 0
 
 
+def _wait_for_subscribers(node, executor, pubs: dict, stop, longest: float = 3.0) -> None:
+    """Before the first message: until each played topic has had a matched subscriber, as
+    many as the graph shows, for 1 s (at most `longest` s, for discovery), so that a subscriber
+    started before the player gets the whole bag (it got 1 of 20 after a fixed 0.3 s)."""
+    start, matched = time.monotonic(), None
+    while not stop.is_set() and time.monotonic() - start < longest:
+        executor.spin_once(timeout_sec=0.05)
+        if not all(0 < p.get_subscription_count() >= node.count_subscribers(p.topic_name)
+                   for p in pubs.values()):
+            matched = None
+        elif matched is None:
+            matched = time.monotonic()
+        elif time.monotonic() - matched >= 1.0:  # (the subscriber's side matches later)
+            return
+
+
 def _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn) -> None:
     """One pass over the bag: message k at wall start + (t_k - t_0) / rate."""
     from rosgraph_msgs.msg import Clock
@@ -428,7 +351,7 @@ def _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn) -> No
     for path in files:
         if not path.is_file():
             continue
-        for _schema, channel, message in read_mcap(path, warn):
+        for _schema, channel, message in read_file(path, warn):
             pub = pubs.get(channel.topic)
             if pub is None:
                 continue
@@ -452,100 +375,6 @@ def _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn) -> No
             if stop.is_set():
                 return
             pub.publish(bytes(message.data))
-
-
-class SplitWriter:
-    """MCAP files of at most `max_ns` each (0: one file), as rosbag2 names them
-    (<bag>_0.mcap, <bag>_1.mcap, ...): every file with the schemas and channels of the
-    topics it holds and its own `rosbag2` metadata record."""
-
-    CHUNK = 256 * 1024  # bytes: a chunk is written when it is this big ...
-    FLUSH_S = 1.0  # ... or this old: a killed recorder loses at most the last second
-
-    def __init__(self, out: Path, max_ns: int):
-        self.out, self.max_ns = out, max_ns
-        self.files: list[dict] = []  # path, start, end, count
-        self.channels: dict[str, dict] = {}  # topic -> type, qos, hash, count
-        self.writer = None
-        self._flushed = time.monotonic()
-
-    def _open(self, start: int) -> None:
-        from mcap.writer import Writer
-        name = f"{self.out.name}_{len(self.files)}.mcap"
-        self.stream = open(self.out / name, "wb")  # noqa: SIM115 - closed in _close
-        self.writer = Writer(self.stream, chunk_size=self.CHUNK)
-        self.writer.start(profile="ros2", library="gso_ros2cli")
-        self.schema_ids: dict[str, int] = {}  # one schema per type, as rosbag2's plugin
-        self.channel_ids: dict[str, int] = {}
-        self._file_counts: dict[str, int] = {}  # topic -> messages in this file
-        self.files.append({"path": name, "start": start, "end": start, "count": 0})
-
-    def _close(self) -> None:
-        if self.writer is None:
-            return
-        f = self.files[-1]
-        meta = bag_metadata([f], self.channels, counts=self._file_counts)
-        self.writer.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(
-            meta, sort_keys=False)})
-        self.writer.finish()
-        self.stream.close()
-        self.writer = None
-
-    def add_topic(self, topic: str, type_name: str, qos: list, type_hash: str) -> None:
-        self.channels[topic] = {"type": type_name, "qos": qos, "hash": type_hash, "count": 0}
-
-    def _channel(self, topic: str) -> int:
-        if topic not in self.channel_ids:
-            c = self.channels[topic]
-            if c["type"] not in self.schema_ids:
-                self.schema_ids[c["type"]] = self.writer.register_schema(
-                    name=c["type"], encoding="ros2msg", data=schema_text(c["type"]).encode())
-            self.channel_ids[topic] = self.writer.register_channel(
-                topic=topic, message_encoding="cdr", schema_id=self.schema_ids[c["type"]],
-                metadata={"offered_qos_profiles": yaml.safe_dump(c["qos"], sort_keys=False),
-                          "topic_type_hash": c["hash"]})
-            self._file_counts[topic] = 0
-        return self.channel_ids[topic]
-
-    def write(self, topic: str, data: bytes, log_time: int) -> None:
-        if self.writer is None or (self.max_ns and log_time - self.files[-1]["start"]
-                                   >= self.max_ns):
-            self._close()
-            self._open(log_time)
-        self.writer.add_message(channel_id=self._channel(topic), log_time=log_time,
-                                data=data, publish_time=log_time, sequence=0)  # (rosbag2: 0)
-        f = self.files[-1]
-        f["end"], f["count"] = log_time, f["count"] + 1
-        self.channels[topic]["count"] += 1
-        self._file_counts[topic] += 1
-
-    def flush_due(self) -> bool:
-        """Write the chunk in progress if it is FLUSH_S old (True: metadata worth
-        rewriting)."""
-        if self.writer is None or time.monotonic() - self._flushed < self.FLUSH_S:
-            return False
-        self.writer.flush()
-        self._flushed = time.monotonic()
-        return True
-
-    def metadata(self) -> dict:
-        return bag_metadata(self.files, self.channels)
-
-    def finish(self) -> dict:
-        if self.writer is None:  # nothing recorded: still a readable, empty bag
-            self._open(0)
-        self._close()
-        return self.metadata()
-
-    def abandon(self) -> None:
-        """After a write error: close the file as it is (its flushed chunks stay readable;
-        `ros2 bag reindex` counts them)."""
-        if self.writer is not None:
-            try:
-                self.stream.close()
-            except OSError:
-                pass
-            self.writer = None
 
 
 def recordable(topic: str, args, publishers: int, type_name: str = "") -> bool:
@@ -582,7 +411,7 @@ def record(args) -> int:
     except OSError as exc:
         raise CliError(f"Cannot create the output folder '{out}': "
                        f"{exc.strerror or exc}") from None
-    bag = SplitWriter(out, args.max_bag_duration * NS_PER_S)
+    bag = WRITERS[args.storage](out, args.max_bag_duration * NS_PER_S)
     stop = threading.Event()
     by_sub: dict = {}
     cli = CliNode("bag")
