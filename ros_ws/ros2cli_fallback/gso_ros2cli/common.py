@@ -247,8 +247,11 @@ class _Dumper(yaml.SafeDumper):
     pass
 
 
-_Dumper.add_representer(OrderedDict, lambda d, data: d.represent_mapping(
-    "tag:yaml.org,2002:map", data.items()))
+# (a message is a mapping whose style the emitter picks - block, unless inside a flow
+# sequence - as rosidl_runtime_py represents it; lists follow default_flow_style)
+_Dumper.add_representer(OrderedDict, lambda d, data: yaml.nodes.MappingNode(
+    "tag:yaml.org,2002:map", [(d.represent_data(k), d.represent_data(v))
+                              for k, v in data.items()]))
 
 
 def to_yaml(value, truncate_length=None, no_arr=False, no_str=False,
@@ -259,20 +262,32 @@ def to_yaml(value, truncate_length=None, no_arr=False, no_str=False,
                      sort_keys=False)
 
 
-def to_csv(value) -> str:
-    flat: list[str] = []
+def to_csv(value, truncate_length=None, no_arr=False, no_str=False) -> str:
+    """A message as rosidl_runtime_py's message_to_csv: its fields in order, a list as its
+    items (an empty list: an empty field), a message as its own fields, all by commas."""
+    kw = {"truncate_length": truncate_length, "no_arr": no_arr, "no_str": no_str}
 
-    def walk(v):
-        if isinstance(v, dict):
-            for x in v.values():
-                walk(x)
-        elif isinstance(v, list):
-            for x in v:
-                walk(x)
-        else:
-            flat.append(str(v))
-    walk(to_ordered(value))
-    return ",".join(flat)
+    def one(v, field_type=None) -> str:
+        if isinstance(v, (list, tuple, array.array, np.ndarray)):
+            if no_arr and field_type is not None:
+                return _abbreviated(v, field_type)
+            out = []
+            for i, item in enumerate(v):
+                if truncate_length is not None and i >= truncate_length:
+                    out.append("...")
+                    break
+                out.append(one(item))
+            return ",".join(out)
+        if hasattr(v, "get_fields_and_field_types"):
+            return to_csv(v, **kw)
+        if isinstance(v, str) and no_str:
+            return f"<string length: <{len(v)}>>"
+        if isinstance(v, (str, bytes)) and truncate_length is not None and \
+                len(v) > truncate_length:
+            v = v[:truncate_length] + (b"..." if isinstance(v, bytes) else "...")
+        return str(v)
+    return ",".join(one(getattr(value, f), t) for f, t in zip(
+        value.get_fields_and_field_types(), value.SLOT_TYPES, strict=True))
 
 
 def fill(msg, values, now=None) -> None:

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 import os
 import sys
+import time
 
 import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
@@ -11,7 +13,6 @@ from ament_index_python.packages import PackageNotFoundError, get_package_share_
 from .common import (
     CliError,
     CliNode,
-    absolute_node_name,
     add_strategy_args,
     fill,
     get_interface,
@@ -28,7 +29,9 @@ def add_parsers(sub):
     v.add_argument("-c", "--count-nodes", action="store_true",
                    help="Only display the number of nodes discovered")
     v = verbs.add_parser("info")
-    v.add_argument("node_name")
+    v.add_argument("node_name", help="the node's full name (with its namespace: /name)")
+    v.add_argument("--include-hidden", action="store_true",
+                   help="Display hidden topics, services, and actions as well")
     add_strategy_args(v)
     p.set_defaults(func=node_main)
     p = sub.add_parser("service", help="Various service related sub-commands")
@@ -43,14 +46,27 @@ def add_parsers(sub):
     v.add_argument("service_name")
     v.add_argument("service_type")
     v.add_argument("values", nargs="?", default="{}")
+    v.add_argument("--stdin", action="store_true", help="Read values from standard input")
+    v.add_argument("-r", "--rate", metavar="N", type=float,
+                   help="Repeat the call at a specific rate in Hz")
     p.set_defaults(func=service_main)
     p = sub.add_parser("interface", help="Show information about ROS interfaces")
     verbs = p.add_subparsers(dest="verb", required=True)
-    verbs.add_parser("show").add_argument("type")
+    v = verbs.add_parser("show")
+    v.add_argument("type", help="an interface (e.g. std_msgs/msg/String); '-' reads it from "
+                   "stdin")
+    comments = v.add_mutually_exclusive_group()
+    comments.add_argument("--all-comments", action="store_true",
+                          help="Show all comments, including for nested interface definitions")
+    comments.add_argument("--no-comments", action="store_true",
+                          help="Show no comments or whitespace")
     v = verbs.add_parser("list")
     for flag, name in (("-m", "--only-msgs"), ("-s", "--only-srvs"), ("-a", "--only-actions")):
         v.add_argument(flag, name, action="store_true")
-    verbs.add_parser("package").add_argument("package_name")
+    v = verbs.add_parser("package")
+    v.add_argument("package_name")
+    for flag, name in (("-m", "--only-msgs"), ("-s", "--only-srvs"), ("-a", "--only-actions")):
+        v.add_argument(flag, name, action="store_true")
     p.set_defaults(func=interface_main)
     p = sub.add_parser("pkg", help="Various package related sub-commands")
     verbs = p.add_subparsers(dest="verb", required=True)
@@ -81,8 +97,8 @@ def node_main(args) -> int:
                           file=sys.stderr)
                 print(*names, sep="\n")
             return 0
-        full = absolute_node_name(args.node_name)
-        if not cli.wait_for_node(full):
+        full = args.node_name  # (as ros2node: the full name, 'name' alone is not found)
+        if not full.startswith("/") or not cli.wait_for_node(full):
             raise CliError(f"Unable to find node '{args.node_name}'")
         name, ns = _split(full)
         n = cli.node
@@ -93,10 +109,14 @@ def node_main(args) -> int:
             ("Service Clients", n.get_client_names_and_types_by_node(name, ns)),
             ("Action Servers", []), ("Action Clients", [])]
         print(full)
-        for title, items in sections:
+        for title, items in sections:  # (ros2node: an empty section is an empty line)
             print(f"  {title}:")
-            for topic, types in sorted(items):
+            shown = [(t, types) for t, types in sorted(items)
+                     if args.include_hidden or not hidden(t)]
+            for topic, types in shown:
                 print(f"    {topic}: {', '.join(types)}")
+            if not shown:
+                print()
         return 0
 
 
@@ -117,14 +137,37 @@ def service_main(args) -> int:
                     continue
                 print(f"{name} [{', '.join(types)}]" if args.show_types else name)
             return 0
-        cls = get_interface(args.service_type, "srv")
-        request = cls.Request()
-        fill(request, yaml.safe_load(args.values))
-        name = args.service_name if args.service_name.startswith("/") else "/" + args.service_name
-        print(f"requester: making request: {request}\n")
-        response = cli.call(cls, name, request, timeout=None)
-        print(f"response:\n{response}\n")
-        return 0
+        return _call(cli, args)
+
+
+def _call(cli, args) -> int:
+    """As ros2service's call: waits for the service as long as it takes (saying so once),
+    calls it, once or at --rate Hz until stopped; the values from --stdin if asked."""
+    if args.rate is not None and args.rate <= 0:
+        raise CliError("rate must be greater than zero")
+    cls = get_interface(args.service_type, "srv")
+    request = cls.Request()
+    text = sys.stdin.buffer.read().decode() if args.stdin else args.values
+    try:
+        values = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise CliError(f"the values are not YAML: {' '.join(str(exc).split())}") from None
+    fill(request, values)
+    name = args.service_name if args.service_name.startswith("/") else "/" + args.service_name
+    client = cli.node.create_client(cls, name)
+    if not client.service_is_ready():
+        print("waiting for service to become available...", flush=True)
+        while not cli.spin_until(client.service_is_ready, 1.0):
+            pass
+    while True:
+        print(f"requester: making request: {request!r}\n", flush=True)
+        last = time.time()
+        future = client.call_async(request)
+        cli.spin_until(future.done, math.inf)
+        print(f"response:\n{future.result()!r}\n", flush=True)
+        if args.rate is None:
+            return 0
+        time.sleep(max(0.0, last + 1.0 / args.rate - time.time()))
 
 
 def _interfaces(package: str) -> list[str]:
@@ -139,7 +182,10 @@ def interface_main(args) -> int:
     if args.verb == "package":
         if args.package_name not in get_resources("rosidl_interfaces"):
             raise CliError(f"Unknown package name '{args.package_name}'")
-        print("\n".join(_interfaces(args.package_name)))
+        kinds = [k for k, flag in (("msg", args.only_msgs), ("srv", args.only_srvs),
+                                   ("action", args.only_actions)) if flag]
+        print("\n".join(i for i in _interfaces(args.package_name)
+                        if not kinds or i.split("/")[1] in kinds))
         return 0
     if args.verb == "list":  # as ros2interface list prints it
         every = [i for p in sorted(get_resources("rosidl_interfaces")) for i in _interfaces(p)]
@@ -153,20 +199,84 @@ def interface_main(args) -> int:
                     if name.split("/")[1] == kind:
                         print(f"    {name}")
         return 0
-    parts = args.type.split("/")
+    name = args.type
+    if name == "-":
+        name = sys.stdin.readline().strip()
+        if not name:
+            raise CliError("the passed value is empty")
+    show_interface(name, not args.no_comments, args.all_comments)
+    return 0
+
+
+PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16",
+              "uint16", "int32", "uint32", "int64", "uint64", "string", "wstring"}
+
+
+def _interface_path(name: str) -> str:
+    parts = name.split("/")
     if len(parts) != 3:
-        raise CliError(f"Invalid name '{args.type}': expected <pkg>/<msg|srv|action>/<Type>")
-    pkg, kind, name = parts
+        raise CliError(f"Invalid name '{name}'. Expected three parts separated by '/'")
+    pkg, kind, type_name = parts
     try:
         share = get_package_share_directory(pkg)
     except (PackageNotFoundError, ValueError):
         raise CliError(f"Unknown package '{pkg}'") from None
-    path = os.path.join(share, kind, f"{name}.{kind}")
+    path = os.path.join(share, kind, f"{type_name}.{kind}")
     if not os.path.isfile(path):
-        raise CliError(f"Could not find the interface '{args.type}'")
-    with open(path) as f:
-        print(f.read(), end="")
-    return 0
+        raise CliError(f"Could not find the interface '{name}'")
+    return path
+
+
+def _comment_start(text: str) -> int:
+    """Where a line's comment starts (its '#' outside a quoted string), or -1."""
+    quote = None
+    for i, ch in enumerate(text):
+        if quote:
+            quote = None if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch == "#":
+            return i
+    return -1
+
+
+def _nested(text: str, pkg: str) -> str | None:
+    """The message type a field line names, if not a primitive (pkg/msg/Type)."""
+    code = text[:_comment_start(text)] if _comment_start(text) >= 0 else text
+    words = code.split()
+    if len(words) < 2 or "=" in code.split(None, 1)[1].split()[0]:
+        return None  # (a constant, or no field)
+    base = words[0].split("[")[0].split("<=")[0]
+    if base in PRIMITIVES:
+        return None
+    owner, _, type_name = base.rpartition("/")
+    return f"{owner or pkg}/msg/{type_name}"
+
+
+def show_interface(name: str, comments: bool, nested_comments: bool, level: int = 0) -> None:
+    """An interface's text as ros2interface show prints it: the file's lines, each nested
+    message's definition indented under its field (one tab a level). Without comments, as
+    upstream: comment lines and blank lines go, a trailing comment is cut just before its
+    text - so a bare '#' line, an indented comment line and the '#' of a trailing comment
+    stay, as they do there (tests/data/cli/cli_cases.json)."""
+    pkg = name.split("/")[0]
+    with open(_interface_path(name)) as f:
+        lines = [line.rstrip() for line in f]
+    for text in lines:
+        shown = text
+        at = _comment_start(text) if text.strip() != "---" else -1
+        if not comments and at >= 0:
+            comment = text[at + 1:].strip()
+            if comment and at == 0:
+                continue  # a comment line (an indented one stays, as upstream)
+            if comment and text[:at].strip():
+                shown = text[:text.find(comment) - 1].strip()
+        if not comments and not shown.strip():
+            continue
+        print("\t" * level + shown if shown else "")
+        nested = _nested(text, pkg) if text.strip() != "---" else None
+        if nested:
+            show_interface(nested, nested_comments, nested_comments, level + 1)
 
 
 def pkg_main(args) -> int:

@@ -23,7 +23,6 @@ from .common import (
     hidden,
     qos_for_topic,
     to_csv,
-    to_ordered,
     to_yaml,
     topic_type,
 )
@@ -47,8 +46,19 @@ def add_parser(sub):
     v.add_argument("--truncate-length", "-l", type=int, default=128)
     v.add_argument("--no-arr", action="store_true", help="Don't print array fields of messages")
     v.add_argument("--no-str", action="store_true", help="Don't print string fields of messages")
-    v.add_argument("--flow-style", action="store_true")
+    v.add_argument("--flow-style", action="store_true",
+                   help="Print collections in the flow style (not available with csv format)")
+    v.add_argument("--no-lost-messages", action="store_true",
+                   help="Don't report when a message is lost")
+    v.add_argument("--raw", action="store_true", help="Echo the raw binary representation")
+    v.add_argument("--filter", dest="filter_expr", help="Python expression to filter "
+                   "messages that are printed; it can use Python builtins and m (the message)")
+    v.add_argument("--include-message-info", "-i", action="store_true",
+                   help="Shows the associated message info.")
     v.add_argument("--timeout", type=float, help="give up after this many seconds")
+    add_strategy_args(v)
+    v = verbs.add_parser("type", help="Print a topic's type")
+    v.add_argument("topic_name")
     add_strategy_args(v)
     v = verbs.add_parser("hz")
     v.add_argument("topic_name")
@@ -121,7 +131,7 @@ def main(args) -> int:
     with CliNode("topic", args) as cli:
         cli.discover(own=args.verb != "list")
         return {"list": _list, "echo": _echo, "hz": _hz, "info": _info,
-                "pub": _pub}[args.verb](cli, args)
+                "pub": _pub, "type": _type}[args.verb](cli, args)
 
 
 def _list(cli, args) -> int:
@@ -130,6 +140,14 @@ def _list(cli, args) -> int:
             continue
         print(f"{name} [{', '.join(types)}]" if args.show_types else name)
     return 0
+
+
+def _type(cli, args) -> int:
+    """As ros2topic: each type of the topic on a line; none: nothing printed, exit 1."""
+    types = dict(cli.topic_names_and_types()).get(args.topic_name, [])  # (as given)
+    for t in types:
+        print(t)
+    return 0 if types else 1
 
 
 def _resolve(cli, args):
@@ -150,29 +168,66 @@ def _field(msg, path):
 
 
 def _echo(cli, args) -> int:
+    """As ros2topic's echo: a message as YAML (--flow-style: collections of scalars in
+    flow style), --csv, a --field that is not a message printed as Python prints it,
+    --raw bytes, --filter on m, -i with the message info, lost messages reported."""
+    from rclpy.event_handler import SubscriptionEventCallbacks
     topic, cls = _resolve(cli, args)
     if args.field:
         _field(cls(), args.field)  # fail early on a bad field
+    where = {"__builtins__": __builtins__}
+    try:
+        test = compile(args.filter_expr, "--filter", "eval") if args.filter_expr else None
+    except SyntaxError as exc:
+        raise CliError(f"--filter {args.filter_expr!r} is not a Python expression: "
+                       f"{exc.msg}") from None
     done = {"n": 0}
-
     fmt = {"truncate_length": None if args.full_length else args.truncate_length,
            "no_arr": args.no_arr, "no_str": args.no_str}
 
-    def on_msg(msg):
-        value = _field(msg, args.field) if args.field else msg
-        if args.csv:
-            print(to_csv(value), flush=True)
-        elif hasattr(value, "get_fields_and_field_types"):
-            print(to_yaml(value, flow_style=args.flow_style, **fmt), end="---\n", flush=True)
-        else:
-            text = yaml.safe_dump(to_ordered(value, **fmt), default_flow_style=args.flow_style)
-            print(text.removesuffix("...\n"), end="---\n", flush=True)
+    def on_msg(msg, info):
+        value = msg if args.raw else (_field(msg, args.field) if args.field else msg)
+        try:
+            if test is not None and not eval(test, where, {"m": value}):  # noqa: S307
+                return
+        except Exception as exc:  # noqa: BLE001 - the user's expression (ros2cli: traceback)
+            raise CliError(f"--filter {args.filter_expr!r} failed on a message: "
+                           f"{type(exc).__name__}: {exc}") from None
         done["n"] += 1
-    cli.node.create_subscription(cls, topic, on_msg, _qos(cli, args, topic))
+        if args.include_message_info and not (args.csv and hasattr(value, "SLOT_TYPES")):
+            info_text = yaml.dump(_message_info(info))
+        if not hasattr(value, "get_fields_and_field_types"):  # raw bytes, a plain field
+            if args.include_message_info:
+                print("---Got new message, message info:---\n" + str(_message_info(info)) +
+                      "\n---Message data:---")
+            print(value, end="\n---\n", flush=True)
+        elif args.csv:
+            line = to_csv(value, **fmt)
+            if args.include_message_info:
+                line = ",".join(str(x) for x in _message_info(info).values()) + "," + line
+            print(line, flush=True)
+        else:
+            if args.include_message_info:
+                print(info_text, end="---\n")
+            print(to_yaml(value, flow_style=args.flow_style, **fmt), end="---\n", flush=True)
+
+    def lost(status):
+        print(f"A message was lost!!!\n\ttotal count change:{status.total_count_change}"
+              f"\n\ttotal count: {status.total_count}", flush=True)
+    events = SubscriptionEventCallbacks(message_lost=None if args.no_lost_messages else lost)
+    cli.node.create_subscription(cls, topic, on_msg, _qos(cli, args, topic), raw=args.raw,
+                                 event_callbacks=events)
     end = time.monotonic() + (args.timeout if args.timeout else math.inf)
     while time.monotonic() < end and not (args.once and done["n"]):
         cli.executor.spin_once(timeout_sec=0.05)
     return 0 if (done["n"] or not args.once) else 1
+
+
+def _message_info(info) -> dict:
+    """rclpy's message info as ros2topic prints it."""
+    return {k: info[k] for k in ("source_timestamp", "received_timestamp",
+                                 "publication_sequence_number", "reception_sequence_number")
+            if k in info}
 
 
 def _hz(cli, args) -> int:
