@@ -212,6 +212,58 @@ def test_record_filters_service_events_and_all_as_rosbag2():
     assert bag.recordable("/other", both, 1) and bag.recordable("/only_this", both, 1)
     regex = parser.parse_args(["bag", "record", "-e", "^/only"])
     assert not bag.recordable("/other", regex, 1) and bag.recordable("/only_this", regex, 1)
+    # a hidden topic named on the command line needs --include-hidden-topics too (it was
+    # recorded without; rosbag2's TopicFilter checks hidden names after the lists)
+    named = parser.parse_args(["bag", "record", "/_hidden", "/shown"])
+    assert not bag.recordable("/_hidden", named, 1) and bag.recordable("/shown", named, 1)
+    named_hidden = parser.parse_args(["bag", "record", "/_hidden", "--include-hidden-topics"])
+    assert bag.recordable("/_hidden", named_hidden, 1)
+    assert not bag.recordable("/_hidden", named_hidden, 0)  # no publisher: as rosbag2
+
+
+def test_bag_info_topic_names_and_service_counts(ros, tmp_path):
+    """`bag info -t` (topic names only) and `-v` (each service's requests and responses,
+    counted from its events as rosbag2 counts them: distinct client and sequence number)."""
+    from gso_ros2cli.bag import SplitWriter, write_metadata
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+    from std_srvs.srv import SetBool
+    bag = tmp_path / "svc"
+    bag.mkdir()
+    w = SplitWriter(bag, 0)
+    w.add_topic("/chatter", "std_msgs/msg/String", [], "")
+    w.add_topic("/pause/_service_event", "std_srvs/srv/SetBool_Event", [], "")
+    w.write("/chatter", serialize_message(String(data="x")), 10**18)
+    t = 10**18
+    for seq, kinds in ((1, (0, 1, 2, 3)), (2, (0, 1)), (3, (1,))):  # 3 requests, 1 answered
+        for kind in kinds:
+            event = SetBool.Event()
+            event.info.event_type, event.info.sequence_number = kind, seq
+            event.info.client_gid = list(range(16))
+            t += 1000
+            w.write("/pause/_service_event", serialize_message(event), t)
+    write_metadata(bag, w.finish())
+    names = ros2(ros, "bag", "info", str(bag), "-t")
+    assert names.returncode == 0 and names.stdout == "/chatter\n", names
+    verbose = ros2(ros, "bag", "info", str(bag), "-v")
+    assert "Service information: Service: /pause | Type: std_srvs/srv/SetBool | Request " \
+           "Count: 3 | Response Count: 1 | Serialization Format: cdr" in verbose.stdout, verbose
+    plain = ros2(ros, "bag", "info", str(bag))
+    assert "Event Count: 7" in plain.stdout and "Messages:          1" in plain.stdout, plain
+    # the event's schema (no .srv file holds it) is written out from its fields; the
+    # file's messages are the events (mcap_ros2's parser refuses names with '_', as
+    # rosbag2's own event schemas are named, so rclpy decodes them here)
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+    with open(bag / "svc_0.mcap", "rb") as f:
+        reader = make_reader(f)
+        schemas = {s.name: s for s in reader.get_summary().schemas.values()}
+        kinds = [deserialize_message(m.data, SetBool.Event).info.event_type
+                 for _s, c, m in reader.iter_messages() if c.topic == "/pause/_service_event"]
+    text = schemas["std_srvs/srv/SetBool_Event"].data.decode()
+    assert text.startswith("service_msgs/ServiceEventInfo info\nstd_srvs/SetBool_Request[<=1]")
+    assert "MSG: std_srvs/SetBool_Response\nbool success\nstring message" in text
+    assert kinds == [0, 1, 2, 3, 0, 1, 1]
 
 
 def test_a_single_mcap_file_is_a_bag_for_info_and_play(ros, good_bag):

@@ -60,6 +60,10 @@ def add_parser(sub):
     v.add_argument("-s", "--storage", default="mcap", choices=sorted(SUFFIX))
     v = verbs.add_parser("info")
     v.add_argument("bag_path")
+    v.add_argument("-s", "--storage", default="", choices=["", *sorted(SUFFIX)])
+    v.add_argument("-t", "--topic-name", action="store_true", help="Only display topic names.")
+    v.add_argument("-v", "--verbose", action="store_true",
+                   help="Display request/response information for services")
     v = verbs.add_parser("reindex", help="Reconstruct metadata.yaml from the bag's files")
     v.add_argument("bag_path")
     v.add_argument("-s", "--storage", default="mcap", choices=sorted(SUFFIX))
@@ -136,7 +140,8 @@ def main(args) -> int:
         return play(args)
     if args.verb == "reindex":
         return reindex(Path(args.bag_path))
-    return record(args) if args.verb == "record" else info(args.bag_path)
+    return record(args) if args.verb == "record" else info(args.bag_path, args.topic_name,
+                                                           args.verbose)
 
 
 def load_metadata(bag: Path) -> dict:
@@ -378,25 +383,31 @@ def _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn) -> No
 
 
 def recordable(topic: str, args, publishers: int, type_name: str = "") -> bool:
-    """rosbag2's topic filter: -a (all published topics; hidden ones with
-    --include-hidden-topics), named topics, -e; then --exclude-topics and -x. Service
-    events (/<service>/_service_event) only with --all-services."""
+    """rosbag2's topic filter (rosbag2_transport TopicFilter, Jazzy), in its order: -a, or
+    a named topic, or -e; then --exclude-topics and -x; a hidden topic only with
+    --include-hidden-topics (named or not; said once); one without publishers only with
+    --include-unpublished-topics. Service events (/<service>/_service_event) only with
+    --all-services."""
     if is_service_event(topic, type_name):
         return args.all_services
+    named = {t if t.startswith("/") else "/" + t for t in args.topics + args.topics_positional}
+    if not (args.all or args.all_topics) and topic not in named and not (
+            args.regex and re.search(args.regex, topic)):
+        return False
     if topic in {t if t.startswith("/") else "/" + t for t in args.exclude_topics}:
         return False
     if args.exclude_regex and re.search(args.exclude_regex, topic):
         return False
-    if publishers == 0 and not args.include_unpublished_topics:
-        return False
-    named = {t if t.startswith("/") else "/" + t for t in args.topics + args.topics_positional}
-    if topic in named:
-        return True
     if hidden(topic) and not args.include_hidden_topics:
+        if not _HIDDEN_SAID:
+            _HIDDEN_SAID.append(topic)
+            print("[WARN] [rosbag2_transport]: Hidden topics are not recorded. Enable them "
+                  "with --include-hidden-topics", file=sys.stderr, flush=True)
         return False
-    if args.all or args.all_topics:  # (-a wins over -e, as in rosbag2)
-        return True
-    return bool(args.regex and re.search(args.regex, topic))
+    return publishers > 0 or args.include_unpublished_topics
+
+
+_HIDDEN_SAID: list = []
 
 
 def record(args) -> int:
@@ -508,9 +519,20 @@ def is_service_event(name: str, type_name: str) -> bool:
     return name.endswith("/_service_event") and type_name.endswith("_Event")
 
 
-def info(path: str) -> int:
-    """What rosbag2's `ros2 bag info` prints (rosbag2_py format_bag_metadata, Jazzy)."""
+def info(path: str, names_only: bool = False, verbose: bool = False) -> int:
+    """What rosbag2's `ros2 bag info` prints (rosbag2_py format_bag_metadata, Jazzy); -t:
+    the topic names only; -v: each service's request and response counts, read from its
+    recorded events."""
     folder, m = open_bag(path)
+    if names_only and verbose:
+        print("Warning! You have set both the '-t' and '-v' parameters. The '-t' parameter "
+              "will be ignored.")
+    elif names_only:
+        for t in m["topics_with_message_count"]:
+            md = t["topic_metadata"]
+            if not is_service_event(md["name"], md["type"]):
+                print(md["name"])
+        return 0
     # (rosbag2 counts the bag's folder, metadata.yaml included; a single file: the file)
     size = Path(path).stat().st_size if Path(path).is_file() else \
         sum(f.stat().st_size for f in folder.iterdir() if f.is_file())
@@ -539,12 +561,40 @@ def info(path: str) -> int:
     lines.append(f"Service:           {len(services)}")
     if not services:
         lines.append("Service information: ")
+    counts = _service_counts(folder, m, services) if verbose else {}
     for i, t in enumerate(services):
         md = t["topic_metadata"]
         head = "Service information: " if i == 0 else " " * 21
         name = md["name"][: -len("/_service_event")]
-        lines.append(f"{head}Service: {name} | Type: {md['type'][:-len('_Event')]} | Event "
-                     f"Count: {t['message_count']} | Serialization Format: "
-                     f"{md['serialization_format']}")
-    print("\n".join(lines))
+        count = (f"Request Count: {counts[md['name']][0]} | Response Count: "
+                 f"{counts[md['name']][1]}" if verbose else
+                 f"Event Count: {t['message_count']}")
+        lines.append(f"{head}Service: {name} | Type: {md['type'][:-len('_Event')]} | {count} | "
+                     f"Serialization Format: {md['serialization_format']}")
+    print("\n".join(lines) + ("\n" if verbose else ""))
     return 0
+
+
+def _service_counts(folder: Path, meta: dict, services: list) -> dict:
+    """topic -> (requests, responses): the distinct (client, sequence number) of each
+    kind among a service's recorded events (service_msgs/ServiceEventInfo), as rosbag2."""
+    from rclpy.serialization import deserialize_message
+    wanted = {}
+    for t in services:
+        md = t["topic_metadata"]
+        try:
+            wanted[md["name"]] = get_interface(md["type"][:-len("_Event")], "srv").Event
+        except CliError:
+            pass
+    seen = {name: (set(), set()) for name in (t["topic_metadata"]["name"] for t in services)}
+    for path in (folder / f for f in meta["relative_file_paths"]):
+        if not path.is_file():
+            continue
+        for _schema, channel, message in read_file(path, lambda _text: None):
+            event = wanted.get(channel.topic)
+            if event is None:
+                continue
+            info = deserialize_message(bytes(message.data), event).info
+            key = (bytes(info.client_gid), info.sequence_number)
+            seen[channel.topic][0 if info.event_type in (0, 1) else 1].add(key)
+    return {name: (len(req), len(resp)) for name, (req, resp) in seen.items()}

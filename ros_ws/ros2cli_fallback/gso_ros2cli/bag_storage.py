@@ -23,30 +23,63 @@ SEPARATOR = "=" * 80
 SUFFIX = {"mcap": ".mcap", "sqlite3": ".db3"}
 
 
-def _msg_text(type_name: str) -> str:
-    pkg, kind, name = type_name.split("/")
-    path = Path(get_package_share_directory(pkg)) / kind / f"{name}.{kind}"
-    return path.read_text()
+IDL_NAMES = {"double": "float64", "float": "float32", "boolean": "bool", "octet": "byte"}
+
+
+def _definition(cls) -> tuple[str, list]:
+    """A message class's .msg text (its file when it has one) and the classes it uses. A
+    generated type without a file (a service's _Request/_Response/_Event) is written from
+    its fields, in .msg syntax."""
+    from rosidl_parser import definition as d
+    module = cls.__module__.split(".")
+    pkg, kind = module[0], module[1]
+    used, lines = [], []
+
+    def name_of(t) -> str:
+        if isinstance(t, d.NamespacedType):
+            used.append(get_interface("/".join([*t.namespaces, t.name])))
+            return f"{t.namespaces[0]}/{t.name}"
+        if isinstance(t, d.BoundedString):
+            return f"string<={t.maximum_size}"
+        if isinstance(t, (d.UnboundedString, d.UnboundedWString)):
+            return "string" if isinstance(t, d.UnboundedString) else "wstring"
+        return IDL_NAMES.get(t.typename, t.typename)
+    for field, t in zip(cls.get_fields_and_field_types(), cls.SLOT_TYPES, strict=True):
+        if isinstance(t, d.Array):
+            text = f"{name_of(t.value_type)}[{t.size}]"
+        elif isinstance(t, d.BoundedSequence):
+            text = f"{name_of(t.value_type)}[<={t.maximum_size}]"
+        elif isinstance(t, d.UnboundedSequence):
+            text = f"{name_of(t.value_type)}[]"
+        else:
+            text = name_of(t)
+        lines.append(f"{text} {field}")
+    path = None
+    try:
+        path = Path(get_package_share_directory(pkg)) / kind / f"{cls.__name__}.{kind}"
+    except (LookupError, ValueError):
+        pass
+    if path is not None and path.is_file() and kind == "msg":
+        return path.read_text(), used
+    return "\n".join(lines) + "\n", used
 
 
 def schema_text(type_name: str) -> str:
     """The .msg text with every dependency appended, as rosbag2 stores it."""
-    parts = [_msg_text(type_name).rstrip("\n")]
+    top = get_interface(type_name)
+    parts = [_definition(top)[0].rstrip("\n")]
     seen = {type_name}
-    todo = [get_interface(type_name)]
+    todo = [top]
     while todo:
-        cls = todo.pop()
-        for ftype in cls.get_fields_and_field_types().values():
-            inner = ftype.split("<", 1)[-1].rstrip(">").split("[")[0].split(",")[0]
-            if "/" not in inner:
-                continue
-            pkg, name = inner.split("/")
-            full = f"{pkg}/msg/{name}"
+        for dep in _definition(todo.pop())[1]:
+            module = dep.__module__.split(".")
+            full = f"{module[0]}/{module[1]}/{dep.__name__}"
             if full in seen:
                 continue
             seen.add(full)
-            parts.append(f"{SEPARATOR}\nMSG: {pkg}/{name}\n" + _msg_text(full).rstrip("\n"))
-            todo.append(get_interface(full))
+            parts.append(f"{SEPARATOR}\nMSG: {module[0]}/{dep.__name__}\n" +
+                         _definition(dep)[0].rstrip("\n"))
+            todo.append(dep)
     return "\n".join(parts) + "\n"
 
 
