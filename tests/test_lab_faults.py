@@ -203,8 +203,44 @@ def test_a_state_file_of_another_robot_is_refused_at_start(ros):
     Homeokinetic(2, 2).save(state)
     rc, out = exits_with_one_line(controller(ros, {"n_sensors": 3, "state_file": str(state)}))
     assert rc == 2 and "2 sensors x 2 motors" in out, out
-    rc, out = exits_with_one_line(controller(ros, {}))  # no size at all
-    assert rc == 2 and "n_sensors is not set" in out, out
+
+
+def test_with_no_size_given_the_first_usable_sensor_message_sizes_the_controller(ros):
+    """`ros2 run gso_controller homeokinetic` - the first command a user types - exited
+    with "n_sensors is not set". Now the first sensor message gives the size (bounded:
+    a message of 2000 values is refused with its reason, and so is an empty one), the
+    log says what was taken, and later messages of another size are refused."""
+    ctl = controller(ros, {})
+    assert ros.probe.spin_until(lambda: "takes its size from the first message on "
+                                "/sensors" in ctl.output(), 30), ctl.output()
+    diag, c_msgs = [], []
+    ros.probe.node.create_subscription(DiagnosticArray, "/diagnostics", diag.append, 10)
+    ros.probe.node.create_subscription(Float64MultiArray, "/homeokinetic/C", c_msgs.append,
+                                       contract.MONITOR_QOS)
+    pub = ros.probe.node.create_publisher(JointState, "sensors",
+                                          contract.stream_qos("realtime"))
+    assert ros.probe.spin_until(lambda: pub.get_subscription_count() > 0, 30)
+    def refused_for(values, reason) -> bool:  # (sent again until the reader has matched)
+        for _ in range(50):
+            pub.publish(contract.vector_msg(values, [], 1))
+            if ros.probe.spin_until(lambda: reason in diagnostics(diag).get(
+                    "last_rejection", ""), 0.5):
+                return True
+        return False
+    assert refused_for([0.1] * 2000, "2000 values; a robot's size is 1 to 1000"), diagnostics(diag)
+    assert refused_for([], "0 values; a robot's size is 1 to 1000"), diagnostics(diag)
+    assert diagnostics(diag)["n_sensors"] == "from the first sensor message"
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})  # 3 sensors, 3 motors
+    assert ros.probe.spin_until(lambda: "n_sensors = 3, n_motors = 3: taken from the first "
+                                "sensor message" in ctl.output(), 60), ctl.output()
+    assert ros.probe.spin_until(lambda: len(c_msgs) > 20, 30)
+    assert [d.size for d in c_msgs[-1].layout.dim] == [3, 3]
+    assert ros.probe.spin_until(lambda: diagnostics(diag).get("n_sensors") == "3", 10)
+    before = int(diagnostics(diag)["rejected_sensor_messages"])
+    pub.publish(contract.vector_msg([0.1, 0.2], [], 10**12))  # another size: refused
+    assert ros.probe.spin_until(lambda: int(diagnostics(diag)["rejected_sensor_messages"])
+                                > before, 10)
+    assert ctl.alive()
 
 
 def test_a_failing_periodic_save_is_reported_retried_and_the_node_keeps_running(ros):

@@ -2,8 +2,9 @@
 
 A thin shell around `homeokinesis.Homeokinetic`:
 - its size comes from the parameters `n_sensors`, `n_motors` (or from a state
-  file that matches them), never from a message: a reading of another size is
-  rejected and counted;
+  file that matches them, or from `sensor_joints`); with none of them, from the first
+  sensor message (1 to 1000 values, said in the log); after that a reading of another
+  size is rejected and counted;
 - realtime: a `rate_hz` timer on the node clock (follows /clock with
   use_sim_time) takes the waiting sensor messages itself (a flood costs the loop
   only the reader's bounded history) and steps the core on the newest valid one;
@@ -25,6 +26,7 @@ that is damaged or not ours.
 from __future__ import annotations
 
 import time
+from types import SimpleNamespace
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -40,6 +42,7 @@ from gso_msgs_py.node_main import release_freed_memory, run
 from gso_msgs_py.node_params import StartupError, check_overrides, declare
 
 from . import controller_params, state_file
+from .state_file import MAX_SIZE
 from .homeokinesis import CONTROLLERS, Controller, params_from_saved, warm_up
 from .intake import LockstepJoin, Refused, StampPolicy, Teaching, TeachingBoard
 from .teachers import apply_teaching
@@ -138,8 +141,15 @@ class HomeokineticNode(Node):
         # last (the callbacks above run only once spinning starts), so that the node is
         # complete when it says "loaded": refuses to start on a state file that is not
         # ours or does not fit
-        self.ctl = self._create_controller()
-        self._robot_interface()
+        self.ctl: Controller | None = self._create_controller()
+        self._adopt_error = ""
+        if self.ctl is None:
+            self.get_logger().info(
+                f"n_sensors is not set: the controller takes its size from the first message "
+                f"on {self.resolve_topic_name(contract.SENSORS)} (1 to {MAX_SIZE} values); "
+                "or give -p n_sensors:=N")
+        else:
+            self._robot_interface()
 
     def _robot_interface(self) -> None:
         """sensor_joints, sensor_scale/offset, motor_scale checked against the sizes."""
@@ -168,24 +178,27 @@ class HomeokineticNode(Node):
 
     # ------------------------------------------------------------ parameters
     def _apply_params(self, changes: dict) -> None:
-        if any(s.name in changes for s in self.core_specs):
+        if getattr(self, "ctl", None) is not None and any(
+                s.name in changes for s in self.core_specs):
             self.ctl.update_params(**core_params(self.cfg).runtime_values())
 
     # ------------------------------------------------------------ state file
-    def _create_controller(self) -> Controller:
+    def _create_controller(self, adopted: int = 0) -> Controller | None:
         """The controller from the parameters, with the learned state of
         `state_file` when there is a usable one. StartupError (the node does not
         start, the file is left as it is) for a file that is not ours or a size
-        that does not fit; a damaged file of ours is moved aside (.corrupt.N)."""
+        that does not fit; a damaged file of ours is moved aside (.corrupt.N). None:
+        no size is known yet (n_sensors 0, no state file, no sensor_joints): the first
+        sensor message gives it (`adopted`)."""
         params = core_params(self.cfg)
-        n, m = self.cfg["n_sensors"], self.cfg["n_motors"]
+        n, m = self.cfg["n_sensors"] or adopted, self.cfg["n_motors"]
         path = self.cfg["state_file"]
         saved = self._read_state_file(path) if path else None
+        joints = [j for j in self.cfg["sensor_joints"] if j]
         if n == 0:
-            if saved is None:
-                raise StartupError("n_sensors is not set: give the robot's number of sensors "
-                                   "(e.g. -p n_sensors:=3) or a state_file to continue from")
-            n, m = saved.n, m or saved.m
+            if saved is None and not joints:
+                return None
+            n, m = (saved.n, m or saved.m) if saved is not None else (len(joints), m)
         m = m or n
         if saved is not None and saved.kind != self.cfg["controller"]:
             raise StartupError(
@@ -247,6 +260,8 @@ class HomeokineticNode(Node):
         path = self.cfg["state_file"]
         if not path:
             return "no state_file set"
+        if self.ctl is None:
+            return "nothing to save: no sensor message has sized the controller yet"
         self._last_save = time.monotonic()
         try:
             written = self.ctl.save(path)
@@ -269,10 +284,34 @@ class HomeokineticNode(Node):
         return super().destroy_node()
 
     # ------------------------------------------------------------ inputs
+    def _adopt(self, data: bytes) -> bool:
+        """The first sensor message sizes the controller (n_sensors not given)."""
+        try:
+            n = contract.vector_size_from_raw(data, MAX_SIZE, "first sensor message")
+            self.ctl = self._create_controller(adopted=n)
+            self._robot_interface()
+        except contract.BadMessage as exc:
+            self._reject(Refused(str(exc)))
+            return False
+        except StartupError as exc:  # (sensor_scale etc. of another size: said once)
+            self.ctl = None
+            if not self._adopt_error:
+                self.get_logger().error(f"cannot size the controller by the first sensor "
+                                        f"message ({n} values): {exc}")
+            self._adopt_error = str(exc)
+            self._reject(Refused(str(exc)))
+            return False
+        self.get_logger().info(
+            f"n_sensors = {self.ctl.n}, n_motors = {self.ctl.m}: taken from the first sensor "
+            f"message; every later one must have {self.ctl.n} values")
+        return True
+
     def _reading(self, data: bytes) -> tuple[np.ndarray, int] | None:
         """A serialized sensor message checked for size, values and stamp; None
         (counted, reason kept for /diagnostics) when it must not be used."""
         self._arrival_wall = time.monotonic()
+        if self.ctl is None and not self._adopt(data):
+            return None
         try:
             if self._sensor_joints:
                 x, stamp = contract.joints_from_raw(data, self._sensor_joints,
@@ -331,6 +370,11 @@ class HomeokineticNode(Node):
         self._try_lockstep()
 
     def _on_teaching(self, kind: str, data: bytes) -> None:
+        if self.ctl is None:  # (sized by the first sensor message: not yet)
+            self.counters["rejected_teaching_messages"] += 1
+            self.throttled.warning("teaching", "teaching dropped: no controller yet (it is "
+                                   "sized by the first sensor message)")
+            return
         try:
             if kind == "reward":
                 value, stamp = contract.vector_from_raw(data, 1, "reward", allow_empty=True)
@@ -443,6 +487,8 @@ class HomeokineticNode(Node):
             return
         self.get_logger().warning(
             f"{why} for {self.cfg['sensor_timeout']} s: learning stopped, motors zeroed")
+        if self.ctl is None:  # (no size, so no motor command to zero)
+            return
         stamp = self.readings.current[1] if self.readings.current else 0
         self.pub_motors.publish(contract.vector_msg(np.zeros(self.ctl.m),
                                                     self._motor_names(), stamp))
@@ -486,7 +532,7 @@ class HomeokineticNode(Node):
         status = DiagnosticStatus(name="homeokinetic", hardware_id=self.get_namespace())
         rejected = (self.counters["rejected_sensor_messages"] + self.counters["old_stamps"]
                     + self.counters["rejected_teaching_messages"])
-        core = self.ctl.counters
+        core = self.ctl.counters if self.ctl is not None else SimpleNamespace(rejected_steps=0)
         rejecting = self._stale and self._sensors_rejected()
         if rejecting:
             status.level = DiagnosticStatus.ERROR
@@ -510,8 +556,9 @@ class HomeokineticNode(Node):
                   "last_rejection": self.readings.last_rejection,
                   "last_save_error": self._last_save_error,
                   "rejected_steps": core.rejected_steps, "gamma": self.cfg["gamma"],
-                  "learning_steps": self.ctl.t, "n_sensors": self.ctl.n,
-                  "n_motors": self.ctl.m}
+                  "learning_steps": self.ctl.t if self.ctl else 0,
+                  "n_sensors": self.ctl.n if self.ctl else "from the first sensor message",
+                  "n_motors": self.ctl.m if self.ctl else "from the first sensor message"}
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -527,7 +574,8 @@ class HomeokineticNode(Node):
         return response
 
     def _srv_reset(self, request, response):
-        self.ctl.reset()
+        if self.ctl is not None:
+            self.ctl.reset()
         self.board.clear()
         response.success, response.message = True, "controller reset to its initial state"
         return response

@@ -18,7 +18,8 @@ NODE_PARAMS = (
           choices=MODES, read_only=True),
     Param("rate_hz", 100.0, "realtime: control rate on the node clock, Hz", 1.0, 10000.0,
           read_only=True),
-    Param("n_sensors", 0, "number of sensors (the robot's); 0: from state_file", 0,
+    Param("n_sensors", 0, "number of sensors (the robot's); 0: from state_file, else "
+          "from sensor_joints, else the size of the first sensor message", 0,
           MAX_SIZE, read_only=True),
     Param("n_motors", 0, "number of motors; 0: as many as sensors", 0, MAX_SIZE,
           read_only=True),

@@ -164,6 +164,17 @@ def vector_from_raw(data: bytes, size: int, what: str,
     return vector_from_msg(msg, size, what), stamp
 
 
+def vector_size_from_raw(data: bytes, max_size: int, what: str) -> int:
+    """How many values a serialized JointState carries (1..max_size; its byte length
+    bounded before it is deserialized): to size a controller by its first reading."""
+    msg = _joint_state(data, max_vector_bytes(max_size), what, f" (at most {max_size} "
+                       "values)")
+    size = len(msg.position)
+    if not 0 < size <= max_size:
+        raise BadMessage(f"{what}: {size} values; a robot's size is 1 to {max_size}")
+    return size
+
+
 MAX_JOINTS = 1024  # joints a JointState from a robot may carry (its byte length bound)
 
 
