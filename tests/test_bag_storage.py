@@ -14,7 +14,7 @@ import yaml
 from rosproc import ros_env
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-from test_cli import ros2
+from test_cli import record_joint_states, ros2
 
 import gso_msgs_py as contract
 
@@ -68,17 +68,9 @@ def record(ros, bag, *flags) -> subprocess.Popen:
 def test_record_sqlite3_reads_back_with_rosbags_message_for_message(ros, tmp_path):
     from rosbags.rosbag2 import Reader
     bag = tmp_path / "rec"
-    rec = record(ros, bag, "-s", "sqlite3", "/probe_data")
-    pub = ros.probe.node.create_publisher(JointState, "/probe_data", contract.RELIABLE)
-    assert ros.probe.spin_until(lambda: pub.get_subscription_count() > 0, 30)
     sent = [[k * 0.25, -k, 1e-9 * k] for k in range(40)]
-    for k, values in enumerate(sent):
-        pub.publish(contract.vector_msg(values, ["a", "b", "c"], k * 10_000_000))
-        ros.probe.spin_for(0.01)
-    ros.probe.spin_for(1.0)
-    os.killpg(rec.pid, signal.SIGINT)
-    out, _ = rec.communicate(timeout=30)
-    assert rec.returncode == 0, out
+    done = record_joint_states(ros, bag, sent, "-s", "sqlite3")
+    assert done.returncode == 0, done.stdout
     assert [p.name for p in bag.iterdir()] and (bag / "rec_0.db3").is_file()
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["storage_identifier"] == "sqlite3" and meta["message_count"] == 40

@@ -127,21 +127,29 @@ def test_launch_starts_all_nodes_and_sigint_stops_them_all(ros):
     assert "[homeokinetic-2]" in out  # output prefixed with the process name
 
 
-def test_bag_record_writes_mcap_that_reads_back_with_the_same_messages(ros, tmp_path):
-    from mcap_ros2.reader import read_ros2_messages
-    bag = tmp_path / "bag"
-    rec = subprocess.Popen(["ros2", "bag", "record", "-o", str(bag), "/probe_data"],
+def record_joint_states(ros, bag, sent: list, *flags: str) -> subprocess.CompletedProcess:
+    """`ros2 bag record -o bag /probe_data` (plus flags) while `sent` goes out as
+    JointStates at ~100 Hz, then SIGINT: the recorder's exit code and output."""
+    rec = subprocess.Popen(["ros2", "bag", "record", "-o", str(bag), *flags, "/probe_data"],
                            env=ros_env(ros.domain), stdout=subprocess.PIPE,
                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
     pub = ros.probe.node.create_publisher(JointState, "/probe_data", contract.RELIABLE)
     assert ros.probe.spin_until(lambda: pub.get_subscription_count() > 0, 30)
-    sent = [[k * 0.5, -k, 1e-9 * k] for k in range(50)]
     for k, values in enumerate(sent):
         pub.publish(contract.vector_msg(values, ["a", "b", "c"], k * 10_000_000))
         ros.probe.spin_for(0.01)
     ros.probe.spin_for(1.0)
     os.killpg(rec.pid, signal.SIGINT)
-    rec.communicate(timeout=30)
+    out, _ = rec.communicate(timeout=30)
+    ros.probe.node.destroy_publisher(pub)
+    return subprocess.CompletedProcess(rec.args, rec.returncode, out)
+
+
+def test_bag_record_writes_mcap_that_reads_back_with_the_same_messages(ros, tmp_path):
+    from mcap_ros2.reader import read_ros2_messages
+    bag = tmp_path / "bag"
+    sent = [[k * 0.5, -k, 1e-9 * k] for k in range(50)]
+    record_joint_states(ros, bag, sent)
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["storage_identifier"] == "mcap" and meta["message_count"] == 50
     got = [list(m.ros_msg.position) for m in read_ros2_messages(str(bag / "bag_0.mcap"))]

@@ -29,7 +29,7 @@ import time
 from types import SimpleNamespace
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -37,14 +37,15 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 from std_srvs.srv import Trigger
 
 import gso_msgs_py as contract
+from gso_msgs_py.diagnostics import ERROR, OK, WARN, publish_status
 from gso_msgs_py.graph_watch import GraphWatch
 from gso_msgs_py.node_main import release_freed_memory, run
 from gso_msgs_py.node_params import StartupError, check_overrides, declare
 
 from . import controller_params, state_file
-from .state_file import MAX_SIZE
 from .homeokinesis import CONTROLLERS, Controller, params_from_saved, warm_up
 from .intake import LockstepJoin, Refused, StampPolicy, Teaching, TeachingBoard
+from .state_file import MAX_SIZE
 from .teachers import apply_teaching
 
 MAX_TAKE = 5000  # sensor messages taken per realtime tick at most (the reader keeps 200)
@@ -529,28 +530,21 @@ class HomeokineticNode(Node):
         now = time.monotonic()
         self._step_walls = [t for t in self._step_walls if now - t <= 2.0]
         rate = len(self._step_walls) / 2.0
-        status = DiagnosticStatus(name="homeokinetic", hardware_id=self.get_namespace())
         rejected = (self.counters["rejected_sensor_messages"] + self.counters["old_stamps"]
                     + self.counters["rejected_teaching_messages"])
         core = self.ctl.counters if self.ctl is not None else SimpleNamespace(rejected_steps=0)
         rejecting = self._stale and self._sensors_rejected()
         if rejecting:
-            status.level = DiagnosticStatus.ERROR
-            status.message = f"sensor messages rejected: {self.readings.last_rejection}"
+            level, message = ERROR, f"sensor messages rejected: {self.readings.last_rejection}"
         elif self._stale:
-            status.level, status.message = DiagnosticStatus.ERROR, "sensors stale"
+            level, message = ERROR, "sensors stale"
         elif self._last_save_error:
-            status.level = DiagnosticStatus.WARN
-            status.message = f"state file save failing: {self._last_save_error}"
-        elif self.watch.findings:
-            status.level = DiagnosticStatus.WARN
-            status.message = next(iter(self.watch.findings.values()))
+            level, message = WARN, f"state file save failing: {self._last_save_error}"
         elif rejected or core.rejected_steps:
-            status.level, status.message = DiagnosticStatus.WARN, "rejected inputs or steps"
+            level, message = WARN, "rejected inputs or steps"
         else:
-            status.level, status.message = DiagnosticStatus.OK, "running"
+            level, message = OK, "running"
         values = {**self.counters, "loop_rate_hz": f"{rate:.1f}",
-                  "findings": " | ".join(self.watch.findings.values()),
                   "sensor_age_s": f"{now - self._sensor_wall:.3f}",
                   "stale": self._stale and not rejecting, "sensors_rejected": rejecting,
                   "last_rejection": self.readings.last_rejection,
@@ -559,10 +553,8 @@ class HomeokineticNode(Node):
                   "learning_steps": self.ctl.t if self.ctl else 0,
                   "n_sensors": self.ctl.n if self.ctl else "from the first sensor message",
                   "n_motors": self.ctl.m if self.ctl else "from the first sensor message"}
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.pub_diag.publish(msg)
+        publish_status(self, self.pub_diag, "homeokinetic", self.get_namespace(), level,
+                       message, values, self.watch)
 
     # ------------------------------------------------------------ services
     def _srv_save(self, request, response):

@@ -18,13 +18,14 @@ from __future__ import annotations
 
 from collections import OrderedDict
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 import gso_msgs_py as contract
+from gso_msgs_py.diagnostics import OK, WARN, publish_status
 from gso_msgs_py.node_main import run
 from gso_msgs_py.node_params import NothingToRun, StartupError, check_overrides, declare
 
@@ -162,14 +163,10 @@ class TeacherNode(Node):
         self.throttled.warning("input", f"dropped: {exc}")
 
     def _publish_diagnostics(self) -> None:
-        status = DiagnosticStatus(name=self.get_name(), hardware_id=self.kind)
-        status.level = DiagnosticStatus.WARN if self.rejected else DiagnosticStatus.OK
-        status.message = "rejected inputs" if self.rejected else "running"
-        status.values = [KeyValue(key="published", value=str(self.published)),
-                         KeyValue(key="rejected_messages", value=str(self.rejected))]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.pub_diag.publish(msg)
+        publish_status(self, self.pub_diag, self.get_name(), self.kind,
+                       WARN if self.rejected else OK,
+                       "rejected inputs" if self.rejected else "running",
+                       {"published": self.published, "rejected_messages": self.rejected})
 
 
 def main(args=None):

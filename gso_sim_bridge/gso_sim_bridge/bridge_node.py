@@ -15,7 +15,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -26,6 +26,7 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 import gso_msgs_py as contract
+from gso_msgs_py.diagnostics import OK, WARN, publish_status
 from gso_msgs_py.graph_watch import GraphWatch
 from gso_msgs_py.node_main import run
 from gso_msgs_py.node_params import StartupError, check_overrides, declare
@@ -233,21 +234,13 @@ class SimBridge(Node):
     def _publish_diagnostics(self) -> None:
         self.watch.check()
         wall = time.monotonic() - self._wall_start
-        status = DiagnosticStatus(name="sim_bridge",
-                                  hardware_id=f"{self.cfg['robot']} ({self.cfg['physics']})")
-        bad = self.counters["rejected_motor_messages"]
-        status.level = DiagnosticStatus.WARN if bad or self.watch.findings else \
-            DiagnosticStatus.OK
-        status.message = "paused" if self.paused else f"running ({self.mode})"
-        if self.watch.findings:
-            status.message = next(iter(self.watch.findings.values()))
         values = {**self.counters, "sim_time": f"{self.sim_ns / 1e9:.3f}",
-                  "findings": " | ".join(self.watch.findings.values()),
                   "real_time_factor_achieved": f"{self.sim_ns / 1e9 / max(wall, 1e-9):.2f}"}
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.pub_diag.publish(msg)
+        publish_status(self, self.pub_diag, "sim_bridge",
+                       f"{self.cfg['robot']} ({self.cfg['physics']})",
+                       WARN if self.counters["rejected_motor_messages"] else OK,
+                       "paused" if self.paused else f"running ({self.mode})", values,
+                       self.watch)
 
 
 def main(args=None) -> None:
