@@ -63,7 +63,9 @@ def test_topic_echo_once_prints_a_sensor_message_as_yaml(ros):
     field = ros2(ros, "topic", "echo", "--once", "/odom", "--field", "child_frame_id")
     assert field.stdout.startswith("base_link")
     csv = ros2(ros, "topic", "echo", "--once", "/sensors", "--csv").stdout.strip().split(",")
-    assert len(csv) == 1 + 1 + 1 + 3 + 3  # sec, nanosec, frame_id, names, positions
+    # sec, nanosec, frame_id, names, positions, and the empty velocity and effort arrays as
+    # empty fields (as rosidl_runtime_py's message_to_csv; they were dropped, columns shifted)
+    assert len(csv) == 1 + 1 + 1 + 3 + 3 + 1 + 1 and csv[-2:] == ["", ""], csv
 
 
 @pytest.mark.solo
