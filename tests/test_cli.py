@@ -475,7 +475,8 @@ def test_the_everyday_commands_answer_as_ros2cli_and_alike_twenty_times(ros, tmp
         assert echo == "", echo  # a reliable reader does not match a best-effort writer
         echo = ros2(ros, "topic", "echo", "--once", "--qos-reliability", "best_effort",
                     "--field", "name", "/sensors", check=True).stdout
-        assert echo.startswith("- axis1_z\n- axis2_z\n- axis3_z\n---"), echo
+        # (a field that is not a message prints as Python prints it, as ros2topic)
+        assert echo.startswith("['axis1_z', 'axis2_z', 'axis3_z']\n---"), echo
         assert ros2(ros, "service", "type", "/sim_bridge/pause",
                     check=True).stdout == "std_srvs/srv/SetBool\n"
         every = ros2(ros, "param", "list", check=True).stdout
