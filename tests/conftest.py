@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import os
 import secrets
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +14,13 @@ from processes import VAR, end_owned
 from gso_msgs_py.dds import use_loopback_profile
 
 use_loopback_profile()  # before the first DDS participant of the test process
+
+# A run started in the background by a non-interactive shell (`make test &`, some CI
+# runners) inherits SIGINT ignored; Python then keeps it ignored, and so does every
+# process a test starts (an ignored signal stays ignored across exec): the Ctrl-C tests
+# would test nothing. A handler (not an ignore) is reset to the default in children.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 REPO = Path(__file__).resolve().parents[1]
 REFERENCE = REPO / "tests" / "data" / "sox"  # the Sox reference traces (see its README)
