@@ -36,9 +36,11 @@ def test_commands_print_what_upstream_ros2cli_printed(graph):
     cases = yaml.safe_load((DATA / "cli_cases.yaml").read_text())
     assert [c["args"] for c in cases] == [c["args"] for c in recorded], "re-record"
     ros2 = shutil.which("ros2", path=graph["PATH"])
+    from concurrent.futures import ThreadPoolExecutor
+    with ThreadPoolExecutor(4) as pool:  # (a command waiting for a name that is not there
+        answers = list(pool.map(lambda c: run(ros2, c, graph), cases))  # waits ~3 s)
     wrong = []
-    for case, want in zip(cases, recorded, strict=True):
-        got = run(ros2, case, graph)
+    for case, want, got in zip(cases, recorded, answers, strict=True):
         if got["stdout"] != want["stdout"] or (got["rc"] == 0) != (want["rc"] == 0):
             wrong.append(f"ros2 {' '.join(case['args'])} (exit {want['rc']} / ours "
                          f"{got['rc']}):\n--- upstream\n{want['stdout']}--- ours\n"
