@@ -51,6 +51,12 @@ def test_service_call_converts_a_string_as_rosidl_runtime_py_does(graph):
     res = ros2(graph, "service", "call", "/sim_bridge/pause", "std_srvs/srv/SetBool",
                "{data: 'yes'}")
     assert res.returncode == 0 and "message='paused'" in res.stdout, res.stdout + res.stderr
+    for rate in ("0", "-1", "nan", "inf"):  # (nan: a ValueError traceback in the sleep)
+        bad = ros2(graph, "service", "call", "/sim_bridge/pause", "std_srvs/srv/SetBool",
+                   "{data: true}", "-r", rate)
+        assert bad.returncode == 1 and bad.stderr == "rate must be greater than zero\n", bad
+    bad = ros2(graph, "service", "call", "/sim_bridge/pause", "std_srvs/srv/SetBool", "{a: [")
+    assert bad.returncode == 1 and bad.stderr.startswith("the values are not YAML"), bad
 
 
 def daemons(domain: int) -> list[int]:

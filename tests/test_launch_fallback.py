@@ -226,6 +226,13 @@ def test_hostile_files_and_values_are_one_line_each(tmp_path):
     cases.append((tmp_path / "odd.launch.xml", {}, r"odd.launch.xml:1: <what> inside <node>"))
     (tmp_path / "root.launch.xml").write_text('<robot/>')
     cases.append((tmp_path / "root.launch.xml", {}, "the root element is <robot>"))
+    # nested thousands deep (read recursively: a RecursionError traceback)
+    (tmp_path / "deep.launch.xml").write_text("<launch>" + "<group>" * 5000 +
+                                              "</group>" * 5000 + "</launch>")
+    cases.append((tmp_path / "deep.launch.xml", {}, "elements nested more than 100 deep"))
+    (tmp_path / "deep.launch.yaml").write_text("launch:\n" + "".join(
+        "  " * i + "- group:\n" for i in range(1, 3000)))
+    cases.append((tmp_path / "deep.launch.yaml", {}, "nested too deep"))
     for path, cli, message in cases:
         t0 = time.monotonic()
         with pytest.raises(CliError, match=message) as err:

@@ -416,11 +416,16 @@ def collect(path: str, scope: Scope, entities: list, shown: list | None = None,
     except yaml.YAMLError as exc:
         raise CliError(f"launch: {path} is not valid YAML: {' '.join(str(exc).split())}") \
             from None
+    except RecursionError:
+        raise CliError(f"launch: {path}: nested too deep to read") from None
     if not isinstance(doc, dict) or "launch" not in doc:
         raise CliError(f"launch: {path} is not a YAML launch file (no 'launch' key)")
     if not isinstance(doc["launch"] or [], list):
         raise CliError(f"launch: {path}: 'launch' must be a list of entities")
-    _entities(doc["launch"] or [], path, scope, entities, shown, (*including, real))
+    try:
+        _entities(doc["launch"] or [], path, scope, entities, shown, (*including, real))
+    except RecursionError:  # (a file nested thousands deep: one line, not a traceback)
+        raise CliError(f"launch: {path}: entities nested too deep") from None
 
 
 def _entities(items: list, path: str, scope: Scope, entities: list, shown,

@@ -23,6 +23,7 @@ CHILD_LISTS = {
 }
 HOLDS_ENTITIES = {"launch", "group", "timer"}
 BOOLS = {"scoped", "forwarding"}
+MAX_DEPTH = 100  # (read recursively: a deeper file is refused, not a RecursionError)
 
 
 class _Element:
@@ -47,6 +48,9 @@ def _tree(path: str, data: bytes) -> _Element:
     top: list[_Element] = []
 
     def start(tag, attrs):
+        if len(stack) >= MAX_DEPTH:
+            raise CliError(f"launch: {path}:{parser.CurrentLineNumber}: elements nested more "
+                           f"than {MAX_DEPTH} deep")
         el = _Element(tag, attrs, parser.CurrentLineNumber)
         (stack[-1].children if stack else top).append(el)
         stack.append(el)

@@ -143,8 +143,8 @@ def service_main(args) -> int:
 def _call(cli, args) -> int:
     """As ros2service's call: waits for the service as long as it takes (saying so once),
     calls it, once or at --rate Hz until stopped; the values from --stdin if asked."""
-    if args.rate is not None and args.rate <= 0:
-        raise CliError("rate must be greater than zero")
+    if args.rate is not None and not 0 < args.rate < math.inf:
+        raise CliError("rate must be greater than zero")  # (and finite)
     cls = get_interface(args.service_type, "srv")
     request = cls.Request()
     text = sys.stdin.buffer.read().decode() if args.stdin else args.values
