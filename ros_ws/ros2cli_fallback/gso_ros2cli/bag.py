@@ -311,7 +311,10 @@ def play(args) -> int:
             warn(f"{path.name}, listed in metadata.yaml, is missing: its messages are not "
                  f"played")
     try:
-        _wait_for_subscribers(node, executor, pubs, stop)
+        from . import daemon
+        graph = daemon.graph(args)  # (the settled graph: who listens to the bag's topics)
+        _wait_for_subscribers(node, executor, pubs, stop,
+                              graph.get("subscribers") if graph else None)
         while not stop.is_set():
             if args.delay > 0:
                 stop.wait(args.delay)
@@ -330,19 +333,29 @@ def play(args) -> int:
     return 0
 
 
-def _wait_for_subscribers(node, executor, pubs: dict, stop, longest: float = 3.0) -> None:
-    """Before the first message: until each played topic has had a matched subscriber, as
-    many as the graph shows, for 1 s (at most `longest` s, for discovery), so that a subscriber
-    started before the player gets the whole bag (it got 1 of 20 after a fixed 0.3 s)."""
+def _wait_for_subscribers(node, executor, pubs: dict, stop, listeners: dict | None,
+                          longest: float = 5.0, grace: float = 1.0) -> None:
+    """Before the first message: until the player's publishers have matched the
+    subscribers the daemon's settled graph shows on the played topics (`listeners`:
+    topic -> count), and have for `grace` s (the subscriber's side matches later), at
+    most `longest` s. So a subscriber started before the player gets the whole bag (with a
+    fixed 0.3 s it got as few as 1 of 20), and a bag nobody listens to starts at once.
+    Without a daemon (None): 1 s of discovery, then the same for what was found."""
     start, matched = time.monotonic(), None
     while not stop.is_set() and time.monotonic() - start < longest:
         executor.spin_once(timeout_sec=0.05)
-        if not all(0 < p.get_subscription_count() >= node.count_subscribers(p.topic_name)
-                   for p in pubs.values()):
+        now = time.monotonic()
+        if listeners is None and now - start < 1.0:
+            continue
+        want = {p: (listeners.get(p.topic_name, 0) if listeners is not None
+                    else node.count_subscribers(p.topic_name)) for p in pubs.values()}
+        if not any(want.values()):
+            return
+        if not all(p.get_subscription_count() >= n for p, n in want.items()):
             matched = None
         elif matched is None:
-            matched = time.monotonic()
-        elif time.monotonic() - matched >= 1.0:  # (the subscriber's side matches later)
+            matched = now
+        elif now - matched >= grace:
             return
 
 

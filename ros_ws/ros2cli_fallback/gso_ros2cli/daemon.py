@@ -191,7 +191,9 @@ def serve() -> None:
                         "stable_for": time.monotonic() - changed,
                         "nodes": node.get_node_names_and_namespaces(),
                         "topics": node.get_topic_names_and_types(),
-                        "services": node.get_service_names_and_types()}
+                        "services": node.get_service_names_and_types(),
+                        "subscribers": {t: node.count_subscribers(t)  # (for bag play)
+                                        for t, _ in node.get_topic_names_and_types()}}
                 try:
                     conn.sendall(json.dumps(answer).encode() + b"\n")
                 except OSError:
