@@ -243,6 +243,20 @@ def test_with_no_size_given_the_first_usable_sensor_message_sizes_the_controller
     assert ctl.alive()
 
 
+def test_a_first_message_the_mapping_cannot_take_is_refused_with_the_reason_said_once(ros):
+    """No n_sensors, sensor_scale of 2 values, a robot of 3: every message is refused
+    with the reason (the controller is not rebuilt for each), the log says it once."""
+    ctl = controller(ros, {"sensor_scale": [1.0, 2.0]})
+    diag = []
+    ros.probe.node.create_subscription(DiagnosticArray, "/diagnostics", diag.append, 10)
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
+    assert ros.probe.spin_until(lambda: int(diagnostics(diag).get(
+        "rejected_sensor_messages", 0)) > 100, 60), diagnostics(diag)
+    assert "sensor_scale needs 1 or 3 values, got 2" in diagnostics(diag)["last_rejection"]
+    assert diagnostics(diag)["n_sensors"] == "from the first sensor message"
+    assert ctl.output().count("cannot size the controller") == 1, ctl.output()
+
+
 def test_a_failing_periodic_save_is_reported_retried_and_the_node_keeps_running(ros):
     blocker = ros.tmp / "not_a_folder"
     blocker.write_text("x")

@@ -143,7 +143,7 @@ class HomeokineticNode(Node):
         # complete when it says "loaded": refuses to start on a state file that is not
         # ours or does not fit
         self.ctl: Controller | None = self._create_controller()
-        self._adopt_error = ""
+        self._adopt_failed: tuple[int, str] | None = None  # (size, why) it cannot take
         if self.ctl is None:
             self.get_logger().info(
                 f"n_sensors is not set: the controller takes its size from the first message "
@@ -289,6 +289,8 @@ class HomeokineticNode(Node):
         """The first sensor message sizes the controller (n_sensors not given)."""
         try:
             n = contract.vector_size_from_raw(data, MAX_SIZE, "first sensor message")
+            if self._adopt_failed and self._adopt_failed[0] == n:  # (not rebuilt each time)
+                raise StartupError(self._adopt_failed[1])
             self.ctl = self._create_controller(adopted=n)
             self._robot_interface()
         except contract.BadMessage as exc:
@@ -296,10 +298,10 @@ class HomeokineticNode(Node):
             return False
         except StartupError as exc:  # (sensor_scale etc. of another size: said once)
             self.ctl = None
-            if not self._adopt_error:
+            if self._adopt_failed is None:
                 self.get_logger().error(f"cannot size the controller by the first sensor "
                                         f"message ({n} values): {exc}")
-            self._adopt_error = str(exc)
+            self._adopt_failed = (n, str(exc))
             self._reject(Refused(str(exc)))
             return False
         self.get_logger().info(

@@ -66,20 +66,21 @@ def _definition(cls) -> tuple[str, list]:
 
 def schema_text(type_name: str) -> str:
     """The .msg text with every dependency appended, as rosbag2 stores it."""
-    top = get_interface(type_name)
-    parts = [_definition(top)[0].rstrip("\n")]
+    text, deps = _definition(get_interface(type_name))
+    parts = [text.rstrip("\n")]
     seen = {type_name}
-    todo = [top]
+    todo = [deps]  # (each definition read once: its text now, its dependencies later)
     while todo:
-        for dep in _definition(todo.pop())[1]:
+        for dep in todo.pop():
             module = dep.__module__.split(".")
             full = f"{module[0]}/{module[1]}/{dep.__name__}"
             if full in seen:
                 continue
             seen.add(full)
+            text, more = _definition(dep)
             parts.append(f"{SEPARATOR}\nMSG: {module[0]}/{dep.__name__}\n" +
-                         _definition(dep)[0].rstrip("\n"))
-            todo.append(dep)
+                         text.rstrip("\n"))
+            todo.append(more)
     return "\n".join(parts) + "\n"
 
 

@@ -472,9 +472,9 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
             else:
                 scope.env.pop(name, None)
         elif kind in ("push-ros-namespace", "push_ros_namespace"):
-            ns = substitute(str(body["namespace"]), scope, where).strip("/")
-            absolute = substitute(str(body["namespace"]), scope, where).startswith("/")
-            scope.namespace = ns if absolute else (
+            given = substitute(str(body["namespace"]), scope, where)
+            ns = given.strip("/")
+            scope.namespace = ns if given.startswith("/") else (
                 f"{scope.namespace}/{ns}".strip("/") if ns else scope.namespace)
         elif kind == "group":
             forwarding = _flag(body, "forwarding", where)
@@ -578,17 +578,20 @@ def _param_value(raw, kind: str | None, scope: Scope, where: Where, name: str,
         if not raw:
             raise refuse("an empty list (a parameter's type cannot be told from it)")
         item_kind = kind[8:] if kind and kind.startswith("list_of_") else None
-        value = [_scalar_param(v, item_kind, scope, where, refuse, as_text) for v in raw]
-        if len({type(v) for v in value}) > 1:
-            raise refuse(f"the list {raw!r} mixes types (a parameter list has one type)")
-        return value
+        return _one_type([_scalar_param(v, item_kind, scope, where, refuse, as_text)
+                          for v in raw], raw, refuse)
     if kind is not None and kind.startswith("list_of_"):
         raise refuse(f"type {kind} takes a YAML list, got {raw!r}")
     value = _scalar_param(raw, None if kind == "yaml" else kind, scope, where, refuse,
                           as_text)
-    if isinstance(value, list) and len({type(v) for v in value}) > 1:
-        raise refuse(f"{value!r} mixes types (a parameter list has one type)")
-    return value
+    return _one_type(value, value, refuse) if isinstance(value, list) else value
+
+
+def _one_type(values: list, shown, refuse) -> list:
+    """A parameter list has one type ([1, 2.5] and [a, 1] are refused, as upstream)."""
+    if len({type(v) for v in values}) > 1:
+        raise refuse(f"the list {shown!r} mixes types (a parameter list has one type)")
+    return values
 
 
 def _scalar_param(raw, kind: str | None, scope: Scope, where: Where, refuse,
@@ -753,7 +756,6 @@ def supervise(entities: list[dict]) -> int:
     waiting = sorted(entities, key=lambda e: e.get("delay", 0.0))  # (stable: file order)
 
     def start(ent: dict) -> None:
-        nonlocal pumps
         label = f"{ent['name']}-{len(procs) + 1}"
         p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              start_new_session=True, preexec_fn=_die_with_parent,
@@ -766,7 +768,7 @@ def supervise(entities: list[dict]) -> int:
                                     daemon=True)
             pump.start()
             mine.append(pump)
-        pumps += mine
+        pumps.extend(mine)
         procs.append((label, p, mine))
 
     def start_due() -> None:

@@ -240,9 +240,9 @@ def _comment_start(text: str) -> int:
     return -1
 
 
-def _nested(text: str, pkg: str) -> str | None:
-    """The message type a field line names, if not a primitive (pkg/msg/Type)."""
-    code = text[:_comment_start(text)] if _comment_start(text) >= 0 else text
+def _nested(code: str, pkg: str) -> str | None:
+    """The message type a field line (without its comment) names, if not a primitive
+    (pkg/msg/Type)."""
     words = code.split()
     if len(words) < 2 or "=" in code.split(None, 1)[1].split()[0]:
         return None  # (a constant, or no field)
@@ -264,7 +264,8 @@ def show_interface(name: str, comments: bool, nested_comments: bool, level: int 
         lines = [line.rstrip() for line in f]
     for text in lines:
         shown = text
-        at = _comment_start(text) if text.strip() != "---" else -1
+        separator = text.strip() == "---"
+        at = -1 if separator else _comment_start(text)
         if not comments and at >= 0:
             comment = text[at + 1:].strip()
             if comment and at == 0:
@@ -274,7 +275,7 @@ def show_interface(name: str, comments: bool, nested_comments: bool, level: int 
         if not comments and not shown.strip():
             continue
         print("\t" * level + shown if shown else "")
-        nested = _nested(text, pkg) if text.strip() != "---" else None
+        nested = None if separator else _nested(text[:at] if at >= 0 else text, pkg)
         if nested:
             show_interface(nested, nested_comments, nested_comments, level + 1)
 

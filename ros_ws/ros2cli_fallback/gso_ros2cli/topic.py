@@ -194,21 +194,19 @@ def _echo(cli, args) -> int:
             raise CliError(f"--filter {args.filter_expr!r} failed on a message: "
                            f"{type(exc).__name__}: {exc}") from None
         done["n"] += 1
-        if args.include_message_info and not (args.csv and hasattr(value, "SLOT_TYPES")):
-            info_text = yaml.dump(_message_info(info))
+        meta = _message_info(info) if args.include_message_info else None
         if not hasattr(value, "get_fields_and_field_types"):  # raw bytes, a plain field
-            if args.include_message_info:
-                print("---Got new message, message info:---\n" + str(_message_info(info)) +
-                      "\n---Message data:---")
+            if meta is not None:
+                print(f"---Got new message, message info:---\n{meta}\n---Message data:---")
             print(value, end="\n---\n", flush=True)
         elif args.csv:
             line = to_csv(value, **fmt)
-            if args.include_message_info:
-                line = ",".join(str(x) for x in _message_info(info).values()) + "," + line
+            if meta is not None:
+                line = ",".join(str(x) for x in meta.values()) + "," + line
             print(line, flush=True)
         else:
-            if args.include_message_info:
-                print(info_text, end="---\n")
+            if meta is not None:
+                print(yaml.dump(meta), end="---\n")
             print(to_yaml(value, flow_style=args.flow_style, **fmt), end="---\n", flush=True)
 
     def lost(status):
