@@ -28,6 +28,13 @@
         <transport_id>gso_udp_loopback</transport_id>
       </userTransports>
       <builtin>
+        <!-- A participant that joins is answered only by the others' periodic announcement
+             (Fast DDS 2.14, measured here: a new participant then waits 0-3 s for the
+             nodes already running, the default period being 3 s). 0.25 s makes a CLI call
+             or a node start see the graph within ~0.3 s; the lease (20 s) is unchanged. -->
+        <discovery_config>
+          <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+        </discovery_config>
         <metatrafficUnicastLocatorList>
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </metatrafficUnicastLocatorList>

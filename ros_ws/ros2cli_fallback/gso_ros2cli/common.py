@@ -74,9 +74,9 @@ class CliNode:
     def spin_for(self, seconds: float) -> None:
         self.spin_until(lambda: False, seconds)
 
-    def discover(self, minimum: float = 1.5, maximum: float = 6.0, own: bool = True) -> None:
-        """No daemon to ask: spin until the graph has been unchanged for 0.7 s (at least
-        1.5 s, or --spin-time). A graph without any other node does not count as settled
+    def discover(self, minimum: float = 0.6, maximum: float = 6.0, own: bool = True) -> None:
+        """No daemon to ask: spin until the graph has been unchanged for 0.4 s (at least
+        0.6 s, or --spin-time; participants announce themselves every 0.25 s). A graph without any other node does not count as settled
         (a busy machine can take seconds to discover a participant): then it waits up to
         `maximum`."""
         if self.spin_time is not None:
@@ -101,7 +101,7 @@ class CliNode:
             if now_seen != seen or not now_seen[0]:
                 seen, last_change = now_seen, time.monotonic()
             elif (time.monotonic() - start >= minimum
-                  and time.monotonic() - last_change >= 0.7):
+                  and time.monotonic() - last_change >= 0.4):
                 return
 
     def topic_names_and_types(self) -> list:

@@ -21,8 +21,10 @@ import tempfile
 import time
 import zlib
 
-WARM_UP = 3.0  # s a new daemon discovers before its answers count as complete,
-STABLE = 1.5  # and for this long its graph must not have changed (participants trickle in)
+# Participants announce themselves every 0.25 s (gso_msgs_py/dds/loopback.xml): a new
+# daemon has heard every running one after a few periods.
+WARM_UP = 1.0  # s a new daemon discovers before its answers count as complete,
+STABLE = 0.6  # and for this long its graph must not have changed (participants trickle in)
 # s without a request, and the daemon ends (as ros2cli's: 2 h; GSO_ROS2CLI_DAEMON_IDLE sets it)
 IDLE_TIMEOUT = float(os.environ.get("GSO_ROS2CLI_DAEMON_IDLE", 2 * 3600.0))
 
