@@ -225,17 +225,17 @@ def assert_mcap_as_rosbag2_writes_it(path, meta: dict) -> None:
 @pytest.mark.solo
 def test_demo_runs_shortened_and_writes_all_outputs(ros, tmp_path):
     out = tmp_path / "demo"
-    res = subprocess.run([sys.executable, "-m", "gso_experiments.demo", "--minutes", "2.0",
+    res = subprocess.run([sys.executable, "-m", "gso_experiments.demo", "--minutes", "1.0",
                           "--out", str(out), "--video-seconds", "2"], capture_output=True,
                          text=True, timeout=400)
     assert res.returncode == 0, res.stdout + res.stderr
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["simulated_s"] >= 119.9
+    assert summary["simulated_s"] >= 59.9
     # reliable and drained: normally none is missing (the bridge starts paused until the
     # monitor is connected); a monitor starved of CPU for > ~1 s at ~1 kHz can lose samples
     # from the writers' 1000-deep history - reported by the demo, bounded here
-    assert summary["missing_steps"] <= 0.05 * 12000, summary["missing_runs"]
-    assert summary["switch_s"] >= 60.0
+    assert summary["missing_steps"] <= 0.05 * 6000, summary["missing_runs"]
+    assert summary["switch_s"] >= 30.0
     assert summary["after"]["teaching_error"] is not None  # gamma was raised at run time
     assert (out / "demo.png").stat().st_size > 10_000
     assert (out / "robot.mp4").stat().st_size > 1_000

@@ -76,9 +76,9 @@ class CliNode:
 
     def discover(self, minimum: float = 0.6, maximum: float = 6.0, own: bool = True) -> None:
         """No daemon to ask: spin until the graph has been unchanged for 0.4 s (at least
-        0.6 s, or --spin-time; participants announce themselves every 0.25 s). A graph without any other node does not count as settled
-        (a busy machine can take seconds to discover a participant): then it waits up to
-        `maximum`."""
+        0.6 s, or --spin-time; participants announce themselves every 0.25 s). A graph
+        without any other node does not count as settled (a busy machine can take seconds
+        to discover a participant): then it waits up to `maximum`."""
         if self.spin_time is not None:
             minimum, maximum = self.spin_time, max(maximum, self.spin_time)
         from . import daemon

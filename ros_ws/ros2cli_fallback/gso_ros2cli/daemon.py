@@ -90,7 +90,11 @@ def graph(args, wait: float = 10.0):
     if answer is None:
         spawn()
     end = time.monotonic() + wait
+    respawn = time.monotonic() + wait / 2  # (the first may have met one that was ending)
     while time.monotonic() < end:
+        if answer is None and time.monotonic() > respawn:
+            spawn()
+            respawn = end
         if answer is not None and answer.get("uptime", 0) >= WARM_UP and \
                 answer.get("stable_for", 0) >= STABLE:
             return answer
@@ -141,10 +145,17 @@ def serve() -> None:
     # one daemon per domain: the one that holds the lock serves, any other leaves at once
     # (four commands at once spawned four, and all but one ran on unreachable)
     lock = open(path + ".lock", "a")  # noqa: SIM115 - held for the daemon's life
-    try:
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        return
+    # a daemon that is ending (stopped, idle) holds the lock a moment longer than its
+    # socket: wait for it rather than leave the domain without a daemon
+    deadline = time.monotonic() + 3.0
+    while True:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            break
+        except OSError:
+            if time.monotonic() > deadline or ask({"call": "graph"}, 0.5) is not None:
+                return
+            time.sleep(0.1)
     server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     try:
         os.unlink(path)
