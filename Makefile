@@ -68,13 +68,12 @@ $(VENV)/.ros2-stamp: $(STAMP) ros_ws/ros2cli_fallback/ros2
 	touch $@
 
 # where setup could install libode (CI runs as root), the ODE tests must run, not skip.
-# One process: in 2 parallel workers (PYTEST_ARGS="-n 2 -m 'not solo'", then -m solo)
-# the suite took longer here (11.6 + 6.5 min against 12.6 min), the real processes of
-# both workers competing for the same 2 cores
+# Two workers: most of a test's time is waiting on processes and DDS (one worker kept
+# ~0.8 of the 2 cores busy); tests marked solo run alone (tests/conftest.py)
 test: setup
 	$(ACTIVATE) && ruff check --quiet .
 	$(ACTIVATE) && if [ "$$(id -u)" = 0 ]; then export GSO_REQUIRE_ODE=1; fi \
-		&& python -m pytest -q tests $(PYTEST_ARGS)
+		&& python -m pytest -q tests -n 2 --dist loadgroup $(PYTEST_ARGS)
 
 demo: setup
 	$(ACTIVATE) && python -m gso_experiments.demo

@@ -23,6 +23,7 @@ if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
     signal.signal(signal.SIGINT, signal.default_int_handler)
 
 REPO = Path(__file__).resolve().parents[1]
+LOCKS = "GSO_TEST_LOCKS"  # "token of the run that made them|folder" (see _machine_share)
 REFERENCE = REPO / "tests" / "data" / "sox"  # the Sox reference traces (see its README)
 
 
@@ -72,12 +73,45 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.ros)
 
 
+@pytest.fixture(autouse=True)
+def _machine_share(request):
+    """Parallel workers (make test: pytest -n 2) share the machine, but a test marked
+    `solo` (real-time rates, timing) runs alone: it closes a gate, so no worker starts a
+    test, waits until the running ones are done, and runs. Two flock(2) locks of this
+    run: the gate (solo: exclusive; others pass it shared) and the room (solo:
+    exclusive, others shared while they run). Released by the kernel if a worker dies."""
+    import fcntl
+    folder = os.environ.get(LOCKS, "").partition("|")[2]
+    if not folder:
+        yield
+        return
+    solo = request.node.get_closest_marker("solo") is not None
+    with open(os.path.join(folder, "gate"), "a") as gate, \
+            open(os.path.join(folder, "room"), "a") as room:
+        fcntl.flock(gate, fcntl.LOCK_EX if solo else fcntl.LOCK_SH)
+        if not solo:
+            fcntl.flock(gate, fcntl.LOCK_UN)
+        fcntl.flock(room, fcntl.LOCK_EX if solo else fcntl.LOCK_SH)
+        try:
+            yield
+        finally:
+            fcntl.flock(room, fcntl.LOCK_UN)
+            fcntl.flock(gate, fcntl.LOCK_UN)
+
+
 def pytest_configure(config):
     """This run's token, inherited by every process it starts (a nested run's begins with
     its parent's), and the reaper that ends them when the run ends, however it ends."""
     parent = os.environ.get(VAR)
     token = (parent + "/" if parent else "") + f"{os.getpid()}-{secrets.token_hex(4)}"
     os.environ[VAR] = token
+    # the machine share's locks: a run's own, its parallel workers use their parent's (a
+    # run nested in a test has its own, or it would wait for the test that started it)
+    creator, _, folder = os.environ.get(LOCKS, "").partition("|")
+    if not (folder and creator == parent):
+        import tempfile
+        config._gso_locks = tempfile.mkdtemp(prefix="gso-test-locks-")
+        os.environ[LOCKS] = f"{token}|{config._gso_locks}"
     config._gso_token = token
     config._gso_reaper = subprocess.Popen(
         [sys.executable, str(Path(__file__).with_name("processes.py")), str(os.getpid()),
@@ -92,6 +126,9 @@ def pytest_unconfigure(config):
     token = getattr(config, "_gso_token", None)
     if token is None:
         return
+    if getattr(config, "_gso_locks", None):
+        import shutil
+        shutil.rmtree(config._gso_locks, ignore_errors=True)
     left = end_owned(token)
     if left:
         print(f"\n[test run] ended {len(left)} process(es) the tests left: {left}",

@@ -245,8 +245,9 @@ def test_demo_runs_shortened_and_writes_all_outputs(ros, tmp_path):
 
 
 def replay_the_demo_bag(ros, bag) -> None:
-    """`ros2 bag play` of the demo's bag: a subscriber receives the /sensors messages, in
-    order, and the replay takes the recorded time. At the recorded rate (~700 Hz) the
+    """`ros2 bag play` of the demo's bag (its first 4 s: --playback-duration): a subscriber
+    receives those /sensors messages, in order, and the replay takes the recorded time.
+    At the recorded rate (~700 Hz) the
     player offers depth 10 as rosbag2's does, so a reader starved of CPU for more than
     ~15 ms loses samples, as with rosbag2: normally none is missing (bounded at 1 % here,
     as the demo bounds its monitor; a loaded plain-clone run lost 77 of 11 998).
@@ -260,6 +261,8 @@ def replay_the_demo_bag(ros, bag) -> None:
         recorded = [m.log_time for _, ch, m in make_reader(f).iter_messages(
             log_time_order=True) if ch.topic == "/sensors"]
     assert len(recorded) > 1000
+    recorded = [t for t in recorded if t - recorded[0] <= 4e9]
+    assert len(recorded) > 500
     got, arrivals = [], []
 
     def keep(_sub, msg):
@@ -267,14 +270,15 @@ def replay_the_demo_bag(ros, bag) -> None:
         arrivals.append(time.monotonic())
     sub = ros.probe.node.create_subscription(JointState, "/sensors", lambda m: None, QoSProfile(
         depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-    proc = play(ros, bag, "--topics", "/sensors", "-d", "2.5")
+    proc = play(ros, bag, "--topics", "/sensors", "--playback-duration", "4")
     expected = (recorded[-1] - recorded[0]) / 1e9
     end = time.monotonic() + 60 + 3 * expected  # drained, not spun: keeps up with ~1 kHz
     while len(got) < len(recorded) and time.monotonic() < end:
         if not contract.drain([sub], keep):
             time.sleep(0.001)
     proc.communicate(timeout=30)
-    assert len(got) >= 0.99 * len(recorded), (len(got), len(recorded))
+    contract.drain([sub], keep)
+    assert 0.99 * len(recorded) <= len(got) <= len(recorded) + 1, (len(got), len(recorded))
     assert got == sorted(set(got)), "in order, each once"
     took = arrivals[-1] - arrivals[0]
     assert 0.7 * expected < took < 1.5 * expected + 0.5, (took, expected)
@@ -362,8 +366,8 @@ def test_bag_play_replays_every_message_in_order_with_the_recorded_spacing(ros, 
     node.create_subscription(JointState, "/replayed", keep, QoSProfile(depth=1000))
     clocks = []
     node.create_subscription(Clock, "/clock", clocks.append, 100)
-    # (-d: time for the player's publishers to match the subscribers, as with rosbag2)
-    proc = play(ros, bag, "--remap", "/probe_data:=/replayed", "--clock", "50", "-d", "2.5",
+    # (no -d: the player waits until its publishers match the subscribers the graph shows)
+    proc = play(ros, bag, "--remap", "/probe_data:=/replayed", "--clock", "50",
                 "--wait-for-all-acked", "10000")  # (the last messages reach us before it ends)
     assert ros.probe.spin_until(lambda: len(got) >= 40, 40), got
     out, _ = proc.communicate(timeout=30)
@@ -384,10 +388,19 @@ def test_bag_play_replays_every_message_in_order_with_the_recorded_spacing(ros, 
     # twice the rate: half the spacing; --topics leaves the others out
     got.clear(), stamps.clear()
     proc = play(ros, bag, "--rate", "2", "--remap", "/probe_data:=/replayed", "--topics",
-                "/probe_data", "-d", "2.5", "--wait-for-all-acked", "10000")
+                "/probe_data", "--wait-for-all-acked", "10000")
     assert ros.probe.spin_until(lambda: len(got) >= 40, 40)
     proc.communicate(timeout=30)
     assert 0.6 * 0.0125 < np.median(np.diff(stamps)) < 1.6 * 0.0125
+    # rosbag2's window: from 0.5 s into the bag, for 0.25 s (~10 of the 25 ms messages)
+    got.clear()
+    proc = play(ros, bag, "--remap", "/probe_data:=/replayed", "--topics", "/probe_data",
+                "--start-offset", "0.5", "--playback-duration", "0.25",
+                "--wait-for-all-acked", "10000")
+    out, _ = proc.communicate(timeout=30)
+    ros.probe.spin_for(0.3)
+    assert proc.returncode == 0 and 10 <= got[0] <= 22 and 4 <= len(got) <= 12, (got, out)
+    assert got == [float(k) for k in range(int(got[0]), int(got[0]) + len(got))]
 
 
 def test_bag_play_start_paused_waits_for_resume_and_loop_plays_again(ros, tmp_path):

@@ -18,7 +18,8 @@ from processes import VAR, end, owned
 from gso_experiments.scenario import load_scenario
 from gso_experiments.sweep import sweep
 
-pytestmark = pytest.mark.timeout(240)
+# one worker of a parallel run takes the module (its local reference sweep is made once)
+pytestmark = [pytest.mark.timeout(240), pytest.mark.xdist_group("ray")]
 SWEEP = ["twowheeled_cross_motor", "--gammas", "0", "0.1", "--workers", "2"]
 
 

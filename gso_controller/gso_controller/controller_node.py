@@ -5,22 +5,17 @@ A thin shell around `homeokinesis.Homeokinetic`:
   file that matches them, or from `sensor_joints`); with none of them, from the first
   sensor message (1 to 1000 values, said in the log); after that a reading of another
   size is rejected and counted;
-- realtime: a `rate_hz` timer on the node clock (follows /clock with
-  use_sim_time) takes the waiting sensor messages itself (a flood costs the loop
-  only the reader's bounded history) and steps the core on the newest valid one;
-- lockstep: each new sensor message is answered at once (optionally after
-  waiting, bounded from the first time that step was seen, for the teaching
-  stamped for it), with the same stamp.
+- `mode` realtime or lockstep: the two strategies of loops.py (what takes the sensor
+  stream, when a step is due, what a stale stream does).
 Stamps: in realtime a reading older than the last one used (or more than
 `stamp_tolerance` ahead of the node clock) is rejected, unless the clock itself
 jumped back (a bridge reset, with use_sim_time); in lock-step a lower stamp is
 the bridge's reset. Either is a documented reset: one step without learning.
 Teaching arrives on `teaching/*`; gamma and the learning rates are runtime
-parameters. Sensors stale (or all rejected) for
-`sensor_timeout` (wall time): no learning, zero motors, reported; resumes when
-they return. The learned state is saved to `state_file` on shutdown, every
-`save_period` s and on `~/save`; see state_file.py for what happens to a file
-that is damaged or not ours.
+parameters. Sensors stale (or all rejected) for `sensor_timeout` (wall time): no
+learning, reported (realtime: zero motors); resumes when they return. The learned
+state is saved to `state_file` on shutdown, every `save_period` s and on `~/save`;
+see state_file.py for what happens to a file that is damaged or not ours.
 """
 
 from __future__ import annotations
@@ -44,11 +39,11 @@ from gso_msgs_py.node_params import StartupError, check_overrides, declare
 
 from . import controller_params, state_file
 from .homeokinesis import CONTROLLERS, Controller, params_from_saved, warm_up
-from .intake import LockstepJoin, Refused, StampPolicy, Teaching, TeachingBoard
+from .intake import Refused, StampPolicy, Teaching, TeachingBoard
+from .loops import LOOPS
 from .state_file import MAX_SIZE
 from .teachers import apply_teaching
 
-MAX_TAKE = 5000  # sensor messages taken per realtime tick at most (the reader keeps 200)
 BIG_MESSAGE = 1 << 20  # bytes: a refused message this big is followed by a malloc_trim
 TEACHING_TOPICS = {"motor_target": contract.MOTOR_TARGET,
                    "sensor_target": contract.SENSOR_TARGET, "reward": contract.REWARD}
@@ -87,28 +82,25 @@ class HomeokineticNode(Node):
                          "ticks_without_reading": 0, "superseded_sensor_messages": 0}
         self._sensor_wall = time.monotonic()  # newest usable reading
         self._arrival_wall = -1e9  # newest sensor message of any kind
-        self._stale = False
-        self._last_answer: JointState | None = None
+        self.stale = False
+        self.last_answer: JointState | None = None
         self._step_walls: list[float] = []
         log = self.get_logger()
         self.board = TeachingBoard()
         self.readings = StampPolicy(self.mode, self.cfg["stamp_tolerance"], self.counters, log,
                                     on_reset=self.board.clear)
-        self.join = LockstepJoin(self.board, self.counters, log)
         self._last_guidance_text: str | None = None
         self._last_save = time.monotonic()
         self._last_save_error = ""
         self._trim_due = False  # big messages were refused: give their memory back
 
-        qos = contract.stream_qos(self.mode)
         self.watch = GraphWatch(self, {contract.SENSORS: "the robot (one bridge)"})
+        self.loop = LOOPS[self.mode](self)  # the sensor stream's reader, and the timer
         self.pub_motors = self.create_publisher(
-            JointState, contract.MOTORS, qos, event_callbacks=self.watch.events("motors", True))
+            JointState, contract.MOTORS, contract.stream_qos(self.mode),
+            event_callbacks=self.watch.events("motors", True))
         self.pub_commands = None
         if self.cfg["motor_interface"] == "float64_multi_array":
-            if self.mode == "lockstep":
-                raise StartupError("motor_interface float64_multi_array is for a robot in "
-                                   "real time (its commands carry no stamp): use mode realtime")
             self.pub_commands = self.create_publisher(
                 Float64MultiArray, "commands",
                 contract.keep_last(10, reliable=self.cfg["command_reliability"] == "reliable"),
@@ -118,14 +110,6 @@ class HomeokineticNode(Node):
         self.pub_a = self.create_publisher(Float64MultiArray, "~/A", contract.MONITOR_QOS)
         self.pub_guidance = self.create_publisher(String, "~/guidance", contract.LATCHED_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        if self.mode == "realtime":  # taken in the control timer, never queued in the executor
-            self.sub_sensors = self.create_subscription(
-                JointState, contract.SENSORS, lambda _: None, contract.SENSOR_READER_QOS,
-                raw=True, callback_group=contract.TakenByTheNode())
-        else:
-            self.sub_sensors = self.create_subscription(
-                JointState, contract.SENSORS, self._on_sensors, qos, raw=True,
-                event_callbacks=self.watch.events("sensors", False))
         for kind, topic in TEACHING_TOPICS.items():
             self.create_subscription(JointState, topic,
                                      lambda data, k=kind: self._on_teaching(k, data),
@@ -135,8 +119,6 @@ class HomeokineticNode(Node):
 
         warm_up()  # compile (or load) the kernels now, not inside the first step
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
-        if self.mode == "realtime":
-            self.create_timer(1.0 / self.cfg["rate_hz"], self._realtime_tick)
         self.create_timer(0.02, self._watchdog, clock=self.steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
         # last (the callbacks above run only once spinning starts), so that the node is
@@ -309,7 +291,7 @@ class HomeokineticNode(Node):
             f"message; every later one must have {self.ctl.n} values")
         return True
 
-    def _reading(self, data: bytes) -> tuple[np.ndarray, int] | None:
+    def reading(self, data: bytes) -> tuple[np.ndarray, int] | None:
         """A serialized sensor message checked for size, values and stamp; None
         (counted, reason kept for /diagnostics) when it must not be used."""
         self._arrival_wall = time.monotonic()
@@ -342,35 +324,12 @@ class HomeokineticNode(Node):
         self.throttled.warning("sensor", f"dropped: {refused.reason}")
         return None
 
-    def _use(self, reading: tuple[np.ndarray, int]) -> None:
+    def use(self, reading: tuple[np.ndarray, int]) -> None:
         self.readings.current = reading
         self._sensor_wall = time.monotonic()
-        if self._stale:
-            self._stale = False
+        if self.stale:
+            self.stale = False
             self.get_logger().info("sensors are back: learning resumes")
-
-    def _take_sensors(self) -> bool:
-        """realtime: take the waiting sensor messages (cheap, raw), then check them from
-        the newest back until a usable reading is found; the older ones are superseded
-        and never parsed. A flood therefore costs about (messages since the robot's
-        last reading) checks per tick. Of readings with one stamp the first received is
-        used, the others count as duplicates (a copy with other values must not replace
-        the robot's reading). True if there is a reading not yet stepped on."""
-        waiting = []
-        while len(waiting) < MAX_TAKE and (data := contract.take_raw(self.sub_sensors)):
-            waiting.append(data)
-        chosen = self.readings.choose(waiting, self._reading)
-        if chosen is not None:
-            self._use(chosen)
-        return self.readings.fresh()
-
-    def _on_sensors(self, data: bytes) -> None:  # lockstep
-        reading = self._reading(data)
-        if reading is None:
-            return
-        self._use(reading)
-        self.join.seen(reading[1], time.monotonic())
-        self._try_lockstep()
 
     def _on_teaching(self, kind: str, data: bytes) -> None:
         if self.ctl is None:  # (sized by the first sensor message: not yet)
@@ -393,43 +352,21 @@ class HomeokineticNode(Node):
             self._trim_due = self._trim_due or len(data) > BIG_MESSAGE
             return
         self.board.put(Teaching(kind, value, stamp, time.monotonic()))
-        if self.mode == "lockstep":
-            self._try_lockstep()
+        self.loop.teaching_arrived()
 
     # ------------------------------------------------------------ stepping
-    def _guided(self, stamp: int) -> bool:
+    def guided(self, stamp: int) -> bool:
         """Does guidance apply at the step answering the reading `stamp`?"""
         return self.cfg["gamma"] > 0 and stamp >= self.cfg["guidance_start"] * contract.NS_PER_S
 
     def _guidance_for(self, stamp: int) -> list[Teaching]:
         """Teaching to apply at the step answering the sensor reading `stamp`."""
-        if not self._guided(stamp):
+        if not self.guided(stamp):
             return []
-        return self.board.for_step(stamp, time.monotonic(), self._waits_for_teaching(),
+        return self.board.for_step(stamp, time.monotonic(), self.loop.waits_for_teaching,
                                    self.cfg["teaching_timeout"])
 
-    def _waits_for_teaching(self) -> bool:
-        return self.mode == "lockstep" and self.cfg["wait_for_teaching"]
-
-    def _try_lockstep(self) -> None:
-        reading = self.readings.current
-        verdict = self.join.decide(
-            reading, self.readings.last_stamp, time.monotonic(),
-            needs_teaching=bool(reading) and self.cfg["wait_for_teaching"]
-            and self._guided(reading[1]), wait=self.cfg["teaching_wait"])
-        if verdict == "again":  # the bridge asks again (our answer was lost): learn once
-            if self._last_answer is not None:
-                self.pub_motors.publish(self._last_answer)
-        elif verdict == "step":
-            self._step(*reading)
-
-    def _realtime_tick(self) -> None:
-        if self._take_sensors() and not self._stale:
-            self._step(*self.readings.current)
-        else:
-            self.counters["ticks_without_reading"] += 1
-
-    def _step(self, x: np.ndarray, stamp: int) -> None:
+    def step(self, x: np.ndarray, stamp: int) -> None:
         ctl = self.ctl
         teaching = self._guidance_for(stamp)
         for t in teaching:
@@ -446,8 +383,8 @@ class HomeokineticNode(Node):
         self.readings.last_stamp = stamp
         self.counters["steps"] += 1
         self._step_walls.append(time.monotonic())
-        answer = contract.vector_msg(y, self._motor_names(), stamp)
-        self._last_answer = answer
+        answer = contract.vector_msg(y, self.motor_names(), stamp)
+        self.last_answer = answer
         self.pub_motors.publish(answer)
         if self.pub_commands is not None:
             self.pub_commands.publish(Float64MultiArray(data=(self._motor_scale * y).tolist()))
@@ -462,7 +399,7 @@ class HomeokineticNode(Node):
             except OSError:
                 pass  # counted, logged and reported; retried at the next period
 
-    def _motor_names(self) -> list[str]:
+    def motor_names(self) -> list[str]:
         names = [n for n in self.cfg["motor_names"] if n]
         m = self.ctl.m
         return names if len(names) == m else [f"y{i}" for i in range(m)]
@@ -472,31 +409,13 @@ class HomeokineticNode(Node):
         return time.monotonic() - self._arrival_wall <= self.cfg["sensor_timeout"]
 
     def _watchdog(self) -> None:
-        if self.mode == "lockstep":
-            self._try_lockstep()  # teaching wait may have expired
-        else:
-            self._take_sensors()  # keeps arrival and rejection current if the clock stops
-        if self._stale or time.monotonic() - self._sensor_wall <= self.cfg["sensor_timeout"]:
+        self.loop.watchdog()
+        if self.stale or time.monotonic() - self._sensor_wall <= self.cfg["sensor_timeout"]:
             return
-        self._stale = True
+        self.stale = True
         self.counters["stale_events"] += 1
-        why = (f"sensor messages rejected ({self.readings.last_rejection})"
-               if self._sensors_rejected() else "no sensor messages")
-        if self.mode == "lockstep":
-            # the bridge holds the physics until it gets an answer; a zero command
-            # stamped like the last reading would be taken as that answer
-            self.get_logger().warning(
-                f"{why} for {self.cfg['sensor_timeout']} s: waiting for the bridge")
-            return
-        self.get_logger().warning(
-            f"{why} for {self.cfg['sensor_timeout']} s: learning stopped, motors zeroed")
-        if self.ctl is None:  # (no size, so no motor command to zero)
-            return
-        stamp = self.readings.current[1] if self.readings.current else 0
-        self.pub_motors.publish(contract.vector_msg(np.zeros(self.ctl.m),
-                                                    self._motor_names(), stamp))
-        if self.pub_commands is not None:
-            self.pub_commands.publish(Float64MultiArray(data=[0.0] * self.ctl.m))
+        self.loop.went_stale(f"sensor messages rejected ({self.readings.last_rejection})"
+                             if self._sensors_rejected() else "no sensor messages")
 
     # ------------------------------------------------------------ monitoring
     def _publish_monitoring(self, stamp: int, teaching: list[Teaching]) -> None:
@@ -535,10 +454,10 @@ class HomeokineticNode(Node):
         rejected = (self.counters["rejected_sensor_messages"] + self.counters["old_stamps"]
                     + self.counters["rejected_teaching_messages"])
         core = self.ctl.counters if self.ctl is not None else SimpleNamespace(rejected_steps=0)
-        rejecting = self._stale and self._sensors_rejected()
+        rejecting = self.stale and self._sensors_rejected()
         if rejecting:
             level, message = ERROR, f"sensor messages rejected: {self.readings.last_rejection}"
-        elif self._stale:
+        elif self.stale:
             level, message = ERROR, "sensors stale"
         elif self._last_save_error:
             level, message = WARN, f"state file save failing: {self._last_save_error}"
@@ -548,7 +467,7 @@ class HomeokineticNode(Node):
             level, message = OK, "running"
         values = {**self.counters, "loop_rate_hz": f"{rate:.1f}",
                   "sensor_age_s": f"{now - self._sensor_wall:.3f}",
-                  "stale": self._stale and not rejecting, "sensors_rejected": rejecting,
+                  "stale": self.stale and not rejecting, "sensors_rejected": rejecting,
                   "last_rejection": self.readings.last_rejection,
                   "last_save_error": self._last_save_error,
                   "rejected_steps": core.rejected_steps, "gamma": self.cfg["gamma"],

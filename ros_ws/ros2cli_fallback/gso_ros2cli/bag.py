@@ -79,6 +79,11 @@ def add_parser(sub):
     v.add_argument("--remap", "-m", nargs="+", default=[])
     v.add_argument("--clock", type=_positive, nargs="?", const=40.0, default=0.0)
     v.add_argument("-d", "--delay", type=float, default=0.0)
+    v.add_argument("--start-offset", type=_non_negative_s, default=0.0,
+                   help="Start the playback player this many seconds into the bag file.")
+    v.add_argument("--playback-duration", type=float, default=-1.0,
+                   help="Playback duration, in seconds. Negative durations mark an "
+                   "infinite playback. Default is -1.0.")
     v.add_argument("-p", "--start-paused", action="store_true")
     v.add_argument("--publish-service-requests", action="store_true",
                    help="also play the recorded service events (/<service>/_service_event)")
@@ -93,6 +98,13 @@ def _non_negative_ms(text: str) -> int:
     value = int(text)
     if value < 0:
         raise argparse.ArgumentTypeError(f"timeout must be >= 0 ms, got {value}")
+    return value
+
+
+def _non_negative_s(text: str) -> float:
+    value = float(text)
+    if not value >= 0:  # (nan too)
+        raise argparse.ArgumentTypeError(f"must be a number of seconds >= 0, got {text}")
     return value
 
 
@@ -360,12 +372,15 @@ def _wait_for_subscribers(node, executor, pubs: dict, stop, listeners: dict | No
 
 
 def _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn) -> None:
-    """One pass over the bag: message k at wall start + (t_k - t_0) / rate."""
+    """One pass over the bag: message k at wall start + (t_k - t_0) / rate, t_0 the first
+    message's log time plus --start-offset; messages after t_0 + --playback-duration
+    (when >= 0) are not played."""
     from rosgraph_msgs.msg import Clock
 
     from gso_msgs_py.contract import time_from_ns
     t0 = wall0 = None
     next_clock = 0.0
+    offset = round(args.start_offset * 1e9)
     for path in files:
         if not path.is_file():
             continue
@@ -374,7 +389,11 @@ def _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn) -> No
             if pub is None:
                 continue
             if t0 is None:
-                t0, wall0 = message.log_time, time.monotonic()
+                t0, wall0 = message.log_time + offset, time.monotonic()
+            if message.log_time < t0:
+                continue
+            if 0 <= args.playback_duration < (message.log_time - t0) / 1e9:
+                return
             due = wall0 + (message.log_time - t0) / 1e9 / args.rate
             while not stop.is_set():
                 now = time.monotonic()
