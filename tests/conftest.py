@@ -65,12 +65,23 @@ def ros(tmp_path):
         world.close()
 
 
+@pytest.hookimpl(tryfirst=True)  # (before xdist reads the groups)
 def pytest_collection_modifyitems(items):
     """Tests with real processes over DDS carry the marker `ros`:
-    `pytest -m "not ros"` runs the rest (unit, physics, runner, sweeps) in seconds."""
+    `pytest -m "not ros"` runs the rest (unit, physics, runner, sweeps) in seconds.
+    Order for two workers (--dist loadgroup hands out work in this order): the Ray
+    module, the longest unit, first; the solo tests last, as one group on one worker,
+    so that they meet few running tests to wait for."""
     for item in items:
         if "ros" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.ros)
+        if item.get_closest_marker("solo"):
+            item.add_marker(pytest.mark.xdist_group("solo"))
+
+    def rank(item) -> int:
+        return 0 if item.get_closest_marker("ray") else (
+            2 if item.get_closest_marker("solo") else 1)
+    items.sort(key=rank)  # (stable: the files' order within each rank)
 
 
 @pytest.fixture(autouse=True)

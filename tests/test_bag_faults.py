@@ -65,6 +65,7 @@ def one_line(text: str) -> str:
     return lines[0]
 
 
+@pytest.mark.slow
 def test_a_recorder_killed_with_sigkill_leaves_a_counted_readable_bag(ros, tmp_path):
     """(Killed after 6 s, the recorder left a 0-byte .mcap and no metadata.yaml: ~800
     messages lost.) Chunks and metadata.yaml are written every second."""
@@ -82,7 +83,7 @@ def test_a_recorder_killed_with_sigkill_leaves_a_counted_readable_bag(ros, tmp_p
     got = []
     ros.probe.node.create_subscription(JointState, "/probe_data", got.append,
                                        contract.RELIABLE)
-    play = subprocess.Popen(["ros2", "bag", "play", str(bag), "-d", "2", "-w", "0"],
+    play = subprocess.Popen(["ros2", "bag", "play", str(bag), "-w", "0"],
                             env=ros_env(ros.domain), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     assert ros.probe.spin_until(lambda: play.poll() is not None, 60)

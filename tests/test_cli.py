@@ -223,6 +223,7 @@ def assert_mcap_as_rosbag2_writes_it(path, meta: dict) -> None:
 @pytest.mark.ros  # the whole node stack through `ros2 launch`
 @pytest.mark.timeout(600)  # (a hang guard: ~1.5 min idle, four times that seen under load)
 @pytest.mark.solo
+@pytest.mark.slow
 def test_demo_runs_shortened_and_writes_all_outputs(ros, tmp_path):
     out = tmp_path / "demo"
     res = subprocess.run([sys.executable, "-m", "gso_experiments.demo", "--minutes", "1.0",
@@ -463,6 +464,7 @@ def test_bag_record_filters_as_rosbag2_does_splits_by_duration_and_logs_sim_time
             assert sum(1 for _ in make_reader(f).iter_messages()) > 0
 
 
+@pytest.mark.slow
 def test_the_everyday_commands_answer_as_ros2cli_and_alike_twenty_times(ros, tmp_path):
     """Against a running stack (real time, the machine busy with it): discovery answers
     the same 20 times; topic info -v, echo's formatting and QoS flags, service type,

@@ -30,6 +30,7 @@ def graph():
     stop_graph(proc)
 
 
+@pytest.mark.slow
 def test_commands_print_what_upstream_ros2cli_printed(graph):
     from record_cli import run
     recorded = json.loads((DATA / "cli_cases.json").read_text())["cases"]

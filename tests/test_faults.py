@@ -191,6 +191,7 @@ def test_lockstep_bridge_restart_the_controller_waits_and_resumes_with_its_state
     assert ros.probe.spin_until(lambda: len(got["C"]) > 300, 60)
     bridge.kill()
     assert ros.probe.spin_until(lambda: diagnostics(got["diag"]).get("stale") == "True", 10)
+    ros.probe.spin_for(0.5)  # (C sent before the stale report may still be in our reader)
     n_c, n_m = len(got["C"]), len(lockstep_motors)
     ros.probe.spin_for(1.0)
     assert len(got["C"]) == n_c  # waiting, not learning

@@ -20,6 +20,7 @@ from test_lab_faults import controller, exits_with_one_line, finish, launch
 
 
 @pytest.mark.solo
+@pytest.mark.slow
 def test_the_controller_drives_a_ros2_control_robot_through_parameters_and_remaps(ros):
     node = ros.probe.node
     poses, commands, diags, stats = [], [], [], []

@@ -19,7 +19,8 @@ from gso_experiments.scenario import load_scenario
 from gso_experiments.sweep import sweep
 
 # one worker of a parallel run takes the module (its local reference sweep is made once)
-pytestmark = [pytest.mark.timeout(240), pytest.mark.xdist_group("ray")]
+pytestmark = [pytest.mark.timeout(240), pytest.mark.xdist_group("ray"), pytest.mark.ray,
+              pytest.mark.slow]
 SWEEP = ["twowheeled_cross_motor", "--gammas", "0", "0.1", "--workers", "2"]
 
 
