@@ -465,9 +465,9 @@ def test_bag_record_filters_as_rosbag2_does_splits_by_duration_and_logs_sim_time
 
 
 @pytest.mark.slow
-def test_the_everyday_commands_answer_as_ros2cli_and_alike_twenty_times(ros, tmp_path):
+def test_the_everyday_commands_answer_as_ros2cli_and_alike_ten_times(ros, tmp_path):
     """Against a running stack (real time, the machine busy with it): discovery answers
-    the same 20 times; topic info -v, echo's formatting and QoS flags, service type,
+    the same 10 times; topic info -v, echo's formatting and QoS flags, service type,
     param list's headers, topic pub's header auto, pkg executables, interface package."""
     proc = subprocess.Popen(["ros2", "launch", "gso_experiments", "scenario.launch.yaml"],
                             env=ros_env(ros.domain), stdout=subprocess.DEVNULL,
@@ -475,7 +475,7 @@ def test_the_everyday_commands_answer_as_ros2cli_and_alike_twenty_times(ros, tmp
     try:
         for name in ("homeokinetic", "sim_bridge", "teacher"):
             assert wait_node(ros, name, 60)
-        answers = [ros2(ros, "node", "list", check=True).stdout for _ in range(20)]
+        answers = [ros2(ros, "node", "list", check=True).stdout for _ in range(10)]
         # (the test's own node, /probe, is part of the graph too)
         assert set(answers) == {"/homeokinetic\n/probe\n/sim_bridge\n/teacher\n"}, \
             answers

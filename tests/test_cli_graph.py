@@ -4,10 +4,8 @@ name. Each expectation is what Jazzy's ros2cli answers on the same graph."""
 from __future__ import annotations
 
 import subprocess
-import sys
 
 import pytest
-from conftest import REPO
 from rosproc import NodeProcess, Probe, fresh_domain, ros_env
 
 pytestmark = pytest.mark.xdist_group("cli_graph")  # one worker starts the graph, once
@@ -26,7 +24,7 @@ def graph(tmp_path_factory):
     try:
         assert probe.spin_until(lambda: sorted(n for n, _ in probe.node.
                                                get_node_names_and_namespaces()
-                                               if n != "probe") ==
+                                               if n != "probe" and not n.startswith("_")) ==
                                 ["homeokinetic", "homeokinetic", "sim_bridge"], 60)
         yield domain
     finally:
@@ -77,25 +75,6 @@ def daemons(domain: int) -> list[int]:
     return found
 
 
-def _why(domain, env) -> str:
-    """(debug) the daemons of the domain, their sockets and environment"""
-    from pathlib import Path
-    out = []
-    for pid in daemons(domain):
-        e = dict(v.split("=", 1) for v in Path(f"/proc/{pid}/environ").read_bytes().decode(
-            errors="replace").split("\0") if "=" in v)
-        out.append((pid, Path(f"/proc/{pid}/stat").read_text().split()[2],
-                    {k: e.get(k) for k in ("ROS_DOMAIN_ID", "FASTRTPS_DEFAULT_PROFILES_FILE",
-                                           "ROS_AUTOMATIC_DISCOVERY_RANGE", "TMPDIR",
-                                           "GSO_ROS2CLI_DAEMON_IDLE")}))
-    code = ("import sys; sys.path.insert(0, sys.argv[1]); import os;"
-            "from gso_ros2cli import daemon; p = daemon.socket_path();"
-            "print(p, os.path.exists(p), daemon.ask({'call': 'graph'}) is not None)")
-    probe = subprocess.run([sys.executable, "-c", code, str(REPO / "ros_ws" / "ros2cli_fallback")],
-                           env=env, capture_output=True, text=True)
-    return f"{out} {probe.stdout} {probe.stderr[-300:]}"
-
-
 def test_commands_started_at_once_share_one_daemon_that_ends_when_idle():
     """(Four commands at once started four daemons; `daemon stop` ended one, the others ran
     on for ever; `daemon status` under LOCALHOST said 'not running'.)"""
@@ -110,7 +89,7 @@ def test_commands_started_at_once_share_one_daemon_that_ends_when_idle():
     assert len(daemons(domain)) == 1, daemons(domain)
     status = subprocess.run(["ros2", "daemon", "status"], capture_output=True, text=True,
                             env=dict(env, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"), timeout=30)
-    assert status.stdout.strip() == "The daemon is running", _why(domain, env)
+    assert status.stdout.strip() == "The daemon is running"
     deadline = time.monotonic() + 30  # idle for 8 s: it ends by itself
     while daemons(domain) and time.monotonic() < deadline:
         time.sleep(0.5)

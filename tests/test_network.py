@@ -71,3 +71,23 @@ def test_activate_and_the_nodes_share_one_policy():
     assert out.stdout.split() == ["SYSTEM_DEFAULT", "1"], out
     assert "loopback.xml" not in (REPO / "ros_ws" / "activate").read_text()
     assert sys.executable
+
+
+def test_another_checkouts_profile_is_replaced_by_ours_and_a_users_own_is_kept(tmp_path):
+    """(A shell that had sourced one checkout's activate ran another checkout's tests: the
+    first one's loopback.xml counted as the user's own profile, so a command with
+    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST kept LOCALHOST and found no daemon.)"""
+    from gso_msgs_py.dds import LOOPBACK_PROFILE, use_loopback_profile
+    other = tmp_path / "other_checkout_loopback.xml"
+    other.write_text(LOOPBACK_PROFILE.read_text())
+    env = {"FASTRTPS_DEFAULT_PROFILES_FILE": str(other),
+           "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    assert use_loopback_profile(env) == str(LOOPBACK_PROFILE)
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(LOOPBACK_PROFILE)
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
+    mine = tmp_path / "mine.xml"
+    mine.write_text("<profiles/>")
+    env = {"FASTRTPS_DEFAULT_PROFILES_FILE": str(mine),
+           "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    assert use_loopback_profile(env) == str(mine)
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"

@@ -22,11 +22,18 @@ LOOPBACK_PROFILE = Path(__file__).with_name("loopback.xml")
 PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
 
 
+MARK = 'profile_name="gso_loopback"'  # (in loopback.xml)
+
+
 def is_loopback_profile(path: str) -> bool:
     """Is `path` our profile, however it is named (the source tree's, the colcon build's
-    symlink to it, a relative path)?"""
+    symlink to it, a relative path), or another checkout's (a shell that sourced one
+    checkout's ros_ws/activate and runs another's: that one's profile is put in)?"""
     try:
-        return Path(path).resolve() == LOOPBACK_PROFILE.resolve()
+        if Path(path).resolve() == LOOPBACK_PROFILE.resolve():
+            return True
+        with open(path, encoding="utf-8", errors="replace") as f:
+            return MARK in f.read(1 << 16)
     except OSError:
         return False
 
