@@ -84,30 +84,51 @@ def pytest_collection_modifyitems(items):
     items.sort(key=rank)  # (stable: the files' order within each rank)
 
 
+_solo_locks: list = []  # the gate and the room while this worker runs its solo tests
+
+
 @pytest.fixture(autouse=True)
 def _machine_share(request):
     """Parallel workers (make test: pytest -n 2) share the machine, but a test marked
     `solo` (real-time rates, timing) runs alone: it closes a gate, so no worker starts a
     test, waits until the running ones are done, and runs. Two flock(2) locks of this
     run: the gate (solo: exclusive; others pass it shared) and the room (solo:
-    exclusive, others shared while they run). Released by the kernel if a worker dies."""
+    exclusive, others shared while they run). Solo tests in a row keep both (the other
+    worker would start a long test between two of them); released by the kernel if a
+    worker dies."""
     import fcntl
     folder = os.environ.get(LOCKS, "").partition("|")[2]
     if not folder:
         yield
         return
     solo = request.node.get_closest_marker("solo") is not None
+    if solo:
+        if not _solo_locks:
+            for name in ("gate", "room"):
+                f = open(os.path.join(folder, name), "a")  # noqa: SIM115 - see _release
+                fcntl.flock(f, fcntl.LOCK_EX)
+                _solo_locks.append(f)
+        yield
+        return
     with open(os.path.join(folder, "gate"), "a") as gate, \
             open(os.path.join(folder, "room"), "a") as room:
-        fcntl.flock(gate, fcntl.LOCK_EX if solo else fcntl.LOCK_SH)
-        if not solo:
-            fcntl.flock(gate, fcntl.LOCK_UN)
-        fcntl.flock(room, fcntl.LOCK_EX if solo else fcntl.LOCK_SH)
+        fcntl.flock(gate, fcntl.LOCK_SH)
+        fcntl.flock(gate, fcntl.LOCK_UN)
+        fcntl.flock(room, fcntl.LOCK_SH)
         try:
             yield
         finally:
             fcntl.flock(room, fcntl.LOCK_UN)
-            fcntl.flock(gate, fcntl.LOCK_UN)
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_teardown(item, nextitem):
+    """After a solo test's own teardown (its processes ended): open the gate again unless
+    the next test of this worker is solo too."""
+    yield
+    if _solo_locks and not (nextitem is not None and nextitem.get_closest_marker("solo")):
+        while _solo_locks:
+            _solo_locks.pop().close()  # (closing releases the lock)
 
 
 def pytest_configure(config):
