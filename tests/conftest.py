@@ -105,7 +105,7 @@ def _machine_share(request):
     if solo:
         if not _solo_locks:
             for name in ("gate", "room"):
-                f = open(os.path.join(folder, name), "a")  # noqa: SIM115 - see _release
+                f = open(os.path.join(folder, name), "a")  # noqa: SIM115 - closed in pytest_runtest_teardown
                 fcntl.flock(f, fcntl.LOCK_EX)
                 _solo_locks.append(f)
         yield

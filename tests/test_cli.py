@@ -248,10 +248,9 @@ def test_demo_runs_shortened_and_writes_all_outputs(ros, tmp_path):
 def replay_the_demo_bag(ros, bag) -> None:
     """`ros2 bag play` of the demo's bag (its first 4 s: --playback-duration): a subscriber
     receives those /sensors messages, in order, and the replay takes the recorded time.
-    At the recorded rate (~700 Hz) the
-    player offers depth 10 as rosbag2's does, so a reader starved of CPU for more than
-    ~15 ms loses samples, as with rosbag2: normally none is missing (bounded at 1 % here,
-    as the demo bounds its monitor; a loaded plain-clone run lost 77 of 11 998).
+    At the recorded rate (~700 Hz) the player offers depth 10 as rosbag2's does, so a
+    reader starved of CPU for more than ~15 ms loses samples, as with rosbag2: normally
+    none is missing (bounded at 1 % here, as the demo bounds its monitor).
     `test_bag_play_replays_every_message_in_order_with_the_recorded_spacing` checks every
     message of a slower bag."""
     from mcap.reader import make_reader

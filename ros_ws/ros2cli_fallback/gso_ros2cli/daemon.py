@@ -199,14 +199,15 @@ def serve() -> None:
                     stop.append(1)
                     answer = {"stopped": True}
                 else:
+                    topics = node.get_topic_names_and_types()
                     answer = {
                         "uptime": time.monotonic() - started,
                         "stable_for": time.monotonic() - changed,
                         "nodes": node.get_node_names_and_namespaces(),
-                        "topics": node.get_topic_names_and_types(),
+                        "topics": topics,
                         "services": node.get_service_names_and_types(),
                         "subscribers": {t: node.count_subscribers(t)  # (for bag play)
-                                        for t, _ in node.get_topic_names_and_types()}}
+                                        for t, _ in topics}}
                 try:
                     conn.sendall(json.dumps(answer).encode() + b"\n")
                 except OSError:
