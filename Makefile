@@ -73,7 +73,7 @@ $(VENV)/.ros2-stamp: $(STAMP) ros_ws/ros2cli_fallback/ros2
 test: setup
 	$(ACTIVATE) && ruff check --quiet .
 	$(ACTIVATE) && if [ "$$(id -u)" = 0 ]; then export GSO_REQUIRE_ODE=1; fi \
-		&& python -m pytest -q tests -n 2 --dist loadgroup $(PYTEST_ARGS)
+		&& python -m pytest -q tests -n 2 --dist loadgroup --no-loadscope-reorder $(PYTEST_ARGS)
 
 demo: setup
 	$(ACTIVATE) && python -m gso_experiments.demo

@@ -69,9 +69,13 @@ def ros(tmp_path):
 def pytest_collection_modifyitems(items):
     """Tests with real processes over DDS carry the marker `ros`:
     `pytest -m "not ros"` runs the rest (unit, physics, runner, sweeps) in seconds.
-    Order for two workers (--dist loadgroup hands out work in this order): the Ray
-    module, the longest unit, first; the solo tests last, as one group on one worker,
-    so that they meet few running tests to wait for."""
+    Order for two workers (--dist loadgroup --no-loadscope-reorder hands out work units in
+    this order, each worker holding up to three): the Ray module (the longest unit)
+    first, then the tests with processes, a few light ones, the solo tests as one group,
+    and the rest of the light ones - they run on the other worker while the solo tests
+    run (a light test computes in the test process alone: one core, as a solo test must
+    allow). The few light ones before the group are the other worker's queue when the
+    group is handed out: tests with processes there would wait for the whole group."""
     for item in items:
         if "ros" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.ros)
@@ -79,9 +83,18 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.xdist_group("solo"))
 
     def rank(item) -> int:
-        return 0 if item.get_closest_marker("ray") else (
-            2 if item.get_closest_marker("solo") else 1)
+        if item.get_closest_marker("ray"):
+            return 0
+        if item.get_closest_marker("solo"):
+            return 3
+        return 4 if item.get_closest_marker("light") else 1
     items.sort(key=rank)  # (stable: the files' order within each rank)
+    ranks = [rank(item) for item in items]
+    if 3 in ranks and 4 in ranks:  # three light tests go before the solo group
+        solo, light = ranks.index(3), ranks.index(4)
+        ahead = items[light:light + 3]
+        del items[light:light + 3]
+        items[solo:solo] = ahead
 
 
 _solo_locks: list = []  # the gate and the room while this worker runs its solo tests
@@ -100,6 +113,9 @@ def _machine_share(request):
     folder = os.environ.get(LOCKS, "").partition("|")[2]
     if not folder:
         yield
+        return
+    if request.node.get_closest_marker("light"):
+        yield  # (one core, no process: may run beside a solo test)
         return
     solo = request.node.get_closest_marker("solo") is not None
     if solo:

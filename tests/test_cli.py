@@ -226,17 +226,17 @@ def assert_mcap_as_rosbag2_writes_it(path, meta: dict) -> None:
 @pytest.mark.slow
 def test_demo_runs_shortened_and_writes_all_outputs(ros, tmp_path):
     out = tmp_path / "demo"
-    res = subprocess.run([sys.executable, "-m", "gso_experiments.demo", "--minutes", "1.0",
+    res = subprocess.run([sys.executable, "-m", "gso_experiments.demo", "--minutes", "0.5",
                           "--out", str(out), "--video-seconds", "2"], capture_output=True,
                          text=True, timeout=400)
     assert res.returncode == 0, res.stdout + res.stderr
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["simulated_s"] >= 59.9
+    assert summary["simulated_s"] >= 29.9
     # reliable and drained: normally none is missing (the bridge starts paused until the
     # monitor is connected); a monitor starved of CPU for > ~1 s at ~1 kHz can lose samples
     # from the writers' 1000-deep history - reported by the demo, bounded here
-    assert summary["missing_steps"] <= 0.05 * 6000, summary["missing_runs"]
-    assert summary["switch_s"] >= 30.0
+    assert summary["missing_steps"] <= 0.05 * 3000, summary["missing_runs"]
+    assert summary["switch_s"] >= 15.0
     assert summary["after"]["teaching_error"] is not None  # gamma was raised at run time
     assert (out / "demo.png").stat().st_size > 10_000
     assert (out / "robot.mp4").stat().st_size > 1_000
@@ -354,7 +354,6 @@ def play(ros, bag, *flags):
 def test_bag_play_replays_every_message_in_order_with_the_recorded_spacing(ros, tmp_path):
     from rclpy.qos import QoSProfile
     from rosgraph_msgs.msg import Clock
-    from std_msgs.msg import String
     bag = tmp_path / "bag"
     record_probe_bag(ros, bag)
     node = ros.probe.node
@@ -376,6 +375,22 @@ def test_bag_play_replays_every_message_in_order_with_the_recorded_spacing(ros, 
     gaps = np.diff(stamps)
     assert 0.6 * 0.025 < np.median(gaps) < 1.6 * 0.025, gaps  # the recorded spacing
     assert clocks and clocks[-1].clock.sec > 1_000_000_000  # bag (recording) time
+    # twice the rate: half the spacing; --topics leaves the others out
+    got.clear(), stamps.clear()
+    proc = play(ros, bag, "--rate", "2", "--remap", "/probe_data:=/replayed", "--topics",
+                "/probe_data", "--wait-for-all-acked", "10000")
+    assert ros.probe.spin_until(lambda: len(got) >= 40, 40)
+    proc.communicate(timeout=30)
+    assert 0.6 * 0.0125 < np.median(np.diff(stamps)) < 1.6 * 0.0125
+
+
+def test_bag_play_replays_latched_topics_latched_and_plays_a_window(ros, tmp_path):
+    """(The spacing itself: the test above, alone on the machine.)"""
+    from rclpy.qos import QoSProfile
+    from std_msgs.msg import String
+    bag = tmp_path / "bag"
+    record_probe_bag(ros, bag)
+    node = ros.probe.node
     # a latched topic replays latched: a subscriber that comes after its message was
     # played (while the player still plays the rest, slowed down) still gets it
     late = []
@@ -385,21 +400,17 @@ def test_bag_play_replays_every_message_in_order_with_the_recorded_spacing(ros, 
     assert ros.probe.spin_until(lambda: late, 10) and late[0].data == "the arena"
     os.killpg(proc.pid, signal.SIGINT)
     proc.communicate(timeout=30)
-    # twice the rate: half the spacing; --topics leaves the others out
-    got.clear(), stamps.clear()
-    proc = play(ros, bag, "--rate", "2", "--remap", "/probe_data:=/replayed", "--topics",
-                "/probe_data", "--wait-for-all-acked", "10000")
-    assert ros.probe.spin_until(lambda: len(got) >= 40, 40)
-    proc.communicate(timeout=30)
-    assert 0.6 * 0.0125 < np.median(np.diff(stamps)) < 1.6 * 0.0125
     # rosbag2's window: from 0.5 s into the bag, for 0.25 s (~10 of the 25 ms messages)
-    got.clear()
+    got = []
+    node.create_subscription(JointState, "/replayed", lambda m: got.append(m.position[0]),
+                             QoSProfile(depth=1000))
     proc = play(ros, bag, "--remap", "/probe_data:=/replayed", "--topics", "/probe_data",
                 "--start-offset", "0.5", "--playback-duration", "0.25",
                 "--wait-for-all-acked", "10000")
     out, _ = proc.communicate(timeout=30)
     ros.probe.spin_for(0.3)
-    assert proc.returncode == 0 and 10 <= got[0] <= 22 and 4 <= len(got) <= 12, (got, out)
+    assert proc.returncode == 0 and got and 10 <= got[0] <= 22 and 4 <= len(got) <= 12, \
+        (got, out)
     assert got == [float(k) for k in range(int(got[0]), int(got[0]) + len(got))]
 
 

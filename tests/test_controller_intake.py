@@ -14,6 +14,8 @@ from sensor_msgs.msg import JointState
 
 import gso_msgs_py as contract
 
+pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
+
 
 class Rig:
     """A realtime controller (n_sensors 2, C = I: y = tanh(x) at first) and a probe that

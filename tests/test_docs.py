@@ -3,7 +3,10 @@ from __future__ import annotations
 
 import runpy
 
+import pytest
 from conftest import REPO
+
+pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
 
 
 def test_the_parameter_reference_is_what_the_node_tables_say():

@@ -11,6 +11,8 @@ from gso_experiments.runner import run
 from gso_experiments.scenario import load_scenario, scenario_names
 from gso_sim_bridge.robots import make_robot
 
+pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
+
 
 def test_every_scenario_of_params_loads_with_its_teacher():
     names = scenario_names()

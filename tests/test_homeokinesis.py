@@ -9,6 +9,8 @@ import pytest
 from gso_controller.guidance import CrossMotorTeaching, SensorTargetRule
 from gso_controller.homeokinesis import Homeokinetic, HomeokineticParams
 
+pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
+
 CASES = ["open_sine", "closed_toy_2x2", "closed_toy_3x3", "motor_teach"]
 MATRICES = ("C", "h", "A", "b", "S")
 

@@ -9,6 +9,8 @@ import pytest
 
 from gso_controller.intake import LockstepJoin, Refused, StampPolicy, Teaching, TeachingBoard
 
+pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
+
 S = 1_000_000_000
 
 

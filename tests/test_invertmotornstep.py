@@ -15,6 +15,8 @@ from gso_controller.homeokinesis import (
     make_controller,
 )
 
+pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
+
 TRACES = REPO / "tests" / "data" / "invertmotornstep"
 CASES = ["open_sine_reward", "closed_2x2_sd", "closed_3x3_plain", "motor_teach_2x2",
          "sensor_teach_3x3"]

@@ -7,6 +7,8 @@ from sensor_msgs.msg import JointState
 
 import gso_msgs_py as contract
 
+pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
+
 
 def raw(names, position=None, velocity=None, effort=None, sec=3):
     msg = JointState(name=names, position=position or [], velocity=velocity or [],

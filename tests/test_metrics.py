@@ -6,6 +6,8 @@ import pytest
 
 from gso_experiments import metrics
 
+pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
+
 DT = 0.01
 
 

@@ -13,6 +13,8 @@ import pytest
 from gso_sim_bridge import ode_lib
 from gso_sim_bridge.robots import ArenaConfig, make_robot
 
+pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
+
 # CI (root) installs libode and must test the ODE core; elsewhere a missing libode skips
 # these tests with the reason (make test sets GSO_REQUIRE_ODE where it installed libode)
 if not ode_lib.available() and not os.environ.get("GSO_REQUIRE_ODE"):

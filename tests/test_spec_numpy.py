@@ -6,6 +6,8 @@ from spec_numpy import SpecController
 
 from gso_controller.homeokinesis import Homeokinetic, HomeokineticParams
 
+pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
+
 
 @pytest.mark.parametrize("kind", ["none", "motor", "sensor", "reward"])
 def test_numpy_transcription_and_kernel_agree_to_round_off(kind):

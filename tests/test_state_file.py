@@ -12,6 +12,8 @@ import pytest
 from gso_controller import state_file
 from gso_controller.homeokinesis import Homeokinetic
 
+pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
+
 
 def saved(tmp_path, n=3, m=3):
     path = tmp_path / "state.npz"

@@ -1,6 +1,7 @@
 """Sweeps on Ray: a local Ray instance (no dashboard, 2 CPUs, loopback), real processes.
 The same sweep gives the same files on both backends; an interrupted Ray sweep resumes
-without recomputing a finished run; a Ray worker killed mid-run is retried by Ray."""
+without recomputing a finished run; a Ray worker killed mid-run is retried by Ray; a
+sweep joins a running cluster."""
 from __future__ import annotations
 
 import json
@@ -89,41 +90,37 @@ def same_results(a: Path, b: Path) -> None:
         assert all(np.array_equal(x[k], y[k]) for k in x.files)
 
 
-def test_ray_backend_writes_the_same_files_bit_for_bit(local_reference, tmp_path):
-    proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
-    log, _ = proc.communicate(timeout=200)
-    assert proc.returncode == 0, log
-    same_results(local_reference, tmp_path)
-    assert json.loads((tmp_path / "sweep.json").read_text())["backend"] == "ray"
-    assert not ray_processes(), "the local Ray instance must be gone with the sweep"
+def kill_a_running_task(proc: subprocess.Popen) -> None:
+    """SIGKILL to the process of a Ray task of the running sweep (its worker is lost)."""
+    victim, deadline = None, time.monotonic() + 150
+    while victim is None and time.monotonic() < deadline and proc.poll() is None:
+        busy = tasks_running()
+        victim = busy[0] if busy else None
+        time.sleep(0.05)
+    assert victim is not None, "no Ray task process seen"
+    os.kill(victim, signal.SIGKILL)
 
 
-def test_interrupted_ray_sweep_resumes_without_recomputing(local_reference, tmp_path):
+def test_interrupted_ray_sweep_resumes_retries_a_killed_worker_and_matches_bit_for_bit(
+        local_reference, tmp_path):
+    """Ctrl-C after two runs: the local Ray instance is gone with the driver, the runs
+    kept. The same command again computes only the rest, with one of its Ray task
+    processes SIGKILLed on the way (Ray retries it): the files equal the local backend's
+    bit for bit. (Two Ray starts, not one per claim: each costs ~10 s of both cores.)"""
     proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
     first = interrupt_after_runs(proc, tmp_path)
-    assert not ray_processes()
+    assert not ray_processes(), "the local Ray instance must be gone with the driver"
     proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
+    kill_a_running_task(proc)
     log, _ = proc.communicate(timeout=200)
     assert proc.returncode == 0, log
     after = finished(tmp_path)
     assert len(after) == 6
     assert all(after[name] == mtime for name, mtime in first.items())  # never recomputed
-    same_results(local_reference, tmp_path)
-
-
-def test_a_killed_ray_worker_is_retried_and_the_sweep_completes(local_reference, tmp_path):
-    proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
-    victim, deadline = None, time.monotonic() + 150
-    while victim is None and time.monotonic() < deadline:
-        busy = tasks_running()
-        victim = busy[0] if busy else None
-        time.sleep(0.05)
-    assert victim is not None, "no Ray task process seen"
-    os.kill(victim, signal.SIGKILL)  # the task's worker process is lost
-    log, _ = proc.communicate(timeout=200)
-    assert proc.returncode == 0, log
     assert not list((tmp_path / "runs").glob("*.error.json"))
     same_results(local_reference, tmp_path)
+    assert json.loads((tmp_path / "sweep.json").read_text())["backend"] == "ray"
+    assert not ray_processes(), "the local Ray instance must be gone with the sweep"
 
 
 def test_unknown_backend_is_refused(tmp_path):

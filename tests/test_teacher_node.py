@@ -14,6 +14,8 @@ from sensor_msgs.msg import JointState
 import gso_msgs_py as contract
 from gso_msgs_py.node_params import NothingToRun, StartupError
 
+pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
+
 MS = 1_000_000
 
 

@@ -19,11 +19,11 @@ launch file, the runner and the figures take whatever the params file says.
 
 from __future__ import annotations
 
-from typing import ClassVar, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
-from gso_msgs_py.spec import MODES, Param
+from gso_msgs_py.spec import MODES, Param, ParamSpec
 
 from .guidance import (
     PATTERNS,
@@ -33,7 +33,9 @@ from .guidance import (
     RewardFunction,
     SensorTargetRule,
 )
-from .homeokinesis import Controller, ParamSpec
+
+if TYPE_CHECKING:  # (a teacher node does not load the controller's compiled kernel)
+    from .homeokinesis import Controller
 
 NS_PER_S = 1_000_000_000
 PRODUCES = ("motor_target", "sensor_target", "reward")
