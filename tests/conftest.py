@@ -71,11 +71,12 @@ def pytest_collection_modifyitems(items):
     `pytest -m "not ros"` runs the rest (unit, physics, runner, sweeps) in seconds.
     Order for two workers (--dist loadgroup --no-loadscope-reorder hands out work units in
     this order, each worker holding up to three): the Ray module (the longest unit)
-    first, then the tests with processes, a few light ones, the solo tests as one group,
+    first, then the tests with processes, six light ones, the solo tests as one group,
     and the rest of the light ones - they run on the other worker while the solo tests
-    run (a light test computes in the test process alone: one core, as a solo test must
-    allow). The few light ones before the group are the other worker's queue when the
-    group is handed out: tests with processes there would wait for the whole group."""
+    run (a light test keeps one core busy at most - it computes in the test process, or
+    waits for one child process at a time -, as a solo test must allow). The six light
+    ones before the group are what both workers last took before it: a test with
+    processes in the other worker's queue would wait for the whole group."""
     for item in items:
         if "ros" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.ros)
@@ -90,10 +91,10 @@ def pytest_collection_modifyitems(items):
         return 4 if item.get_closest_marker("light") else 1
     items.sort(key=rank)  # (stable: the files' order within each rank)
     ranks = [rank(item) for item in items]
-    if 3 in ranks and 4 in ranks:  # three light tests go before the solo group
+    if 3 in ranks and 4 in ranks:  # six light tests go before the solo group
         solo, light = ranks.index(3), ranks.index(4)
-        ahead = items[light:light + 3]
-        del items[light:light + 3]
+        ahead = items[light:light + 6]
+        del items[light:light + 6]
         items[solo:solo] = ahead
 
 
@@ -115,7 +116,7 @@ def _machine_share(request):
         yield
         return
     if request.node.get_closest_marker("light"):
-        yield  # (one core, no process: may run beside a solo test)
+        yield  # (one core at most: may run beside a solo test)
         return
     solo = request.node.get_closest_marker("solo") is not None
     if solo:

@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
@@ -146,6 +147,7 @@ def test_invalid_bridge_parameters_are_refused_with_a_reason(ros):
     assert ros.probe.set_parameter("sim_bridge", "real_time_factor", 2.0).successful
 
 
+@pytest.mark.light  # one process at a time, that exits at start
 def test_bridge_with_an_invalid_start_parameter_exits_with_a_clear_error(ros):
     proc = ros.start("gso_sim_bridge", "sim_bridge", {"robot": "hexapod"})
     proc.proc.wait(30)

@@ -97,6 +97,7 @@ def test_node_list_info_topic_list_service_list_and_interface_show(ros):
     assert "float64[] position" in show
 
 
+@pytest.mark.light  # one process at a time, that exits at start
 def test_unknown_package_and_executable_read_like_ros2cli(ros):
     res = ros2(ros, "run", "no_such_pkg", "x")
     assert res.returncode == 1 and res.stderr.strip() == "Package not found"
@@ -476,10 +477,12 @@ def test_bag_record_filters_as_rosbag2_does_splits_by_duration_and_logs_sim_time
 
 @pytest.mark.slow
 def test_the_everyday_commands_answer_as_ros2cli_and_alike_ten_times(ros, tmp_path):
-    """Against a running stack (real time, the machine busy with it): discovery answers
-    the same 10 times; topic info -v, echo's formatting and QoS flags, service type,
-    param list's headers, topic pub's header auto, pkg executables, interface package."""
-    proc = subprocess.Popen(["ros2", "launch", "gso_experiments", "scenario.launch.yaml"],
+    """Against a running stack (realtime at a quarter of real time: the graph is what is
+    asked, and the CPU goes to the other worker's tests): discovery answers the same 10
+    times; topic info -v, echo's formatting and QoS flags, service type, param list's
+    headers, topic pub's header auto, pkg executables, interface package."""
+    proc = subprocess.Popen(["ros2", "launch", "gso_experiments", "scenario.launch.yaml",
+                             "real_time_factor:=0.25"],
                             env=ros_env(ros.domain), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True)
     try:
@@ -522,6 +525,7 @@ def test_the_everyday_commands_answer_as_ros2cli_and_alike_ten_times(ros, tmp_pa
         proc.wait(timeout=40)
 
 
+@pytest.mark.light  # one process at a time, that exits at start
 def test_a_wrong_start_up_parameter_is_one_line_and_exit_2(ros):
     res = subprocess.run(["ros2", "run", "gso_controller", "homeokinetic", "--ros-args", "-p",
                           "gamma:=500.0", "-p", "n_sensors:=3"], env=ros_env(ros.domain),

@@ -168,6 +168,7 @@ def test_an_empty_state_file_is_kept_as_corrupt_n_and_the_node_runs_and_saves(ro
     assert proc.alive()
 
 
+@pytest.mark.light  # one process at a time, that exits at start
 @pytest.mark.parametrize("what", ["yaml", "directory", "other_npz"])
 def test_a_state_file_that_is_not_ours_is_refused_at_start_and_left_untouched(ros, what):
     state = ros.tmp / "state"
@@ -188,6 +189,7 @@ def test_a_state_file_that_is_not_ours_is_refused_at_start_and_left_untouched(ro
                        else (state / "notes.txt").read_text())
 
 
+@pytest.mark.light  # one process at a time, that exits at start
 def test_a_parameter_error_is_not_taken_for_file_damage(ros):
     state = ros.tmp / "learned.npz"
     Homeokinetic(3, 3).save(state)
@@ -198,6 +200,7 @@ def test_a_parameter_error_is_not_taken_for_file_damage(ros):
     assert state.read_bytes() == before and files(ros.tmp) == ["learned.npz"]
 
 
+@pytest.mark.light  # one process at a time, that exits at start
 def test_a_state_file_of_another_robot_is_refused_at_start(ros):
     state = ros.tmp / "twowheeled.npz"
     Homeokinetic(2, 2).save(state)
@@ -319,6 +322,7 @@ def test_parameters_are_validated_before_the_first_step_and_ints_count_as_double
     assert got == 2.0 and isinstance(got, float)
 
 
+@pytest.mark.light  # one process at a time, that exits at start
 @pytest.mark.parametrize("pkg, exe, params, word", [
     ("gso_controller", "homeokinetic", {"n_sensors": 3, "gamma": -1.0}, "gamma"),
     ("gso_controller", "homeokinetic", {"n_sensors": 3, "gamma": 500.0}, "gamma"),

@@ -14,6 +14,8 @@ from gso_ros2cli.common import CliError  # (pytest.ini: pythonpath)
 from gso_ros2cli.launch import Scope, collect
 from rosproc import ros_env
 
+pytestmark = pytest.mark.light  # one process at a time (conftest: may run beside solo tests)
+
 
 def resolve(tmp_path, text: str, **cli) -> list[dict]:
     path = tmp_path / "test.launch.yaml"

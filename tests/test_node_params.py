@@ -14,6 +14,8 @@ from rosproc import fresh_domain, ros_env
 
 from gso_msgs_py.node_params import StartupError
 
+pytestmark = pytest.mark.light  # one process at a time (conftest: may run beside solo tests)
+
 
 def build(cls, args, **kw):
     ctx = rclpy.Context()

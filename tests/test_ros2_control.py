@@ -72,6 +72,7 @@ def test_the_controller_drives_a_ros2_control_robot_through_parameters_and_remap
     assert "Traceback" not in robot_out, robot_out
 
 
+@pytest.mark.light  # one process at a time, that exits at start
 @pytest.mark.parametrize("params, reason", [
     ({"n_sensors": 2, "sensor_joints": ["a", "b", "c"]}, "sensor_joints names 3 joints"),
     ({"n_sensors": 2, "sensor_joints": ["a", "a"]}, "names a joint twice"),

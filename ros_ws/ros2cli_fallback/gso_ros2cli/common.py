@@ -21,13 +21,11 @@ from rclpy.signals import SignalHandlerOptions
 from gso_msgs_py.dds import use_loopback_profile
 from gso_msgs_py.node_main import STOP_SIGNALS
 
+from .errors import CliError  # noqa: F401 - the verbs' error, re-exported
+
 
 def _interrupt(signum, frame):
     raise KeyboardInterrupt
-
-
-class CliError(Exception):
-    """Printed to stderr; the command exits 1 (as ros2cli does with a returned string)."""
 
 
 def add_strategy_args(parser) -> None:

@@ -35,7 +35,7 @@ from ament_index_python.packages import (
     get_package_share_directory,
 )
 
-from .common import CliError
+from .errors import CliError
 
 
 def add_parser(sub):

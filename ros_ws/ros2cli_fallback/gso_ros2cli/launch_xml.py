@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from xml.parsers import expat
 
-from .common import CliError
+from .errors import CliError
 
 # element -> the attribute list its children of that tag go to
 CHILD_LISTS = {

@@ -6,7 +6,7 @@ import argparse
 import os
 import sys
 
-from .common import CliError
+from .errors import CliError
 
 COMMANDS = "run, launch, param, topic, node, service, interface, bag"
 
@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", metavar="Call `ros2 <command> -h`",
                                 required=True)
     sub.add_parser("run", help="Run a package specific executable")
-    from . import bag, daemon, launch, misc, param, topic
+    from . import bag, daemon, launch, misc, param, topic  # (not for `run`: it execs)
     param.add_parser(sub)
     topic.add_parser(sub)
     misc.add_parsers(sub)
