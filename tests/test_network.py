@@ -91,3 +91,14 @@ def test_another_checkouts_profile_is_replaced_by_ours_and_a_users_own_is_kept(t
            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     assert use_loopback_profile(env) == str(mine)
     assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+
+
+def test_the_loopback_profile_is_well_formed_xml():
+    """(Fast DDS's parser forgave a `--` inside a comment; a strict parser, or another
+    DDS tool reading the file, does not.)"""
+    import xml.etree.ElementTree as ET
+    root = ET.parse(REPO / "gso_msgs_py" / "gso_msgs_py" / "dds" / "loopback.xml").getroot()
+    ns = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    assert root.find("f:participant", ns).get("profile_name") == "gso_loopback"
+    beat = root.find("f:data_writer/f:times/f:heartbeatPeriod/f:nanosec", ns)
+    assert beat is not None and int(beat.text) == 100_000_000

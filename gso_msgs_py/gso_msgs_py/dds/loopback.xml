@@ -54,6 +54,11 @@
        durability, depth) still applies. -->
   <data_writer profile_name="gso_writer" is_default_profile="true">
     <qos><data_sharing><kind>OFF</kind></data_sharing></qos>
+    <!-- A reliable writer's readers acknowledge what they have on its heartbeat: the
+         default period, 3 s, made wait_for_all_acked (bag play with wait-for-all-acked,
+         a node flushing before it ends) take up to 3 s for messages already delivered;
+         and a lost sample waited as long to be sent again. -->
+    <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
     <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
   </data_writer>
   <data_reader profile_name="gso_reader" is_default_profile="true">
