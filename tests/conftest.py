@@ -71,12 +71,13 @@ def pytest_collection_modifyitems(items):
     `pytest -m "not ros"` runs the rest (unit, physics, runner, sweeps) in seconds.
     Order for two workers (--dist loadgroup --no-loadscope-reorder hands out work units in
     this order, each worker holding up to three): the Ray module (the longest unit)
-    first, then the tests with processes, six light ones, the solo tests as one group,
+    first, then the tests with processes, a few light ones, the solo tests as one group,
     and the rest of the light ones - they run on the other worker while the solo tests
     run (a light test keeps one core busy at most - it computes in the test process, or
-    waits for one child process at a time -, as a solo test must allow). The six light
-    ones before the group are what both workers last took before it: a test with
-    processes in the other worker's queue would wait for the whole group."""
+    waits for one child process at a time -, as a solo test must allow; with more than two
+    workers they take turns). The light ones before the group (three per other worker)
+    are what the workers last took before it: a test with processes in another worker's
+    queue would wait for the whole group."""
     for item in items:
         if "ros" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.ros)
@@ -91,11 +92,17 @@ def pytest_collection_modifyitems(items):
         return 4 if item.get_closest_marker("light") else 1
     items.sort(key=rank)  # (stable: the files' order within each rank)
     ranks = [rank(item) for item in items]
-    if 3 in ranks and 4 in ranks:  # six light tests go before the solo group
+    if 3 in ranks and 4 in ranks:  # light tests go before the solo group, 3 per other worker
         solo, light = ranks.index(3), ranks.index(4)
-        ahead = items[light:light + 6]
-        del items[light:light + 6]
+        n = 3 * (_workers() - 1)
+        ahead = items[light:light + n]
+        del items[light:light + n]
         items[solo:solo] = ahead
+
+
+def _workers() -> int:
+    """Parallel workers of this run (xdist tells each worker; 2 = `make test`)."""
+    return max(2, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "2")))
 
 
 _solo_locks: list = []  # the gate and the room while this worker runs its solo tests
@@ -115,8 +122,13 @@ def _machine_share(request):
     if not folder:
         yield
         return
-    if request.node.get_closest_marker("light"):
-        yield  # (one core at most: may run beside a solo test)
+    if request.node.get_closest_marker("light"):  # (one core at most: beside a solo test)
+        if _workers() <= 2:
+            yield
+            return
+        with open(os.path.join(folder, "bench"), "a") as bench:  # more: one at a time
+            fcntl.flock(bench, fcntl.LOCK_EX)
+            yield
         return
     solo = request.node.get_closest_marker("solo") is not None
     if solo:

@@ -4,7 +4,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rosproc import diagnostics
 from sensor_msgs.msg import JointState
@@ -32,14 +31,14 @@ class ToyPlant:
         self.k = 0
         self.x = 0.05 * self.rng.uniform(-1, 1, n)
         self.answers: list[tuple[int, np.ndarray]] = []
-        self.targets: list[np.ndarray] = []
+        self.targets: dict[int, np.ndarray] = {}  # step -> target (a resend sends it again)
         self.limit = 0
 
     def send(self):
         stamp = self.k * PERIOD
         if self.teach is not None:
             target = self.teach(self.k)
-            self.targets.append(target)
+            self.targets[self.k] = target
             self.pub_teach.publish(contract.vector_msg(target, [], stamp))
         self.pub.publish(contract.vector_msg(self.x, [f"x{i}" for i in range(self.n)], stamp))
 
@@ -106,12 +105,14 @@ def teaching_error(ros, gamma):
     answers = plant.run(3000)
     assert len(answers) >= 3000
     ys = np.array([y for _, y in answers[1500:3000]])
-    targets = np.array(plant.targets[1500:3000])
+    targets = np.array([plant.targets[k] for k in range(1500, 3000)])
     return float(np.mean(np.sum((targets - ys) ** 2, axis=1)))
 
 
-@pytest.mark.solo
 def test_motor_teaching_at_positive_gamma_lowers_the_teaching_error(ros):
+    """(Lock-step: the numbers do not depend on the machine's load. A step answered late
+    is sent again, its teaching too: the targets are kept per step, or they would shift
+    against the answers.)"""
     free = teaching_error(ros, 0.0)
     for p in ros.procs:
         p.stop()

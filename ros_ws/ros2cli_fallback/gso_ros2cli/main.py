@@ -9,6 +9,11 @@ import sys
 from .errors import CliError
 
 COMMANDS = "run, launch, param, topic, node, service, interface, bag"
+MODULES = [("param", "add_parser"), ("topic", "add_parser"), ("misc", "add_parsers"),
+           ("launch", "add_parser"), ("bag", "add_parser"), ("daemon", "add_parser")]
+VERB_MODULES = {"param": "param", "topic": "topic", "node": "misc", "service": "misc",
+                "interface": "misc", "pkg": "misc", "launch": "launch", "bag": "bag",
+                "daemon": "daemon"}
 
 
 def run_executable(argv: list[str]) -> int:
@@ -40,13 +45,13 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", metavar="Call `ros2 <command> -h`",
                                 required=True)
     sub.add_parser("run", help="Run a package specific executable")
-    from . import bag, daemon, launch, misc, param, topic  # (not for `run`: it execs)
-    param.add_parser(sub)
-    topic.add_parser(sub)
-    misc.add_parsers(sub)
-    launch.add_parser(sub)
-    bag.add_parser(sub)
-    daemon.add_parser(sub)
+    import importlib
+    # only the module of the command given is loaded (all of them for `-h` or a command
+    # that is not there): `bag` and `launch` cost a command of another verb ~0.1 s
+    wanted = VERB_MODULES.get(argv[0]) if argv else None
+    for module, register in MODULES:
+        if wanted in (None, module):
+            getattr(importlib.import_module(f".{module}", __package__), register)(sub)
     args = parser.parse_args(argv)
     try:
         return args.func(args) or 0
