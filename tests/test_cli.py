@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -128,6 +129,29 @@ def test_launch_starts_all_nodes_and_sigint_stops_them_all(ros):
             os.kill(pid, 0)
     assert out.count("process has finished cleanly") == 3, out
     assert "[homeokinetic-2]" in out  # output prefixed with the process name
+
+
+def test_every_line_on_the_screen_is_whole_while_processes_talk_start_and_end(ros, tmp_path):
+    """(The launcher's own lines - started, finished - were written in two pieces, the
+    text and then its newline, while other processes' lines were being written: once
+    seen in a run of the suite, '... finished cleanly [pid N][echo-2] B2 zz'.)"""
+    quick = "".join(f"- executable: {{cmd: 'sh -c \"sleep 0.{k % 10}\"', name: q{k}, "
+                    f"output: screen}}\n" for k in range(60))
+    (tmp_path / "talk.sh").write_text("i=0; while [ $i -lt 40000 ]; do i=$((i+1)); "
+                                      "echo L$i; done\n")
+    (tmp_path / "t.launch.yaml").write_text(
+        f"launch:\n- executable: {{cmd: 'sh {tmp_path / 'talk.sh'}', name: talker, "
+        "output: screen}\n" + quick)
+    env = {**ros_env(ros.domain), "ROS_LOG_DIR": str(tmp_path / "logs")}
+    res = subprocess.run(["ros2", "launch", str(tmp_path / "t.launch.yaml")], env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr[-500:]
+    whole = re.compile(r"(\[talker-1\] L\d+|\[INFO\] \[[\w-]+\]: [^\[]*(\[pid \d+\]|"
+                       r"\[\d+\])|\[INFO\] \[launch\]: .*)")
+    broken = [line for line in res.stdout.splitlines() if not whole.fullmatch(line)]
+    assert not broken, broken[:5]
+    assert res.stdout.count("[talker-1] L") == 40000
+    assert res.stdout.count("process has finished cleanly") == 61
 
 
 def record_joint_states(ros, bag, sent: list, *flags: str) -> subprocess.CompletedProcess:

@@ -659,6 +659,18 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
 
 
 _LOG_LOCK = threading.Lock()
+_SCREEN_LOCK = threading.Lock()
+
+
+def say(line: str) -> None:
+    """One whole line on the screen: the launcher's own lines and every process's output
+    come from several threads (print() writes a text and its newline apart, and another
+    thread's line came between them)."""
+    if not line.endswith("\n"):
+        line += "\n"
+    with _SCREEN_LOCK:
+        sys.stdout.write(line)
+        sys.stdout.flush()
 
 
 def _pump(stream, label: str, screen: bool, log) -> None:
@@ -667,8 +679,7 @@ def _pump(stream, label: str, screen: bool, log) -> None:
     for line in iter(stream.readline, b""):
         text = f"[{label}] {line.decode(errors='replace')}"
         if screen:
-            sys.stdout.write(text)
-            sys.stdout.flush()
+            say(text)
         if log is not None:
             with _LOG_LOCK:
                 log.write(text)
@@ -749,9 +760,8 @@ def supervise(entities: list[dict]) -> int:
     procs = []
     pumps: list[threading.Thread] = []
     log = launch_log()
-    print(f"[INFO] [launch]: All log files can be found below {os.path.dirname(log.name)}",
-          flush=True)
-    print("[INFO] [launch]: Default logging verbosity is set to INFO", flush=True)
+    say(f"[INFO] [launch]: All log files can be found below {os.path.dirname(log.name)}")
+    say("[INFO] [launch]: Default logging verbosity is set to INFO")
     started = time.monotonic()
     waiting = sorted(entities, key=lambda e: e.get("delay", 0.0))  # (stable: file order)
 
@@ -760,7 +770,7 @@ def supervise(entities: list[dict]) -> int:
         p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              start_new_session=True, preexec_fn=_die_with_parent,
                              env={**ent["env"], "PYTHONUNBUFFERED": "1"}, cwd=ent["cwd"])
-        print(f"[INFO] [{label}]: process started with pid [{p.pid}]", flush=True)
+        say(f"[INFO] [{label}]: process started with pid [{p.pid}]")
         out_log = log if ent["output"] != "screen" else None
         mine = []
         for stream, screen in ((p.stdout, ent["output"] != "log"), (p.stderr, True)):
@@ -789,9 +799,9 @@ def supervise(entities: list[dict]) -> int:
             rc = p.returncode
             if rc not in (0, -signal.SIGINT):
                 code = 1
-            print(f"[INFO] [{label}]: process has finished cleanly [pid {p.pid}]" if rc == 0
-                  else f"[ERROR] [{label}]: process has died [pid {p.pid}, exit code {rc}, "
-                  f"cmd '{' '.join(p.args)}'].", flush=True)
+            say(f"[INFO] [{label}]: process has finished cleanly [pid {p.pid}]" if rc == 0
+                else f"[ERROR] [{label}]: process has died [pid {p.pid}, exit code {rc}, "
+                f"cmd '{' '.join(p.args)}'].")
 
     while not stop.is_set() and (waiting or any(p.poll() is None for _, p, _ in procs)):
         report_ended()
@@ -800,7 +810,7 @@ def supervise(entities: list[dict]) -> int:
     if received:
         name = {signal.SIGINT: "user interrupted with ctrl-c (SIGINT)"}.get(
             received[0], f"signal {signal.Signals(received[0]).name} received")
-        print(f"[WARNING] [launch]: {name}", flush=True)
+        say(f"[WARNING] [launch]: {name}")
     for sig, wait in ((signal.SIGINT, 10.0), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
         report_ended()
         alive = [(label, p) for label, p, _ in procs if p.poll() is None]
@@ -808,8 +818,8 @@ def supervise(entities: list[dict]) -> int:
             break
         for label, p in reversed(alive):
             if sig != signal.SIGKILL:
-                print(f"[INFO] [{label}]: sending signal '{signal.Signals(sig).name}' to "
-                      f"process[{label}]", flush=True)
+                say(f"[INFO] [{label}]: sending signal '{signal.Signals(sig).name}' to "
+                    f"process[{label}]")
             try:
                 os.killpg(p.pid, sig)
             except ProcessLookupError:
