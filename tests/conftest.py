@@ -50,6 +50,19 @@ class RosTest:
         self.procs.append(proc)
         return proc
 
+    def host(self, factory, params: dict | None = None):
+        """The node under test in this process, beside a fresh probe on its context (real
+        DDS between them, no process start): for what is not about the process -
+        answers, stamps, parameters, diagnostics. `factory(context)` makes the node;
+        `params` reach it as -p overrides (the probe ignores them: it declares none)."""
+        from rosproc import Probe, format_value
+        args = []
+        for key, value in (params or {}).items():
+            args += ["-p", f"{key}:={format_value(value)}"]
+        self.probe.close()
+        self.probe = Probe(self.domain, ros_args=args)
+        return self.probe.host(factory)
+
     def close(self):
         for p in self.procs:
             p.stop()

@@ -1,4 +1,6 @@
-"""sim_bridge as a real process over DDS."""
+"""sim_bridge over real DDS: hosted in the test process beside the probe for what it
+publishes and answers, a real process for its start-up error (its signals, restarts and
+launch: test_faults.py, test_lab_faults.py)."""
 from __future__ import annotations
 
 import math
@@ -14,6 +16,13 @@ from std_srvs.srv import SetBool, Trigger
 import gso_msgs_py as contract
 
 
+def host_bridge(ros, params: dict):
+    """The bridge node in the test process (ros.probe spins it): what it publishes and
+    answers, not its process (that: the start-up error below, test_faults.py)."""
+    from gso_sim_bridge.bridge_node import SimBridge
+    return ros.host(lambda ctx: SimBridge(context=ctx), params)
+
+
 def diag_values(msgs, name):
     for msg in reversed(msgs):
         for status in msg.status:
@@ -23,7 +32,7 @@ def diag_values(msgs, name):
 
 
 def test_bridge_publishes_sensors_odometry_and_clock_in_realtime(ros):
-    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled", "seed": 1})
+    host_bridge(ros, {"robot": "twowheeled", "seed": 1})
     got = {"sensors": [], "odom": [], "clock": []}
     qos = contract.stream_qos("realtime")
     ros.probe.node.create_subscription(JointState, "sensors", got["sensors"].append, qos)
@@ -63,12 +72,10 @@ class LockstepDriver:
 
 
 def lockstep_run(ros, seed, steps=300):
-    bridge = ros.start("gso_sim_bridge", "sim_bridge",
-                       {"robot": "spherical", "mode": "lockstep", "seed": seed})
+    """A fresh bridge (host() replaces the probe and what it hosts) driven for `steps`."""
+    host_bridge(ros, {"robot": "spherical", "mode": "lockstep", "seed": seed})
     drv = LockstepDriver(ros, lambda k: [math.sin(0.05 * k), math.cos(0.03 * k), 0.5], 3)
     assert ros.probe.spin_until(lambda: len(drv.sensors) >= steps, 60), len(drv.sensors)
-    bridge.stop()
-    ros.procs.remove(bridge)
     return drv.sensors[:steps]
 
 
@@ -81,7 +88,7 @@ def test_lockstep_same_seed_and_commands_give_identical_sensor_streams(ros):
 
 
 def test_lockstep_bad_motor_messages_are_counted_and_do_not_stop_it(ros):
-    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical", "mode": "lockstep"})
+    host_bridge(ros, {"robot": "spherical", "mode": "lockstep"})
     qos = contract.stream_qos("lockstep")
     pub = ros.probe.node.create_publisher(JointState, "motors", qos)
     sensors, diags = [], []
@@ -106,8 +113,7 @@ def test_lockstep_bad_motor_messages_are_counted_and_do_not_stop_it(ros):
 
 
 def test_lockstep_without_answer_republishes_instead_of_deadlocking(ros):
-    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical", "mode": "lockstep",
-                                               "lockstep_timeout": 0.2})
+    host_bridge(ros, {"robot": "spherical", "mode": "lockstep", "lockstep_timeout": 0.2})
     sensors = []
     ros.probe.node.create_subscription(JointState, "sensors", sensors.append,
                                        contract.stream_qos("lockstep"))
@@ -116,7 +122,7 @@ def test_lockstep_without_answer_republishes_instead_of_deadlocking(ros):
 
 
 def test_services_pause_step_and_reset(ros):
-    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled", "real_time_factor": 5.0})
+    host_bridge(ros, {"robot": "twowheeled", "real_time_factor": 5.0})
     sensors = []
     ros.probe.node.create_subscription(JointState, "sensors", sensors.append,
                                        contract.stream_qos("realtime"))
@@ -135,7 +141,7 @@ def test_services_pause_step_and_reset(ros):
 
 
 def test_invalid_bridge_parameters_are_refused_with_a_reason(ros):
-    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
+    host_bridge(ros, {"robot": "spherical"})
     assert ros.probe.spin_until(
         lambda: ros.probe.node.count_publishers("sensors") > 0, 20)
     res = ros.probe.set_parameter("sim_bridge", "real_time_factor", -2.0)
@@ -159,8 +165,7 @@ def test_markers_show_the_arena_latched_and_the_robot_as_it_moves(ros):
     """visualization_msgs/MarkerArray for Foxglove or RViz: ~/arena (walls and obstacles,
     latched: a viewer started later gets it) and ~/markers (robot shapes and body axes)."""
     from visualization_msgs.msg import Marker, MarkerArray
-    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled", "arena": "cluttered",
-                                               "seed": 1})
+    host_bridge(ros, {"robot": "twowheeled", "arena": "cluttered", "seed": 1})
     pub = ros.probe.node.create_publisher(JointState, "motors", contract.stream_qos("realtime"))
     ros.probe.spin_for(1.0)  # the arena is latched: subscribing late still gets it
     arena, robot = [], []

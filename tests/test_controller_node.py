@@ -1,4 +1,6 @@
-"""The homeokinetic controller node and the teacher nodes as real processes."""
+"""The homeokinetic controller node over real DDS: hosted in the test process (beside the
+probe, on its context) where the process is not what is tested, a real process for the
+state file across a SIGKILL and a restart."""
 from __future__ import annotations
 
 import time
@@ -69,13 +71,22 @@ class ToyPlant:
         return self.answers
 
 
+BASE = {"mode": "lockstep", "use_sim_time": False, "n_sensors": 2}
+
+
 def start_controller(ros, **params):
-    base = {"mode": "lockstep", "use_sim_time": False, "n_sensors": 2}
-    return ros.start("gso_controller", "homeokinetic", {**base, **params})
+    """`ros2 run gso_controller homeokinetic` as a process."""
+    return ros.start("gso_controller", "homeokinetic", {**BASE, **params})
+
+
+def host_controller(ros, **params):
+    """The controller node in the test process (ros.probe spins it)."""
+    from gso_controller.controller_node import HomeokineticNode
+    return ros.host(lambda ctx: HomeokineticNode(context=ctx), {**BASE, **params})
 
 
 def test_controller_answers_every_sensor_message_in_lockstep_with_its_stamp(ros):
-    start_controller(ros)
+    host_controller(ros)
     answers = ToyPlant(ros).run(300)
     assert len(answers) >= 300
     assert [s for s, _ in answers[:300]] == [k * PERIOD for k in range(300)]
@@ -83,7 +94,7 @@ def test_controller_answers_every_sensor_message_in_lockstep_with_its_stamp(ros)
 
 
 def test_gamma_is_set_at_run_time_and_invalid_values_are_refused_with_reason(ros):
-    start_controller(ros)
+    host_controller(ros)
     ToyPlant(ros).run(20)
     res = ros.probe.set_parameter("homeokinetic", "gamma", 0.05)
     assert res.successful
@@ -100,7 +111,7 @@ def test_gamma_is_set_at_run_time_and_invalid_values_are_refused_with_reason(ros
 
 
 def teaching_error(ros, gamma):
-    start_controller(ros, gamma=gamma, wait_for_teaching=True)
+    host_controller(ros, gamma=gamma, wait_for_teaching=True)
     plant = ToyPlant(ros, teach=lambda k: np.full(2, 0.6 * np.sin(2 * np.pi * k / 200)))
     answers = plant.run(3000)
     assert len(answers) >= 3000
@@ -114,19 +125,14 @@ def test_motor_teaching_at_positive_gamma_lowers_the_teaching_error(ros):
     is sent again, its teaching too: the targets are kept per step, or they would shift
     against the answers.)"""
     free = teaching_error(ros, 0.0)
-    for p in ros.procs:
-        p.stop()
-    ros.procs.clear()
-    ros.probe.close()
-    from rosproc import Probe, fresh_domain
-    ros.domain = fresh_domain()
-    ros.probe = Probe(ros.domain)
+    from rosproc import fresh_domain
+    ros.domain = fresh_domain()  # (host() replaces the probe and its controller)
     taught = teaching_error(ros, 0.1)
     assert taught < 0.5 * free, (free, taught)
 
 
 def test_bad_sensor_and_teaching_messages_are_dropped_counted_and_state_kept(ros):
-    start_controller(ros)
+    host_controller(ros)
     plant = ToyPlant(ros)
     plant.run(50)
     c_msgs, diags = [], []
@@ -180,7 +186,7 @@ class Feed:
 
 
 def test_stale_sensors_stop_learning_zero_the_motors_and_resume(ros):
-    start_controller(ros, mode="realtime", sensor_timeout=0.3)
+    host_controller(ros, mode="realtime", sensor_timeout=0.3)
     node = ros.probe.node
     motors, diags = [], []
     node.create_subscription(JointState, "motors", motors.append, contract.stream_qos("realtime"))
@@ -197,7 +203,7 @@ def test_stale_sensors_stop_learning_zero_the_motors_and_resume(ros):
 
 
 def test_teaching_from_a_dead_teacher_stops_being_applied_after_its_timeout(ros):
-    start_controller(ros, mode="realtime", teaching_timeout=0.3, gamma=0.1)
+    host_controller(ros, mode="realtime", teaching_timeout=0.3, gamma=0.1)
     node = ros.probe.node
     guidance = []
     node.create_subscription(String, "/homeokinetic/guidance", guidance.append,
@@ -248,7 +254,7 @@ def test_damaged_state_file_of_ours_is_kept_as_corrupt_1_and_the_controller_star
 
 
 def test_monitor_every_thins_the_monitoring_topics_not_the_control(ros):
-    start_controller(ros, monitor_every=10)
+    host_controller(ros, monitor_every=10)
     c_msgs = []
     ros.probe.node.create_subscription(Float64MultiArray, "/homeokinetic/C", c_msgs.append,
                                        contract.MONITOR_QOS)

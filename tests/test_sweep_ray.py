@@ -23,6 +23,7 @@ from gso_experiments.sweep import sweep
 pytestmark = [pytest.mark.timeout(240), pytest.mark.xdist_group("ray"), pytest.mark.ray,
               pytest.mark.slow]
 SWEEP = ["twowheeled_cross_motor", "--gammas", "0", "0.1", "--workers", "2"]
+MINUTES = 0.5  # a run takes ~1-2 s: seen running (to be killed, interrupted) at 50 ms polls
 
 
 def cli(out: Path, *extra: str, minutes: float = 0.2, seeds: int = 2,
@@ -77,7 +78,7 @@ def interrupt_after_runs(proc: subprocess.Popen, out: Path, runs: int = 2) -> di
 def local_reference(tmp_path_factory) -> Path:
     """The sweep on the default local backend: the files every Ray run must match."""
     out = tmp_path_factory.mktemp("local")
-    proc = cli(out, minutes=1.0, seeds=3)
+    proc = cli(out, minutes=MINUTES, seeds=3)
     log, _ = proc.communicate(timeout=200)
     assert proc.returncode == 0, log
     return out
@@ -107,10 +108,10 @@ def test_interrupted_ray_sweep_resumes_retries_a_killed_worker_and_matches_bit_f
     kept. The same command again computes only the rest, with one of its Ray task
     processes SIGKILLed on the way (Ray retries it): the files equal the local backend's
     bit for bit. (Two Ray starts, not one per claim: each costs ~10 s of both cores.)"""
-    proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
+    proc = cli(tmp_path, "--backend", "ray", minutes=MINUTES, seeds=3)
     first = interrupt_after_runs(proc, tmp_path)
     assert not ray_processes(), "the local Ray instance must be gone with the driver"
-    proc = cli(tmp_path, "--backend", "ray", minutes=1.0, seeds=3)
+    proc = cli(tmp_path, "--backend", "ray", minutes=MINUTES, seeds=3)
     kill_a_running_task(proc)
     log, _ = proc.communicate(timeout=200)
     assert proc.returncode == 0, log
@@ -153,13 +154,13 @@ def test_a_sweep_joins_a_running_cluster_of_a_head_and_a_worker_node(local_refer
         assert alone.returncode == 0, log
         join = ("--backend", "ray", "--address", f"127.0.0.1:{port}")
         # Ctrl-C first: the driver leaves, and the cluster (still up) ends the job's tasks
-        proc = cli(tmp_path, *join, minutes=1.0, seeds=3, env=env)
+        proc = cli(tmp_path, *join, minutes=MINUTES, seeds=3, env=env)
         interrupt_after_runs(proc, tmp_path)
         deadline = time.monotonic() + 30
         while tasks_running() and time.monotonic() < deadline:
             time.sleep(0.1)
         assert not tasks_running(), "the interrupted sweep's tasks still run on the cluster"
-        proc = cli(tmp_path, *join, minutes=1.0, seeds=3, env=env)  # then the rest
+        proc = cli(tmp_path, *join, minutes=MINUTES, seeds=3, env=env)  # then the rest
         log, _ = proc.communicate(timeout=200)
         assert proc.returncode == 0, log
         same_results(local_reference, tmp_path)
