@@ -50,18 +50,21 @@ class RosTest:
         self.procs.append(proc)
         return proc
 
-    def host(self, factory, params: dict | None = None):
-        """The node under test in this process, beside a fresh probe on its context (real
-        DDS between them, no process start): for what is not about the process -
-        answers, stamps, parameters, diagnostics. `factory(context)` makes the node;
-        `params` reach it as -p overrides (the probe ignores them: it declares none)."""
+    def host(self, *nodes):
+        """Nodes under test in this process, beside a fresh probe on its context (real DDS
+        between them, no process start): for what is not about the process - answers,
+        stamps, parameters, diagnostics. Each of `nodes` is (name, cls, params): made as
+        cls(context=...), its params given as `-p name:key:=value` (for that node only).
+        Returns the node, or the nodes in order."""
         from rosproc import Probe, format_value
         args = []
-        for key, value in (params or {}).items():
-            args += ["-p", f"{key}:={format_value(value)}"]
+        for name, _, params in nodes:
+            for key, value in (params or {}).items():
+                args += ["-p", f"{name}:{key}:={format_value(value)}"]
         self.probe.close()
         self.probe = Probe(self.domain, ros_args=args)
-        return self.probe.host(factory)
+        made = [self.probe.host(lambda ctx, cls=cls: cls(context=ctx)) for _, cls, _ in nodes]
+        return made[0] if len(made) == 1 else made
 
     def close(self):
         for p in self.procs:

@@ -20,7 +20,7 @@ def host_bridge(ros, params: dict):
     """The bridge node in the test process (ros.probe spins it): what it publishes and
     answers, not its process (that: the start-up error below, test_faults.py)."""
     from gso_sim_bridge.bridge_node import SimBridge
-    return ros.host(lambda ctx: SimBridge(context=ctx), params)
+    return ros.host(("sim_bridge", SimBridge, params))
 
 
 def diag_values(msgs, name):

@@ -82,7 +82,7 @@ def start_controller(ros, **params):
 def host_controller(ros, **params):
     """The controller node in the test process (ros.probe spins it)."""
     from gso_controller.controller_node import HomeokineticNode
-    return ros.host(lambda ctx: HomeokineticNode(context=ctx), {**BASE, **params})
+    return ros.host(("homeokinetic", HomeokineticNode, {**BASE, **params}))
 
 
 def test_controller_answers_every_sensor_message_in_lockstep_with_its_stamp(ros):

@@ -131,8 +131,9 @@ def test_garbage_flood_is_counted_and_the_loop_keeps_its_rate(ros):
 
 
 def test_burst_of_parameter_changes_leaves_the_controller_consistent(ros):
-    controller(ros, 2, {"mode": "realtime", "use_sim_time": True})
-    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled"})
+    from test_lab_faults import hosted  # (in the test process: parameters, not processes)
+    hosted(ros, {"n_sensors": 2, "mode": "realtime", "use_sim_time": True},
+           {"robot": "twowheeled"})
     got = watch(ros)
     assert ros.probe.spin_until(lambda: len(got["C"]) > 50, 60)
     values = list(np.linspace(0.0, 0.5, 40)) + [-1.0, float("nan"), 0.123]

@@ -100,6 +100,17 @@ def controller(ros, params: dict):
     return ros.start("gso_controller", "homeokinetic", params)
 
 
+def hosted(ros, controller_params: dict, bridge_params: dict | None = None):
+    """The controller (and the bridge) in the test process, beside the probe: where the
+    test is about what they say and do, not about their processes."""
+    from gso_controller.controller_node import HomeokineticNode
+    from gso_sim_bridge.bridge_node import SimBridge
+    nodes = [("homeokinetic", HomeokineticNode, controller_params)]
+    if bridge_params is not None:
+        nodes.append(("sim_bridge", SimBridge, bridge_params))
+    return ros.host(*nodes)
+
+
 def exits_with_one_line(proc, timeout=40.0) -> tuple[int, str]:
     end = time.monotonic() + timeout
     while proc.alive() and time.monotonic() < end:
@@ -263,9 +274,8 @@ def test_a_first_message_the_mapping_cannot_take_is_refused_with_the_reason_said
 def test_a_failing_periodic_save_is_reported_retried_and_the_node_keeps_running(ros):
     blocker = ros.tmp / "not_a_folder"
     blocker.write_text("x")
-    controller(ros, {"n_sensors": 2, "use_sim_time": True, "save_period": 0.3,
-                     "state_file": str(blocker / "state.npz")})
-    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "twowheeled"})
+    hosted(ros, {"n_sensors": 2, "use_sim_time": True, "save_period": 0.3,
+                 "state_file": str(blocker / "state.npz")}, {"robot": "twowheeled"})
     watch = Watch(ros)
     assert watch.until(lambda: int(watch.diag().get("save_failures", "0")) >= 2, 60), \
         watch.diag()
@@ -277,7 +287,7 @@ def test_a_failing_periodic_save_is_reported_retried_and_the_node_keeps_running(
 
 # ------------------------------------------------------------------ 4. shape
 def test_stray_and_huge_sensor_messages_never_fix_or_break_the_size(ros):
-    controller(ros, {"n_sensors": 3, "use_sim_time": True})
+    hosted(ros, {"n_sensors": 3, "use_sim_time": True})
     watch = Watch(ros)
     pub = ros.probe.node.create_publisher(JointState, "sensors", contract.stream_qos("realtime"))
     assert watch.until(lambda: ros.probe.node.count_subscribers("sensors") > 0, 30)
@@ -294,7 +304,7 @@ def test_stray_and_huge_sensor_messages_never_fix_or_break_the_size(ros):
 
 
 def test_diagnostics_tell_rejected_sensor_messages_from_stale_sensors(ros):
-    controller(ros, {"n_sensors": 3, "sensor_timeout": 0.3})
+    hosted(ros, {"n_sensors": 3, "sensor_timeout": 0.3})
     watch = Watch(ros)
     pub = ros.probe.node.create_publisher(JointState, "sensors", contract.stream_qos("realtime"))
     assert watch.until(lambda: ros.probe.node.count_subscribers("sensors") > 0, 30)
@@ -311,7 +321,7 @@ def test_diagnostics_tell_rejected_sensor_messages_from_stale_sensors(ros):
 
 # -------------------------------------------------------------- 5, 9. parameters
 def test_parameters_are_validated_before_the_first_step_and_ints_count_as_doubles(ros):
-    controller(ros, {"n_sensors": 3, "gamma": 1, "eps_c": 0})
+    hosted(ros, {"n_sensors": 3, "gamma": 1, "eps_c": 0})
     watch = Watch(ros)
     assert watch.until(lambda: ros.probe.node.count_subscribers("sensors") > 0, 30)
     assert ros.probe.get_parameter("homeokinetic", "gamma") == 1.0
@@ -364,8 +374,7 @@ def test_realtime_readings_older_than_the_last_used_are_rejected_not_learned(ros
 
 
 def test_a_bridge_reset_is_a_documented_reset_and_learning_goes_on(ros):
-    controller(ros, {"n_sensors": 3, "use_sim_time": True})
-    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical"})
+    hosted(ros, {"n_sensors": 3, "use_sim_time": True}, {"robot": "spherical"})
     watch = Watch(ros)
     assert watch.until(lambda: len(watch.c) > 200, 60)
     assert ros.probe.call(Trigger, "/sim_bridge/reset", Trigger.Request()).success
