@@ -54,10 +54,13 @@ def one_run(busy: bool) -> dict:
             os.killpg(spin.pid, signal.SIGKILL)
             spin.wait()
         shutil.rmtree(folder, ignore_errors=True)
+    log = Path(tempfile.gettempdir()) / f"suite_time-{'busy' if busy else 'idle'}.log"
+    log.write_text(res.stdout + res.stderr)
     tail = [line for line in res.stdout.splitlines() if re.search(r" in [\d.]+s", line)]
-    return {"busy": busy, "rc": res.returncode, "wall_s": wall,
+    return {"busy": busy, "rc": res.returncode, "wall_s": wall, "log": log,
             "cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
-            "pytest": tail[-1].strip("= ") if tail else res.stdout[-300:]}
+            "pytest": tail[-1].strip("= ") if tail else res.stdout[-300:],
+            "failed": [line for line in res.stdout.splitlines() if line.startswith("FAILED")]}
 
 
 def main() -> int:
@@ -74,7 +77,9 @@ def main() -> int:
         r = one_run(busy)
         print(f"{'one core busy' if busy else 'idle':14s} exit {r['rc']}  make test "
               f"{r['wall_s'] / 60:.0f} min {r['wall_s'] % 60:.0f} s (with setup)  "
-              f"CPU {r['cpu_s']:.0f} s  pytest: {r['pytest']}", flush=True)
+              f"CPU {r['cpu_s']:.0f} s  pytest: {r['pytest']}  (output: {r['log']})", flush=True)
+        for line in r["failed"]:
+            print(f"    {line}", flush=True)
     return 0
 
 
