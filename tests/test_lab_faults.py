@@ -359,7 +359,10 @@ def test_realtime_readings_older_than_the_last_used_are_rejected_not_learned(ros
         pub.publish(contract.vector_msg([0.3, -0.2], [], t0 + k * PERIOD))
         ros.probe.spin_for(0.012)
     last = t0 + 59 * PERIOD
-    assert watch.until(lambda: len(watch.c) >= 30, 10)
+    # it learns from real readings (it steps on the newest at each tick: with one core kept
+    # busy and a light test beside, fewer than 30 of the 60 were stepped on once; the claim
+    # is what it does with the bad ones below)
+    assert watch.until(lambda: len(watch.c) >= 10, 10)
     ros.probe.spin_for(0.5)
     n = len(watch.c)
     bad = [last, 0, last - 3_600 * 10**9, time.time_ns() + 100 * 10**9]  # dup, 0, past, future
