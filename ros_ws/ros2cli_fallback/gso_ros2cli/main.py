@@ -9,11 +9,13 @@ import sys
 from .errors import CliError
 
 COMMANDS = "run, launch, param, topic, node, service, interface, bag"
-MODULES = [("param", "add_parser"), ("topic", "add_parser"), ("misc", "add_parsers"),
-           ("launch", "add_parser"), ("bag", "add_parser"), ("daemon", "add_parser")]
-VERB_MODULES = {"param": "param", "topic": "topic", "node": "misc", "service": "misc",
-                "interface": "misc", "pkg": "misc", "launch": "launch", "bag": "bag",
-                "daemon": "daemon"}
+# module -> (its parser-registering function, the commands it registers)
+MODULES = {"param": ("add_parser", ("param",)), "topic": ("add_parser", ("topic",)),
+           "misc": ("add_parsers", ("node", "service", "interface", "pkg")),
+           "launch": ("add_parser", ("launch",)), "bag": ("add_parser", ("bag",)),
+           "daemon": ("add_parser", ("daemon",))}
+VERB_MODULES = {command: module for module, (_, commands) in MODULES.items()
+                for command in commands}
 
 
 def run_executable(argv: list[str]) -> int:
@@ -49,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     # only the module of the command given is loaded (all of them for `-h` or a command
     # that is not there): `bag` and `launch` cost a command of another verb ~0.1 s
     wanted = VERB_MODULES.get(argv[0]) if argv else None
-    for module, register in MODULES:
+    for module, (register, _) in MODULES.items():
         if wanted in (None, module):
             getattr(importlib.import_module(f".{module}", __package__), register)(sub)
     args = parser.parse_args(argv)
