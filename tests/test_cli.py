@@ -621,3 +621,13 @@ def test_topic_pub_waits_for_a_subscriber_restamps_and_takes_ros2clis_flags(ros)
     assert "publishing #2:" in out and "publishing #1:" not in out  # -p 2: every second one
     stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in got]
     assert len(set(stamps)) == 3 and stamps == sorted(stamps)  # stamped at every publish
+
+
+@pytest.mark.light  # in the test process
+def test_the_qos_choices_written_out_for_the_parser_are_rclpys():
+    from gso_ros2cli.topic import QOS_CHOICES
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSPresetProfiles, ReliabilityPolicy
+    assert QOS_CHOICES == {"profile": tuple(QoSPresetProfiles.short_keys()),
+                           "history": tuple(HistoryPolicy.short_keys()),
+                           "reliability": tuple(ReliabilityPolicy.short_keys()),
+                           "durability": tuple(DurabilityPolicy.short_keys())}

@@ -47,6 +47,33 @@ def test_node_list_shows_two_nodes_of_one_name_with_ros2clis_warning(graph):
     assert ros2(graph, "node", "list", "--count-nodes").stdout == "4\n"
 
 
+LOADS = """
+import sys
+sys.path.insert(0, {path!r})
+from gso_ros2cli.main import main
+rc = main({argv!r})
+print('rclpy' in sys.modules, rc)
+"""
+
+
+def test_lists_the_daemon_answers_do_not_load_rclpy_and_the_rest_still_do(graph):
+    """A list the daemon answers needs no node of its own: rclpy is never loaded (0.4 s
+    -> 0.1 s a command); a command that asks the nodes themselves starts one."""
+    import sys
+
+    from conftest import REPO
+    ros2(graph, "daemon", "start")
+    path = str(REPO / "ros_ws/ros2cli_fallback")
+    for argv, loads in ((["node", "list"], False), (["topic", "list"], False),
+                        (["topic", "type", "/rosout"], False),
+                        (["service", "list"], False),
+                        (["interface", "show", "std_srvs/srv/SetBool"], False),
+                        (["topic", "info", "/rosout"], True),
+                        (["param", "get", "/sim_bridge", "start_paused"], True)):
+        res = subprocess.run([sys.executable, "-c", LOADS.format(path=path, argv=argv)],
+                             env=ros_env(graph), capture_output=True, text=True, timeout=60)
+        assert res.stdout.splitlines()[-1:] == [f"{loads} 0"], (argv, res.stdout, res.stderr)
+
 def test_service_call_converts_a_string_as_rosidl_runtime_py_does(graph):
     """bool('yes') is True (the fallback sent False: the bridge resumed instead of
     pausing)."""

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
 from pathlib import Path
 
+from gso_msgs_py.stops import on_stop, raise_interrupt
 from gso_sim_bridge import ode_lib
 from gso_sim_bridge.ode_lib import OdeUnavailable
 
@@ -88,10 +88,7 @@ def sweep_main(argv=None) -> int:
     out = a.out or DEFAULT_OUT / "sweeps" / (sc.name + ("" if sc.physics == "mujoco"
                                                          else f"_{sc.physics}"))
 
-    def stop(signum, _frame):  # SIGTERM, SIGHUP (a closed terminal): as Ctrl-C
-        raise KeyboardInterrupt
-    for sig in (signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, stop)
+    on_stop(raise_interrupt)  # SIGTERM, SIGHUP (a closed terminal): as Ctrl-C
     try:
         if a.address and a.backend != "ray":
             raise ValueError("--address needs --backend ray")

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from gso_msgs_py.files import atomic_file
+from gso_msgs_py.stops import STOP_SIGNALS, on_stop
 
 from .runner import run
 from .scenario import Scenario
@@ -295,9 +296,6 @@ def _reachable(address: str) -> None:
                          f"--head` running there?)") from None
 
 
-STOPS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
-
-
 @contextmanager
 def _stops_deferred():
     """A stop (Ctrl-C, SIGTERM, SIGHUP) that comes while this block runs waits for its
@@ -305,13 +303,12 @@ def _stops_deferred():
     left Ray half shut down, and the driver then exited with 1 (seen when Ctrl-C came
     at a sweep's end)."""
     if threading.current_thread() is not threading.main_thread() or \
-            any(signal.getsignal(sig) is None for sig in STOPS):
+            any(signal.getsignal(sig) is None for sig in STOP_SIGNALS):
         # handlers belong to the main thread; one set outside Python could not be put back
         yield
         return
     came = []
-    before = {sig: signal.signal(sig, lambda signum, _frame: came.append(signum))
-              for sig in STOPS}
+    before = on_stop(lambda signum, _frame: came.append(signum))
     try:
         yield
     finally:

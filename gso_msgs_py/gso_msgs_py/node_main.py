@@ -4,7 +4,6 @@ reported in one line (exit 2); a node with nothing to do says so (exit 0)."""
 
 from __future__ import annotations
 
-import signal
 import sys
 from collections.abc import Callable
 
@@ -14,8 +13,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from .dds import use_loopback_profile
 from .node_params import NothingToRun, StartupError
-
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+from .stops import on_stop
 
 
 class _Stop:
@@ -104,8 +102,7 @@ def run(factory: Callable[[], object], args=None,
     checked_args(args)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = _Stop()
-    for sig in STOP_SIGNALS:
-        signal.signal(sig, stop)
+    on_stop(stop)
     nodes, executor = [], None
     try:
         try:

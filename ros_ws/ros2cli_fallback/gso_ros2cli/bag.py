@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import re
-import signal
 import sys
 import threading
 import time
@@ -20,6 +19,7 @@ import yaml
 from rclpy.qos import QoSProfile
 
 from gso_msgs_py import drain
+from gso_msgs_py.stops import on_stop
 
 from .bag_storage import (
     SUFFIX,
@@ -285,8 +285,7 @@ def play(args) -> int:
     use_loopback_profile()
     rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    on_stop(lambda *_: stop.set())
     node = rclpy.create_node("rosbag2_player")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
@@ -463,9 +462,8 @@ def record(args) -> int:
         cli.node.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
     clock = cli.node.get_clock()
     tag = f"[INFO] [{args.node_name}]:"
-    # Ctrl-C / SIGTERM end the recording; the file is finished below in any case
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    # Ctrl-C, SIGTERM, SIGHUP end the recording; the file is finished below in any case
+    on_stop(lambda *_: stop.set())
     try:
         def subscribe_new():
             for topic, types in cli.node.get_topic_names_and_types():

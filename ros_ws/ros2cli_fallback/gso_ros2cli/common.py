@@ -6,26 +6,15 @@ from __future__ import annotations
 import array
 import importlib
 import os
-import signal
 import sys
 import time
 from collections import OrderedDict
 
-import numpy as np
-import rclpy
 import yaml
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
-from gso_msgs_py.dds import use_loopback_profile
-from gso_msgs_py.node_main import STOP_SIGNALS
+from gso_msgs_py.stops import on_stop, raise_interrupt
 
 from .errors import CliError  # noqa: F401 - the verbs' error, re-exported
-
-
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
 
 
 def add_strategy_args(parser) -> None:
@@ -41,31 +30,45 @@ def add_strategy_args(parser) -> None:
 
 class CliNode:
     """A hidden node (name starts with '_') for one command; `args` may carry ros2cli's
-    strategy options (--spin-time, --use-sim-time)."""
+    strategy options (--spin-time, --use-sim-time). The node (and rclpy) starts when it
+    is first needed: a list the daemon answers never loads rclpy (0.4 -> 0.1 s)."""
 
     def __init__(self, name: str = "ros2cli", args=None):
+        self.name = name
         self.args = args
         self.spin_time = getattr(args, "spin_time", None)
         self.graph = None  # the daemon's answer, when one is used
+        self._node = None
         # Ctrl-C and SIGTERM end a command cleanly (KeyboardInterrupt -> exit 0)
-        use_loopback_profile()
-        rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
-        for sig in STOP_SIGNALS:
-            signal.signal(sig, _interrupt)
-        self.node = rclpy.create_node(getattr(args, "pub_node_name", None)
-                                      or f"_{name}_fallback_{os.getpid()}",
-                                      start_parameter_services=False)
-        if getattr(args, "use_sim_time", False):
-            from rclpy.parameter import Parameter
-            self.node.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
+        on_stop(raise_interrupt)
+
+    @property
+    def node(self):
+        if self._node is None:
+            import rclpy
+            from rclpy.executors import SingleThreadedExecutor
+            from rclpy.signals import SignalHandlerOptions
+
+            from gso_msgs_py.dds import use_loopback_profile
+            use_loopback_profile()
+            rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
+            node = rclpy.create_node(getattr(self.args, "pub_node_name", None)
+                                     or f"_{self.name}_fallback_{os.getpid()}",
+                                     start_parameter_services=False)
+            if getattr(self.args, "use_sim_time", False):
+                from rclpy.parameter import Parameter
+                node.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+            self.executor = SingleThreadedExecutor()
+            self.executor.add_node(node)
+            self._node = node
+        return self._node
 
     def spin_until(self, predicate, timeout: float) -> bool:
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             if predicate():
                 return True
+            self.node  # noqa: B018 - started to spin
             self.executor.spin_once(timeout_sec=0.02)
         return bool(predicate())
 
@@ -92,6 +95,7 @@ class CliNode:
             return
         start = last_change = time.monotonic()
         seen = None
+        self.node  # noqa: B018 - no daemon: this node discovers
         while time.monotonic() - start < maximum:
             self.executor.spin_once(timeout_sec=0.02)
             now_seen = (tuple(self.node_names()), len(self.node.get_topic_names_and_types()),
@@ -141,8 +145,11 @@ class CliNode:
         return future.result()
 
     def close(self) -> None:
+        if self._node is None:
+            return
+        import rclpy
         self.executor.shutdown()
-        self.node.destroy_node()
+        self._node.destroy_node()
         rclpy.try_shutdown()
 
     def __enter__(self):
@@ -228,7 +235,7 @@ def to_ordered(value, truncate_length=None, no_arr=False, no_str=False, field_ty
         if truncate_length is not None and len(value) > truncate_length:
             return value[:truncate_length] + "..."
         return value
-    if isinstance(value, (list, tuple, array.array, np.ndarray)):
+    if _is_sequence(value):
         if no_arr and field_type is not None:
             return _abbreviated(value, field_type)
         items = [v.item() if hasattr(v, "item") and not hasattr(
@@ -236,9 +243,18 @@ def to_ordered(value, truncate_length=None, no_arr=False, no_str=False, field_ty
         if truncate_length is not None and len(items) > truncate_length:
             return [to_ordered(v, **kw) for v in items[:truncate_length]] + ["..."]
         return [to_ordered(v, **kw) for v in items]
-    if isinstance(value, np.generic):
+    np = sys.modules.get("numpy")
+    if np is not None and isinstance(value, np.generic):
         return value.item()
     return value
+
+
+def _is_sequence(value) -> bool:
+    """A list-like field value: list, tuple, array.array or a NumPy array (NumPy is not
+    imported for this: a value can only be one if NumPy is loaded)."""
+    np = sys.modules.get("numpy")
+    return isinstance(value, (list, tuple, array.array)) or (
+        np is not None and isinstance(value, np.ndarray))
 
 
 class _Dumper(yaml.SafeDumper):
@@ -266,7 +282,7 @@ def to_csv(value, truncate_length=None, no_arr=False, no_str=False) -> str:
     kw = {"truncate_length": truncate_length, "no_arr": no_arr, "no_str": no_str}
 
     def one(v, field_type=None) -> str:
-        if isinstance(v, (list, tuple, array.array, np.ndarray)):
+        if _is_sequence(v):
             if no_arr and field_type is not None:
                 return _abbreviated(v, field_type)
             out = []
@@ -327,11 +343,12 @@ def fill(msg, values, now=None) -> None:
 
 
 def matching_qos(publishers: list[tuple[bool, bool]], depth: int,
-                 reliable_if_none: bool) -> QoSProfile:
+                 reliable_if_none: bool):
     """The QoS that matches every publisher, from each one's (reliable, transient local):
     reliable only if every publisher is, transient local (latched) likewise; with no
     publisher, reliable_if_none decides (volatile). Used for live endpoints (ros2cli's
     rule) and for a bag's recorded offers (rosbag2 play's)."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     every = bool(publishers)
     reliable = all(r for r, _ in publishers) if every else reliable_if_none
     latched = every and all(t for _, t in publishers)
@@ -342,8 +359,9 @@ def matching_qos(publishers: list[tuple[bool, bool]], depth: int,
                       else DurabilityPolicy.VOLATILE)
 
 
-def qos_for_topic(node, topic: str, depth: int = 10) -> QoSProfile:
+def qos_for_topic(node, topic: str, depth: int = 10):
     """A QoS that matches every publisher (as ros2cli adapts it; none: best effort)."""
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
     return matching_qos([(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE,
                           i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL)
                          for i in node.get_publishers_info_by_topic(topic)], depth, False)

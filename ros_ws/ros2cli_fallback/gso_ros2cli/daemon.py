@@ -13,7 +13,6 @@ from __future__ import annotations
 import fcntl
 import json
 import os
-import signal
 import socket
 import subprocess
 import sys
@@ -140,6 +139,7 @@ def serve() -> None:
     from rclpy.signals import SignalHandlerOptions
 
     from gso_msgs_py.dds import use_loopback_profile
+    from gso_msgs_py.stops import on_stop
     path = socket_path()
     use_loopback_profile()
     # one daemon per domain: the one that holds the lock serves, any other leaves at once
@@ -166,8 +166,7 @@ def serve() -> None:
     server.settimeout(0.02)
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, lambda *_: stop.append(1))
+    on_stop(lambda *_: stop.append(1))
     node = rclpy.create_node(f"_ros2cli_daemon_{os.getpid()}", start_parameter_services=False)
     executor = SingleThreadedExecutor()
     executor.add_node(node)

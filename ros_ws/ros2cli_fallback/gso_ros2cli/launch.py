@@ -35,6 +35,8 @@ from ament_index_python.packages import (
     get_package_share_directory,
 )
 
+from gso_msgs_py.stops import on_stop
+
 from .errors import CliError
 
 
@@ -755,8 +757,7 @@ def supervise(entities: list[dict]) -> int:
         received.append(signum)
         stop.set()
     # Ctrl-C, a service manager's SIGTERM and a closed terminal's SIGHUP all stop the launch
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, on_signal)
+    on_stop(on_signal)
     procs = []
     pumps: list[threading.Thread] = []
     log = launch_log()

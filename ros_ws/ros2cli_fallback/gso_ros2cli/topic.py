@@ -6,13 +6,6 @@ import math
 import time
 
 import yaml
-from rclpy.qos import (
-    DurabilityPolicy,
-    HistoryPolicy,
-    QoSPresetProfiles,
-    QoSProfile,
-    ReliabilityPolicy,
-)
 
 from .common import (
     CliError,
@@ -95,17 +88,34 @@ def add_parser(sub):
     p.set_defaults(func=main)
 
 
+# rclpy's short keys of the presets and policies, written out so that building the parser
+# does not load rclpy (tests/test_cli.py checks them against rclpy's)
+QOS_CHOICES = {
+    "profile": ("unknown", "default", "system_default", "sensor_data", "services_default",
+                "parameters", "parameter_events", "action_status_default", "best_available"),
+    "history": ("system_default", "keep_last", "keep_all", "unknown"),
+    "reliability": ("system_default", "reliable", "best_effort", "unknown", "best_available"),
+    "durability": ("system_default", "transient_local", "volatile", "unknown",
+                   "best_available")}
+
+
 def _qos_args(v) -> None:
     """ros2cli's --qos-* options (they override what the publishers offer)."""
-    v.add_argument("--qos-profile", choices=QoSPresetProfiles.short_keys())
+    v.add_argument("--qos-profile", choices=QOS_CHOICES["profile"])
     v.add_argument("--qos-depth", type=int)
-    v.add_argument("--qos-history", choices=HistoryPolicy.short_keys())
-    v.add_argument("--qos-reliability", choices=ReliabilityPolicy.short_keys())
-    v.add_argument("--qos-durability", choices=DurabilityPolicy.short_keys())
+    for policy in ("history", "reliability", "durability"):
+        v.add_argument(f"--qos-{policy}", choices=QOS_CHOICES[policy])
 
 
-def _qos(cli, args, topic: str, depth: int = 10) -> QoSProfile:
+def _qos(cli, args, topic: str, depth: int = 10):
     """The publishers' QoS (as ros2cli adapts it), or the preset, with --qos-* overrides."""
+    from rclpy.qos import (
+        DurabilityPolicy,
+        HistoryPolicy,
+        QoSPresetProfiles,
+        QoSProfile,
+        ReliabilityPolicy,
+    )
     if args.qos_profile:
         qos = QoSPresetProfiles.get_from_short_key(args.qos_profile)
         qos = QoSProfile(history=qos.history, depth=qos.depth, reliability=qos.reliability,
@@ -129,7 +139,7 @@ def _topic(name: str) -> str:
 
 def main(args) -> int:
     with CliNode("topic", args) as cli:
-        cli.discover(own=args.verb != "list")
+        cli.discover(own=args.verb not in ("list", "type"))  # (those: the daemon's answer)
         return {"list": _list, "echo": _echo, "hz": _hz, "info": _info,
                 "pub": _pub, "type": _type}[args.verb](cli, args)
 
@@ -280,6 +290,7 @@ def _pub(cli, args) -> int:
     def now():
         return cli.node.get_clock().now().to_msg()
     fill(msg, values, now)  # checks the values before anything is published
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     if args.qos_profile or args.qos_reliability or args.qos_durability or args.qos_depth \
             or args.qos_history:
