@@ -103,6 +103,28 @@ def test_a_recorder_killed_with_sigkill_leaves_a_counted_readable_bag(ros, tmp_p
         "sensor_msgs/msg/JointState"
 
 
+def test_a_closed_terminal_finishes_the_recording_and_stops_the_player_cleanly(ros, tmp_path):
+    """SIGHUP (the terminal closed) is a stop like Ctrl-C for record and play: the bag is
+    finished (its .mcap has its summary, metadata counts every message), exit 0."""
+    from mcap.reader import make_reader
+    bag = tmp_path / "bag"
+    rec = recorder(ros, bag)
+    publish(ros, 100)
+    time.sleep(0.5)
+    os.killpg(rec.pid, signal.SIGHUP)
+    _, err = rec.communicate(timeout=30)
+    assert rec.returncode == 0 and "Traceback" not in err, err
+    assert meta_of(bag)["message_count"] == 100
+    with open(bag / "bag_0.mcap", "rb") as f:  # finished: the summary is there
+        assert make_reader(f).get_summary().statistics.message_count == 100
+    play = subprocess.Popen(["ros2", "bag", "play", str(bag), "-l"], env=ros_env(ros.domain),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    time.sleep(2.0)
+    os.killpg(play.pid, signal.SIGHUP)
+    _, err = play.communicate(timeout=30)
+    assert play.returncode == 0 and "Traceback" not in err, (play.returncode, err)
+
 def test_a_write_error_stops_the_recording_with_one_line_and_keeps_what_was_written(
         ros, tmp_path):
     """(`ulimit -f` mid-recording: a traceback, no metadata, 0 readable messages.)"""
