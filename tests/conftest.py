@@ -81,6 +81,10 @@ def ros(tmp_path):
         world.close()
 
 
+# the order of the kinds of test handed out (see below); "processes": every other test
+ORDER = ("ray", "processes", "solo", "light")
+
+
 @pytest.hookimpl(tryfirst=True)  # (before xdist reads the groups)
 def pytest_collection_modifyitems(items):
     """Tests with real processes over DDS carry the marker `ros`:
@@ -101,15 +105,15 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.xdist_group("solo"))
 
     def rank(item) -> int:
-        if item.get_closest_marker("ray"):
-            return 0
-        if item.get_closest_marker("solo"):
-            return 3
-        return 4 if item.get_closest_marker("light") else 1
+        for marker in ("ray", "solo", "light"):
+            if item.get_closest_marker(marker):
+                return ORDER.index(marker)
+        return ORDER.index("processes")
     items.sort(key=rank)  # (stable: the files' order within each rank)
     ranks = [rank(item) for item in items]
-    if 3 in ranks and 4 in ranks:  # light tests go before the solo group, 3 per other worker
-        solo, light = ranks.index(3), ranks.index(4)
+    solo_rank, light_rank = ORDER.index("solo"), ORDER.index("light")
+    if solo_rank in ranks and light_rank in ranks:  # 3 light tests per other worker go first
+        solo, light = ranks.index(solo_rank), ranks.index(light_rank)
         n = 3 * (_workers() - 1)
         ahead = items[light:light + n]
         del items[light:light + n]
