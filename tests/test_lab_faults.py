@@ -250,10 +250,17 @@ def test_with_no_size_given_the_first_usable_sensor_message_sizes_the_controller
     assert ros.probe.spin_until(lambda: len(c_msgs) > 20, 30)
     assert [d.size for d in c_msgs[-1].layout.dim] == [3, 3]
     assert ros.probe.spin_until(lambda: diagnostics(diag).get("n_sensors") == "3", 10)
+    # another size: refused (sent again until counted - a best-effort reading of the
+    # realtime stream may be replaced by the bridge's next one before it is taken, as a
+    # suite run saw once)
     before = int(diagnostics(diag)["rejected_sensor_messages"])
-    pub.publish(contract.vector_msg([0.1, 0.2], [], 10**12))  # another size: refused
-    assert ros.probe.spin_until(lambda: int(diagnostics(diag)["rejected_sensor_messages"])
-                                > before, 10)
+    for k in range(20):
+        pub.publish(contract.vector_msg([0.1, 0.2], [], 10**12 + k))
+        if ros.probe.spin_until(lambda: int(diagnostics(diag)["rejected_sensor_messages"])
+                                > before, 1.0):
+            break
+    assert int(diagnostics(diag)["rejected_sensor_messages"]) > before, diagnostics(diag)
+    assert "expected 3 values, got 2" in diagnostics(diag)["last_rejection"], diagnostics(diag)
     assert ctl.alive()
 
 
