@@ -1,7 +1,8 @@
 """Sweeps on Ray: a local Ray instance (no dashboard, 2 CPUs, loopback), real processes.
 The same sweep gives the same files on both backends; an interrupted Ray sweep resumes
 without recomputing a finished run; a Ray worker killed mid-run is retried by Ray; a
-sweep joins a running cluster."""
+sweep joins a running cluster. The cluster (`ray start`, two nodes) is up for the whole
+module: the local sweeps run beside it, as on a researcher's machine that has one."""
 from __future__ import annotations
 
 import json
@@ -41,23 +42,30 @@ def finished(out: Path) -> dict[str, float]:
             if not p.name.endswith(".error.json")}
 
 
-def ray_processes() -> dict[int, str]:
-    """pid -> command line of every Ray process of this test run (raylet, GCS, workers:
-    they carry the run's token; another user's Ray on the machine is not looked at)."""
+CLUSTER = "GSO_TEST_RAY_CLUSTER"  # in the environment of the cluster's processes only
+
+
+def ray_processes(cluster: bool | None = False) -> dict[int, str]:
+    """pid -> command line of the Ray processes of this test run (raylet, GCS, workers:
+    they carry the run's token; another user's Ray on the machine is not looked at): of
+    the local instances (cluster=False), of the module's cluster (True), or all (None)."""
     found = {}
     for pid in owned(os.environ[VAR], exclude=(os.getpid(),)):
         try:
             text = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(
                 errors="replace")
+            ours = f"{CLUSTER}=1".encode() in Path(f"/proc/{pid}/environ").read_bytes().split(
+                b"\0")
         except OSError:
             continue
-        if "raylet" in text or "gcs_server" in text or text.startswith("ray::"):
+        if ("raylet" in text or "gcs_server" in text or text.startswith("ray::")) and \
+                cluster in (None, ours):
             found[pid] = text
     return found
 
 
-def tasks_running() -> list[int]:
-    return [pid for pid, cmd in ray_processes().items() if cmd.startswith("ray::compute")]
+def tasks_running(cluster: bool) -> list[int]:
+    return [pid for pid, cmd in ray_processes(cluster).items() if cmd.startswith("ray::compute")]
 
 
 def interrupt_after_runs(proc: subprocess.Popen, out: Path, runs: int = 2) -> dict[str, float]:
@@ -72,6 +80,35 @@ def interrupt_after_runs(proc: subprocess.Popen, out: Path, runs: int = 2) -> di
     assert proc.returncode == 130 and "run the same command again" in log, log
     assert runs <= len(kept) < 6, kept  # some runs done, not all
     return kept
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """`ray start --head` and a second node joining it (both on this machine, loopback):
+    the cluster a researcher runs, in small; yields its address and environment."""
+    port = str(6400 + os.getpid() % 500)
+    # on one machine, loopback: no token (a real cluster keeps Ray's token auth, see
+    # docs/ray.md)
+    env = dict(os.environ, RAY_ADDRESS="", RAY_AUTH_MODE="disabled", **{CLUSTER: "1"})
+    common = ["--num-cpus", "1", "--node-ip-address", "127.0.0.1", "--disable-usage-stats"]
+    ray_cli = str(Path(sys.executable).with_name("ray"))
+    try:
+        subprocess.run([ray_cli, "start", "--head", "--port", port, "--include-dashboard",
+                        "false", *common], env=env, check=True, capture_output=True,
+                       timeout=120)
+        subprocess.run([ray_cli, "start", "--address", f"127.0.0.1:{port}", *common], env=env,
+                       check=True, capture_output=True, timeout=120)
+        assert ray_processes(cluster=True) and not ray_processes(cluster=False)  # told apart
+        yield f"127.0.0.1:{port}", env
+    finally:
+        # (not `ray stop`: it ends every Ray of the user on the machine, ours or not) all
+        # that `ray start` left of ours: raylets, GCS, and their monitors and agents
+        end(owned(os.environ[VAR], exclude=(os.getpid(),)))
+    # (a raylet the driver's ray.shutdown() has told to end may take a moment: bounded)
+    deadline = time.monotonic() + 30
+    while ray_processes(None) and time.monotonic() < deadline:
+        end(list(ray_processes(None)), grace=1.0)
+    assert not ray_processes(None)
 
 
 @pytest.fixture(scope="module")
@@ -92,10 +129,11 @@ def same_results(a: Path, b: Path) -> None:
 
 
 def kill_a_running_task(proc: subprocess.Popen) -> None:
-    """SIGKILL to the process of a Ray task of the running sweep (its worker is lost)."""
+    """SIGKILL to the process of a Ray task of the running local sweep (its worker is
+    lost)."""
     victim, deadline = None, time.monotonic() + 150
     while victim is None and time.monotonic() < deadline and proc.poll() is None:
-        busy = tasks_running()
+        busy = tasks_running(cluster=False)
         victim = busy[0] if busy else None
         time.sleep(0.05)
     assert victim is not None, "no Ray task process seen"
@@ -103,11 +141,15 @@ def kill_a_running_task(proc: subprocess.Popen) -> None:
 
 
 def test_interrupted_ray_sweep_resumes_retries_a_killed_worker_and_matches_bit_for_bit(
-        local_reference, tmp_path):
+        cluster, local_reference, tmp_path):
     """Ctrl-C after two runs: the local Ray instance is gone with the driver, the runs
     kept. The same command again computes only the rest, with one of its Ray task
     processes SIGKILLed on the way (Ray retries it): the files equal the local backend's
-    bit for bit. (Two Ray starts, not one per claim: each costs ~10 s of both cores.)"""
+    bit for bit. (Two Ray starts, not one per claim: each costs ~10 s of both cores.)
+    Without --address a sweep starts its own instance, never the cluster that `ray start`
+    recorded in /tmp/ray/ray_current_cluster (that record outlives a killed head, and Ray
+    then refused every later local sweep: "When connecting to an existing cluster,
+    num_cpus and num_gpus must not be provided"): the cluster is up meanwhile."""
     proc = cli(tmp_path, "--backend", "ray", minutes=MINUTES, seeds=3)
     first = interrupt_after_runs(proc, tmp_path)
     assert not ray_processes(), "the local Ray instance must be gone with the driver"
@@ -129,50 +171,23 @@ def test_unknown_backend_is_refused(tmp_path):
         sweep(load_scenario("twowheeled_cross_motor"), [0.0], 1, tmp_path, backend="dask")
 
 
-def test_a_sweep_joins_a_running_cluster_of_a_head_and_a_worker_node(local_reference, tmp_path):
-    """`ray start --head` and a second node joining it (both on this machine, loopback),
-    then `sweep --backend ray --address`: the cluster a researcher runs, in small."""
-    port = str(6400 + os.getpid() % 500)
-    # on one machine, loopback: no token (a real cluster keeps Ray's token auth, see
-    # docs/ray.md)
-    env = dict(os.environ, RAY_ADDRESS="", RAY_AUTH_MODE="disabled")
-    common = ["--num-cpus", "1", "--node-ip-address", "127.0.0.1", "--disable-usage-stats"]
-    ray_cli = str(Path(sys.executable).with_name("ray"))
-    try:
-        subprocess.run([ray_cli, "start", "--head", "--port", port, "--include-dashboard",
-                        "false", *common], env=env, check=True, capture_output=True,
-                       timeout=120)
-        subprocess.run([ray_cli, "start", "--address", f"127.0.0.1:{port}", *common], env=env,
-                       check=True, capture_output=True, timeout=120)
-        # without --address a sweep starts its own instance: never the cluster that
-        # `ray start` recorded in /tmp/ray/ray_current_cluster (that record outlives a killed
-        # head, and Ray then refused every later local sweep: "When connecting to an
-        # existing cluster, num_cpus and num_gpus must not be provided")
-        alone = cli(tmp_path / "alone", "--backend", "ray", "--gammas", "0", minutes=0.02,
-                    seeds=1, env=env)
-        log, _ = alone.communicate(timeout=200)
-        assert alone.returncode == 0, log
-        join = ("--backend", "ray", "--address", f"127.0.0.1:{port}")
-        # Ctrl-C first: the driver leaves, and the cluster (still up) ends the job's tasks
-        proc = cli(tmp_path, *join, minutes=MINUTES, seeds=3, env=env)
-        interrupt_after_runs(proc, tmp_path)
-        deadline = time.monotonic() + 30
-        while tasks_running() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert not tasks_running(), "the interrupted sweep's tasks still run on the cluster"
-        proc = cli(tmp_path, *join, minutes=MINUTES, seeds=3, env=env)  # then the rest
-        log, _ = proc.communicate(timeout=200)
-        assert proc.returncode == 0, log
-        same_results(local_reference, tmp_path)
-    finally:
-        # (not `ray stop`: it ends every Ray of the user on the machine, ours or not) all
-        # that `ray start` left of ours: raylets, GCS, and their monitors and agents
-        end(owned(os.environ[VAR], exclude=(os.getpid(),)))
-    # (a raylet the driver's ray.shutdown() has told to end may take a moment: bounded)
+def test_a_sweep_joins_a_running_cluster_of_a_head_and_a_worker_node(cluster, local_reference,
+                                                                    tmp_path):
+    """`sweep --backend ray --address` of the module's cluster: interrupted, its tasks end
+    on the cluster; run again, it computes the rest, bit for bit the local backend's."""
+    address, env = cluster
+    join = ("--backend", "ray", "--address", address)
+    # Ctrl-C first: the driver leaves, and the cluster (still up) ends the job's tasks
+    proc = cli(tmp_path, *join, minutes=MINUTES, seeds=3, env=env)
+    interrupt_after_runs(proc, tmp_path)
     deadline = time.monotonic() + 30
-    while ray_processes() and time.monotonic() < deadline:
-        end(list(ray_processes()), grace=1.0)
-    assert not ray_processes()
+    while tasks_running(cluster=True) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not tasks_running(cluster=True), "the interrupted sweep's tasks still run there"
+    proc = cli(tmp_path, *join, minutes=MINUTES, seeds=3, env=env)  # then the rest
+    log, _ = proc.communicate(timeout=200)
+    assert proc.returncode == 0, log
+    same_results(local_reference, tmp_path)
 
 
 def test_an_unreachable_cluster_address_is_one_line_at_once(tmp_path):
