@@ -462,7 +462,9 @@ def test_bag_play_start_paused_waits_for_resume_and_loop_plays_again(ros, tmp_pa
 def test_bag_record_filters_as_rosbag2_does_splits_by_duration_and_logs_sim_time(ros, tmp_path):
     """-a: every topic with a publisher, hidden ones only with --include-hidden-topics, a
     topic with only subscribers not at all; -x and --exclude-topics take topics out; -d
-    splits the bag into files; --use-sim-time: log times from /clock."""
+    splits the bag into files; --use-sim-time: log times from /clock, and nothing written
+    before the first (rosbag2 #1378: messages stamped 0, and a race between the recorder's
+    time source and its subscriptions, a suite run's failure)."""
     from mcap.reader import make_reader
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import String
@@ -479,7 +481,8 @@ def test_bag_record_filters_as_rosbag2_does_splits_by_duration_and_logs_sim_time
     assert ros.probe.spin_until(lambda: pubs["/probe_a"].get_subscription_count() > 0, 30)
     ros.probe.spin_for(1.0)
     for k in range(250):  # 2.5 s of wall time; sim time from 1000 s, 10 ms a step
-        clock.publish(Clock(clock=contract.time_from_ns(1000 * 10**9 + k * 10**7)))
+        if k >= 30:  # (before the first /clock nothing is written, as rosbag2: no time 0)
+            clock.publish(Clock(clock=contract.time_from_ns(1000 * 10**9 + k * 10**7)))
         for pub in pubs.values():
             pub.publish(String(data=str(k)))
         ros.probe.spin_for(0.01)
@@ -494,6 +497,10 @@ def test_bag_record_filters_as_rosbag2_does_splits_by_duration_and_logs_sim_time
     assert sum(f["message_count"] for f in meta["files"]) == meta["message_count"]
     start = meta["starting_time"]["nanoseconds_since_epoch"]
     assert 1000 * 10**9 <= start < 1003 * 10**9, start  # sim time, not wall time
+    with open(bag / meta["relative_file_paths"][0], "rb") as f:
+        first = next(m for _, ch, m in make_reader(f).iter_messages(log_time_order=True)
+                     if ch.topic == "/probe_a")
+    assert int(first.data[8:].split(b"\0")[0]) >= 30  # (CDR: header, length, the text)
     for name in meta["relative_file_paths"]:
         with open(bag / name, "rb") as f:
             assert sum(1 for _ in make_reader(f).iter_messages()) > 0

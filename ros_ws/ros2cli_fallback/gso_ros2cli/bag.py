@@ -52,7 +52,9 @@ def add_parser(sub):
     v.add_argument("--include-hidden-topics", action="store_true")
     v.add_argument("--all-services", action="store_true",
                    help="also record every service's events (service introspection)")
-    v.add_argument("--use-sim-time", action="store_true")
+    v.add_argument("--use-sim-time", action="store_true",
+                   help="Stamp messages with simulation time from /clock; nothing is "
+                        "written before the first /clock message")
     v.add_argument("-d", "--max-bag-duration", type=int, default=0,
                    help="split the bag into files of at most this many seconds (0: one file)")
     v.add_argument("--node-name", default="rosbag2_recorder")
@@ -485,6 +487,8 @@ def record(args) -> int:
 
         def write(sub, data):
             now = clock.now().nanoseconds if args.use_sim_time else time.time_ns()
+            if now == 0:  # sim time before the first /clock: not written (as rosbag2)
+                return
             bag.write(by_sub[sub], bytes(data), now)
         next_scan = 0.0
         write_metadata(out, bag.metadata())  # a bag from the start (no messages yet)
