@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -42,7 +43,30 @@ def finished(out: Path) -> dict[str, float]:
             if not p.name.endswith(".error.json")}
 
 
-CLUSTER = "GSO_TEST_RAY_CLUSTER"  # in the environment of the cluster's processes only
+PORT = str(6400 + os.getpid() % 500)  # the GCS port of the module's cluster
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(
+            errors="replace")
+    except OSError:
+        return ""
+
+
+def in_cluster(pid: int) -> bool:
+    """A process of the module's cluster: it, or the raylet or GCS it descends from, names
+    the cluster's port (Ray retitles its agents and workers - 'ray::DashboardAgent' - over
+    their command line and environment, so those alone say nothing)."""
+    mark = re.compile(rf"[:=]{PORT}\b")
+    while pid > 1:
+        if mark.search(_cmdline(pid)):
+            return True
+        try:
+            pid = int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+        except OSError:
+            return False
+    return False
 
 
 def ray_processes(cluster: bool | None = False) -> dict[int, str]:
@@ -51,15 +75,9 @@ def ray_processes(cluster: bool | None = False) -> dict[int, str]:
     the local instances (cluster=False), of the module's cluster (True), or all (None)."""
     found = {}
     for pid in owned(os.environ[VAR], exclude=(os.getpid(),)):
-        try:
-            text = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(
-                errors="replace")
-            ours = f"{CLUSTER}=1".encode() in Path(f"/proc/{pid}/environ").read_bytes().split(
-                b"\0")
-        except OSError:
-            continue
+        text = _cmdline(pid)
         if ("raylet" in text or "gcs_server" in text or text.startswith("ray::")) and \
-                cluster in (None, ours):
+                cluster in (None, in_cluster(pid)):
             found[pid] = text
     return found
 
@@ -86,10 +104,10 @@ def interrupt_after_runs(proc: subprocess.Popen, out: Path, runs: int = 2) -> di
 def cluster():
     """`ray start --head` and a second node joining it (both on this machine, loopback):
     the cluster a researcher runs, in small; yields its address and environment."""
-    port = str(6400 + os.getpid() % 500)
+    port = PORT
     # on one machine, loopback: no token (a real cluster keeps Ray's token auth, see
     # docs/ray.md)
-    env = dict(os.environ, RAY_ADDRESS="", RAY_AUTH_MODE="disabled", **{CLUSTER: "1"})
+    env = dict(os.environ, RAY_ADDRESS="", RAY_AUTH_MODE="disabled")
     common = ["--num-cpus", "1", "--node-ip-address", "127.0.0.1", "--disable-usage-stats"]
     ray_cli = str(Path(sys.executable).with_name("ray"))
     try:
