@@ -9,6 +9,8 @@ a user's clone), runs `make test` there in a clean environment (HOME and PATH on
 nothing of this shell's venv leaks in) and prints the wall time of the whole command
 (with `make setup`), pytest's own line (tests passed, time of the tests) and the CPU it
 used. "One core busy": a pure-Python spin loop runs beside the suite for its whole length.
+The shared VM's speed drifts by 10-20 % within a day (the same tests take that much more
+CPU): before each run a fixed pure-Python workload is timed ("speed"), to compare runs.
 Takes ~20 min for both; prints numbers, asserts nothing (see docs/benchmarks.md).
 """
 from __future__ import annotations
@@ -34,9 +36,20 @@ def clean_env() -> dict:
     return {"HOME": os.environ.get("HOME", "/root"), "PATH": path, "LANG": "C.UTF-8"}
 
 
+def speed_ms() -> float:
+    """A fixed pure-Python workload, best of 3, in ms (on an idle core: before the run)."""
+    best = float("inf")
+    for _ in range(3):
+        start = time.perf_counter()
+        sum(i * i for i in range(2_000_000))
+        best = min(best, time.perf_counter() - start)
+    return best * 1000
+
+
 def one_run(busy: bool) -> dict:
     folder = Path(tempfile.mkdtemp(prefix="gso-suite-"))
     spin = None
+    speed = speed_ms()
     try:
         subprocess.run(["git", "clone", "-q", str(REPO), str(folder / "p")], check=True)
         if busy:
@@ -57,10 +70,11 @@ def one_run(busy: bool) -> dict:
     log = Path(tempfile.gettempdir()) / f"suite_time-{'busy' if busy else 'idle'}.log"
     log.write_text(res.stdout + res.stderr)
     tail = [line for line in res.stdout.splitlines() if re.search(r" in [\d.]+s", line)]
-    return {"busy": busy, "rc": res.returncode, "wall_s": wall, "log": log,
+    return {"busy": busy, "rc": res.returncode, "wall_s": wall, "log": log, "speed": speed,
             "cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
             "pytest": tail[-1].strip("= ") if tail else res.stdout[-300:],
-            "failed": [line for line in res.stdout.splitlines() if line.startswith("FAILED")]}
+            "failed": [line for line in res.stdout.splitlines()
+                       if line.startswith(("FAILED", "ERROR"))]}
 
 
 def main() -> int:
@@ -77,7 +91,8 @@ def main() -> int:
         r = one_run(busy)
         print(f"{'one core busy' if busy else 'idle':14s} exit {r['rc']}  make test "
               f"{r['wall_s'] / 60:.0f} min {r['wall_s'] % 60:.0f} s (with setup)  "
-              f"CPU {r['cpu_s']:.0f} s  pytest: {r['pytest']}  (output: {r['log']})", flush=True)
+              f"CPU {r['cpu_s']:.0f} s  speed {r['speed']:.0f} ms  pytest: {r['pytest']}  "
+              f"(output: {r['log']})", flush=True)
         for line in r["failed"]:
             print(f"    {line}", flush=True)
     return 0
