@@ -4,6 +4,7 @@ launch: test_faults.py, test_lab_faults.py)."""
 from __future__ import annotations
 
 import math
+import subprocess
 
 import numpy as np
 import pytest
@@ -195,3 +196,14 @@ def test_markers_show_the_arena_latched_and_the_robot_as_it_moves(ros):
     assert shapes["wheel_left"].type == Marker.SPHERE and shapes["wheel_left"].scale.x == 0.5
     assert shapes["body"].type == Marker.CYLINDER
     assert moved() > 0.3  # it drove forward
+
+
+@pytest.mark.light  # one child process
+def test_a_mujoco_bridge_loads_no_numba():
+    """numba (and llvmlite) are ODE's per-step calls and the controller's kernel: a MuJoCo
+    bridge has no use for them, and loading them cost 0.5 s of CPU at every start."""
+    import sys
+    res = subprocess.run([sys.executable, "-c", "import sys, gso_sim_bridge.bridge_node; "
+                          "print(sorted(m for m in ('numba', 'llvmlite') if m in sys.modules))"],
+                         capture_output=True, text=True, timeout=60)
+    assert res.stdout.strip() == "[]", res.stdout + res.stderr

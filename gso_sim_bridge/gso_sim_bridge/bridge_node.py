@@ -33,7 +33,7 @@ from gso_msgs_py.node_params import StartupError, check_overrides, declare
 
 from . import scene
 from .bridge_params import PARAMS
-from .ode_lib import OdeUnavailable
+from .errors import OdeUnavailable
 from .robots import robot_from_params
 
 

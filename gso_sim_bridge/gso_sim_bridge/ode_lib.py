@@ -28,6 +28,8 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from .errors import OdeUnavailable  # (raised here; callers import it from .errors)
+
 INSTALL = "sudo apt-get install libode8"
 
 P = ctypes.c_void_p  # every ODE id (world, body, geom, joint, group) and every array
@@ -107,10 +109,6 @@ CONTACT_BYTES = 8 * CONTACT_SIZE
 # offsets (in doubles) inside one dContact
 C_MODE, C_MU, C_SOFT_ERP, C_SOFT_CFM, C_SLIP1, C_SLIP2, C_GEOM = 0, 1, 8, 9, 13, 14, 15
 FEEDBACK_SIZE = 16
-
-
-class OdeUnavailable(RuntimeError):
-    """libode cannot be loaded here (not installed, or not the double-precision build)."""
 
 
 @functools.cache

@@ -17,12 +17,10 @@ same seeds; the arena (walls, obstacles) is one description for both (ArenaConfi
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
 from . import scene
@@ -157,28 +155,6 @@ class BodyViews(NamedTuple):
     qvel: np.ndarray
 
 
-@numba.njit(cache=True)
-def _odometry_into(out, xquat, xmat, qvel):
-    """out = quaternion (4), R^T v_world (3, the body-frame linear velocity), the
-    angular velocity (3, body frame), in this order of operations."""
-    for i in range(4):
-        out[i] = xquat[i]
-    vx, vy, vz = qvel[0], qvel[1], qvel[2]
-    out[4] = xmat[0] * vx + xmat[3] * vy + xmat[6] * vz
-    out[5] = xmat[1] * vx + xmat[4] * vy + xmat[7] * vz
-    out[6] = xmat[2] * vx + xmat[5] * vy + xmat[8] * vz
-    for i in range(3):
-        out[7 + i] = qvel[3 + i]
-
-
-@functools.cache
-def _odometry_entry():
-    """_odometry_into without numba's type dispatch (its arguments are checked once, in
-    Robot.__init__: the body views and a 10-vector)."""
-    vec = numba.float64[::1]
-    return _odometry_into.compile((vec, vec, vec, vec))
-
-
 @dataclass(frozen=True)
 class RobotConfig:
     """Everything that defines a simulated robot, validated once (ValueError with the
@@ -250,7 +226,6 @@ class Robot:
         for a, size in zip(self.body_views, (3, 4, 9, 6), strict=True):
             if not (a.dtype == np.float64 and a.shape == (size,) and a.flags.c_contiguous):
                 raise ValueError("the engine's body state is not a contiguous float64 vector")
-        self._odometry_out = np.empty(10)
         self.noise = ColouredNoise(self.n, config.sensor_noise, config.noise_tau,
                                    seed=config.seed)
         self.seed = int(config.seed)
@@ -306,11 +281,15 @@ class Robot:
         """(quaternion w, x, y, z; linear velocity in the body frame; angular velocity in
         the body frame), plain floats: what the bridge publishes as nav_msgs/Odometry and
         what the in-process runner gives a teacher - one computation for both, so the two
-        agree bit for bit. (Compiled: it runs at every step of a reward run.)"""
-        out, (_, xquat, xmat, qvel) = self._odometry_out, self.body_views
-        _odometry_entry()(out, xquat, xmat, qvel)
-        o = out.tolist()
-        return tuple(o[0:4]), tuple(o[4:7]), tuple(o[7:10])
+        agree bit for bit. The body-frame velocity is R^T v, summed in row order. (Plain
+        floats, not NumPy: it runs at every step of a reward run, and for 3 x 3 numbers
+        Python's arithmetic is quicker than a NumPy or numba call - and the bridge then
+        needs no numba, 0.5 s of CPU at its start.)"""
+        _, xquat, xmat, qvel = self.body_views
+        q, m, v = xquat.tolist(), xmat.tolist(), qvel.tolist()
+        vx, vy, vz = v[0], v[1], v[2]
+        return (tuple(q), (m[0] * vx + m[3] * vy + m[6] * vz, m[1] * vx + m[4] * vy + m[7] * vz,
+                           m[2] * vx + m[5] * vy + m[8] * vz), (v[3], v[4], v[5]))
 
     def shapes(self, static: bool) -> list[scene.Shape]:
         """What a viewer draws: the arena's boxes (static) or the robot's parts where
