@@ -44,6 +44,10 @@ class CliNode:
 
     @property
     def node(self):
+        return self._start()
+
+    def _start(self):
+        """The command's node (and its executor), made on the first call."""
         if self._node is None:
             import rclpy
             from rclpy.executors import SingleThreadedExecutor
@@ -68,7 +72,7 @@ class CliNode:
         while time.monotonic() < end:
             if predicate():
                 return True
-            self.node  # noqa: B018 - started to spin
+            self._start()
             self.executor.spin_once(timeout_sec=0.02)
         return bool(predicate())
 
@@ -95,7 +99,7 @@ class CliNode:
             return
         start = last_change = time.monotonic()
         seen = None
-        self.node  # noqa: B018 - no daemon: this node discovers
+        self._start()  # no daemon: this node discovers
         while time.monotonic() - start < maximum:
             self.executor.spin_once(timeout_sec=0.02)
             now_seen = (tuple(self.node_names()), len(self.node.get_topic_names_and_types()),
