@@ -17,13 +17,25 @@ from pathlib import Path
 VAR = "GSO_TEST_RUN"
 
 
-def start_time(pid: int) -> int | None:
-    """The kernel's start time of a process (to tell a reused pid), None if it is gone."""
+def _stat(pid: int) -> list[str] | None:
+    """The fields of /proc/PID/stat after the command name (state, ppid, ...), None if the
+    process is gone."""
     try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     except OSError:
         return None
-    return int(stat.rsplit(")", 1)[1].split()[19])
+
+
+def start_time(pid: int) -> int | None:
+    """The kernel's start time of a process (to tell a reused pid), None if it is gone."""
+    fields = _stat(pid)
+    return None if fields is None else int(fields[19])
+
+
+def parent(pid: int) -> int | None:
+    """The parent's pid, None if the process is gone."""
+    fields = _stat(pid)
+    return None if fields is None else int(fields[1])
 
 
 def owned(token: str, exclude: tuple[int, ...] = ()) -> list[int]:
@@ -36,10 +48,11 @@ def owned(token: str, exclude: tuple[int, ...] = ()) -> list[int]:
             continue
         try:
             env = (d / "environ").read_bytes()
-            state = (d / "stat").read_text().rsplit(")", 1)[1].split()[0]
         except OSError:
             continue
-        if state != "Z" and any(v.startswith(mark) for v in env.split(b"\0")):
+        fields = _stat(int(d.name))
+        if fields is not None and fields[0] != "Z" and \
+                any(v.startswith(mark) for v in env.split(b"\0")):
             found.append(int(d.name))
     return found
 

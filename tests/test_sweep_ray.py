@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from processes import VAR, end, owned
+from processes import VAR, end, owned, parent
 
 from gso_experiments.scenario import load_scenario
 from gso_experiments.sweep import sweep
@@ -59,13 +59,10 @@ def in_cluster(pid: int) -> bool:
     the cluster's port (Ray retitles its agents and workers - 'ray::DashboardAgent' - over
     their command line and environment, so those alone say nothing)."""
     mark = re.compile(rf"[:=]{PORT}\b")
-    while pid > 1:
+    while pid is not None and pid > 1:
         if mark.search(_cmdline(pid)):
             return True
-        try:
-            pid = int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
-        except OSError:
-            return False
+        pid = parent(pid)
     return False
 
 
@@ -104,20 +101,19 @@ def interrupt_after_runs(proc: subprocess.Popen, out: Path, runs: int = 2) -> di
 def cluster():
     """`ray start --head` and a second node joining it (both on this machine, loopback):
     the cluster a researcher runs, in small; yields its address and environment."""
-    port = PORT
     # on one machine, loopback: no token (a real cluster keeps Ray's token auth, see
     # docs/ray.md)
     env = dict(os.environ, RAY_ADDRESS="", RAY_AUTH_MODE="disabled")
     common = ["--num-cpus", "1", "--node-ip-address", "127.0.0.1", "--disable-usage-stats"]
     ray_cli = str(Path(sys.executable).with_name("ray"))
     try:
-        subprocess.run([ray_cli, "start", "--head", "--port", port, "--include-dashboard",
+        subprocess.run([ray_cli, "start", "--head", "--port", PORT, "--include-dashboard",
                         "false", *common], env=env, check=True, capture_output=True,
                        timeout=120)
-        subprocess.run([ray_cli, "start", "--address", f"127.0.0.1:{port}", *common], env=env,
+        subprocess.run([ray_cli, "start", "--address", f"127.0.0.1:{PORT}", *common], env=env,
                        check=True, capture_output=True, timeout=120)
         assert ray_processes(cluster=True) and not ray_processes(cluster=False)  # told apart
-        yield f"127.0.0.1:{port}", env
+        yield f"127.0.0.1:{PORT}", env
     finally:
         # (not `ray stop`: it ends every Ray of the user on the machine, ours or not) all
         # that `ray start` left of ours: raylets, GCS, and their monitors and agents
