@@ -4,6 +4,7 @@ reported in one line (exit 2); a node with nothing to do says so (exit 0)."""
 
 from __future__ import annotations
 
+import faulthandler
 import sys
 from collections.abc import Callable
 
@@ -32,6 +33,20 @@ class _Stop:
 
 
 EXECUTORS = ("single_threaded", "events")
+SHUTDOWN_LIMIT_S = 5.0  # a node's whole shutdown (its final save included) takes ms
+
+
+def bound_shutdown(limit_s: float = SHUTDOWN_LIMIT_S) -> None:
+    """From now on the process has `limit_s` seconds to end: past them, the stack of every
+    thread is written to stderr and the process exits with code 1 (faulthandler's watchdog
+    thread: it works while the main thread is blocked in C, where no Python signal handler
+    runs). A shutdown that hangs somewhere in rcl or DDS would otherwise ignore the stop
+    signals that follow (they only set the stop flag) until a launcher's SIGKILL, and
+    leave no trace of where it hung."""
+    try:
+        faulthandler.dump_traceback_later(limit_s, exit=True)
+    except (ValueError, OSError, AttributeError):  # stderr closed or not a file
+        pass
 
 
 def make_executor(kind: str):
@@ -93,7 +108,9 @@ def run(factory: Callable[[], object], args=None,
         executor_kind: str | Callable[[list], str] = by_mode) -> None:
     """Build the node (or the list of nodes) factory() returns, spin it until a stop
     signal, destroy it. executor_kind: see make_executor, or a function of the built
-    nodes that names it (default: by_mode)."""
+    nodes that names it (default: by_mode). The main of a process: once the stop has
+    come, the process has SHUTDOWN_LIMIT_S to end (bound_shutdown), interpreter exit
+    included."""
     # our own handlers instead of rclpy's: rclpy's would shut the context down
     # first, and destroy_node() (where the controller saves its state and says
     # so) must still have a working context. SIGTERM (launchers, kill) and SIGHUP
@@ -125,6 +142,7 @@ def run(factory: Callable[[], object], args=None,
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        bound_shutdown()
         for node in reversed(nodes):
             node.destroy_node()  # (the controller saves its state here)
         if executor is not None:
