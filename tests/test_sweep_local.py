@@ -174,3 +174,5 @@ def test_impossible_sweeps_are_one_line_errors(tmp_path, what):
     assert res.returncode in (1, 2), res.stderr
     lines = [line for line in res.stderr.splitlines() if line.startswith("sweep:")]
     assert len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
+    if what.endswith("_is_a_folder") and what != "run_file_is_a_folder":
+        assert not list(out.glob("runs/g*")), "refused only after computing the runs"

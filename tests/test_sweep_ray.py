@@ -209,5 +209,6 @@ def test_an_unreachable_cluster_address_is_one_line_at_once(tmp_path):
     start = time.monotonic()
     proc = cli(tmp_path, "--backend", "ray", "--address", "127.0.0.1:1", minutes=0.05, seeds=1)
     log, _ = proc.communicate(timeout=60)
-    assert proc.returncode == 2 and "no Ray cluster at 127.0.0.1:1" in log, log
+    assert proc.returncode == 2 and log.startswith("sweep: no Ray cluster at 127.0.0.1:1"), log
+    assert len(log.strip().splitlines()) == 1 and "\r" not in log, log  # (no progress bar)
     assert "Traceback" not in log and time.monotonic() - start < 60

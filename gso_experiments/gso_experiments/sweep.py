@@ -124,6 +124,9 @@ class Unwritten(OSError):
         self.kept = kept
 
 
+OUTPUTS = ("sweep.json", "runs.csv", "figure.png")  # what a sweep writes beside runs/
+
+
 def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
           workers: int | None = None, show_progress: bool = True, backend: str = "local",
           address: str | None = None) -> dict:
@@ -139,6 +142,12 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
     for folder in (out, runs_dir):
         if folder.exists() and not folder.is_dir():
             raise ValueError(f"{folder} is a file, not a sweep folder: use another --out")
+    for name in OUTPUTS:  # refused before the runs, not after them
+        if (out / name).is_dir():
+            raise ValueError(f"{out / name} is a folder where the sweep writes its {name}: "
+                             "move it away or use another --out")
+    if backend == "ray" and address:
+        _reachable(address)  # (before the progress bar: one line, nothing else)
     runs_dir.mkdir(parents=True, exist_ok=True)
     done, ignored = runs_of(out, scenario, gammas, seeds)
     other = [i for i in ignored if i.endswith(OTHER_SET)]
@@ -239,8 +248,6 @@ def _ray_results(todo, workers, address):
         raise ValueError("--backend ray needs Ray (pip install 'ray==2.60.0')") from None
     started_here = not ray.is_initialized()
     if started_here:
-        if address:
-            _reachable(address)
         # No address: a new local instance of our own, loopback only ("local": never the
         # cluster RAY_ADDRESS or /tmp/ray/ray_current_cluster names, which Ray would join)
         options = {"address": address} if address else {
