@@ -9,6 +9,7 @@ import sys
 
 import pytest
 import rclpy
+import rclpy.node
 from conftest import REPO
 from rosproc import fresh_domain, ros_env
 
@@ -86,6 +87,92 @@ def test_the_one_process_stack_refuses_a_parameter_none_of_its_nodes_has():
     assert res.returncode == 2 and "unknown parameter 'gama' (did you mean 'gamma'?)" in \
         res.stderr, res.stderr
     assert sys.executable
+
+
+def rclpy_overrides(node_name: str, files: list) -> dict:
+    """What rclpy itself gives a node of this name from these params files (the oracle)."""
+    ctx = rclpy.Context()
+    args = ["x", "--ros-args", *[a for f in files for a in ("--params-file", str(f))]]
+    rclpy.init(context=ctx, args=args, domain_id=fresh_domain())
+    try:
+        node = rclpy.node.Node(node_name, context=ctx)
+        try:
+            return {k: p.value for k, p in node._parameter_overrides.items()}
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+@pytest.mark.parametrize("wildcard_last", [False, True])
+def test_a_wildcard_section_reaches_every_node_with_the_parameter_in_file_order(
+        tmp_path, wildcard_last):
+    """`/**:` (every node) as rclpy reads it: a later section replaces an earlier value.
+    (The runner and the stack refused the file: "unknown node '/**'".)"""
+    from gso_experiments.scenario import ROS_OWN, node_parameters, read_params_file
+    wild = "/**:\n  ros__parameters:\n    gamma: 0.5\n    use_sim_time: true\n"
+    own = "homeokinetic:\n  ros__parameters:\n    gamma: 0.2\n"
+    f = tmp_path / "p.yaml"
+    f.write_text(own + wild if wildcard_last else wild + own)
+    sections = read_params_file(f)
+    tables = node_parameters()
+    for node in ("homeokinetic", "sim_bridge"):  # (rclpy hands a node every wildcard name)
+        assert sections[node] == {k: v for k, v in rclpy_overrides(node, [f]).items()
+                                  if k in tables[node] or k in ROS_OWN}, node
+    assert sections["homeokinetic"]["gamma"] == (0.5 if wildcard_last else 0.2)
+    assert sections["sim_bridge"] == {"use_sim_time": True}  # (the bridge has no gamma)
+    f.write_text("/**:\n  ros__parameters:\n    gama: 0.5\n")
+    with pytest.raises(ValueError, match="no node has a parameter 'gama' \\(did you mean "
+                                         "'gamma'\\?\\)"):
+        read_params_file(f)
+
+
+def test_a_node_ignores_a_wildcard_name_it_lacks_and_refuses_a_typo_in_its_own_section(
+        tmp_path):
+    """A `/**` section speaks to every node: the bridge has no gamma and ignores it, as ROS
+    nodes do (it refused to start: "unknown parameter 'gamma'")."""
+    cls, args, kw = nodes()["sim_bridge"]
+    f = tmp_path / "p.yaml"
+    f.write_text("/**:\n  ros__parameters:\n    gamma: 0.5\n")
+    p = subprocess.Popen(["ros2", "run", "gso_sim_bridge", "sim_bridge", "--ros-args",
+                          "--params-file", str(f)], env=ros_env(fresh_domain()),
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        said = [p.stdout.readline()]
+        while said[-1] and "in arena" not in said[-1]:  # (its start line, or its exit)
+            said.append(p.stdout.readline())
+    finally:
+        p.send_signal(2)
+        said.append(p.communicate(timeout=60)[0])
+    assert "in arena" in "".join(said) and p.returncode == 0, said
+    f.write_text("/**:\n  ros__parameters:\n    gamma: 0.5\n"
+                 "sim_bridge:\n  ros__parameters:\n    gamma: 0.5\n")
+    with pytest.raises(StartupError, match="unknown parameter 'gamma'"):
+        build(cls, ["--params-file", str(f)], **kw)
+
+
+def test_the_stack_takes_a_second_params_file_that_changes_a_few_parameters(tmp_path):
+    """(It asked every params file for a whole scenario: "no sim_bridge section".)"""
+    overlay = tmp_path / "mine.yaml"
+    overlay.write_text("/**:\n  ros__parameters:\n    gamma: 0.05\n")
+    env = ros_env(fresh_domain())
+    p = subprocess.Popen(["ros2", "run", "gso_experiments", "stack", "--ros-args",
+                          "--params-file", str(REPO / "params" / "spherical_distal.yaml"),
+                          "--params-file", str(overlay)],
+                         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        got = subprocess.run(["ros2", "param", "get", "/homeokinetic", "gamma"], env=env,
+                             capture_output=True, text=True, timeout=60)
+        for _ in range(20):  # (the stack may still be starting)
+            if "Double value is" in got.stdout or p.poll() is not None:
+                break
+            got = subprocess.run(["ros2", "param", "get", "/homeokinetic", "gamma"], env=env,
+                                 capture_output=True, text=True, timeout=60)
+        assert got.stdout.strip() == "Double value is: 0.05", (got.stdout, got.stderr)
+    finally:
+        p.send_signal(2)
+        out = p.communicate(timeout=60)[0]
+    assert p.returncode == 0, out
 
 
 def test_the_launch_files_run_arguments_default_to_the_nodes_own_defaults():

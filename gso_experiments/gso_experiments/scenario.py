@@ -143,61 +143,105 @@ def _check_value(where: str, spec, value) -> None:
         raise ValueError(f"{where}: {exc}") from None
 
 
+WILDCARD = "**"  # a `/**:` section: every node that has the parameter (ROS 2 params files)
+
+
+def _node_of(key) -> str:
+    """The node a params-file key names: `/homeokinetic`, `/**/homeokinetic` and
+    `homeokinetic` are one; `/**` is WILDCARD."""
+    return str(key).removeprefix("/**/").lstrip("/")
+
+
 def _sections(doc, path: Path) -> dict[str, dict]:
     """{node: parameters} of a ROS params file, every key and value checked against
-    the nodes' parameter tables (a misspelled key is an error, not a default)."""
+    the nodes' parameter tables (a misspelled key is an error, not a default). A `/**`
+    section gives each of its parameters to every node that has it; sections apply in
+    the file's order, a later value replacing an earlier one (as rclpy reads them)."""
     if not isinstance(doc, dict) or not doc:
         raise ValueError(f"{path}: not a ROS parameter file (expected a mapping "
                          "'<node>: {ros__parameters: ...}')")
-    tables = node_parameters({str(k).removeprefix("/**/").lstrip("/"): (b or {}).get(
-        "ros__parameters", {}) for k, b in doc.items() if isinstance(b, dict)})
-    out = {}
     for key, body in doc.items():
-        node = str(key).removeprefix("/**/").lstrip("/")
-        if node != "scenario" and node not in tables:
-            raise ValueError(f"{path}: unknown node '{key}' (known: scenario, "
-                             f"{', '.join(sorted(tables))})")
         if not (isinstance(body, dict) and set(body) == {"ros__parameters"}
                 and isinstance(body["ros__parameters"], dict)):
             raise ValueError(f"{path}: '{key}' must hold exactly 'ros__parameters: {{...}}'")
-        if node in out:
+    given: dict[str, dict] = {}  # (what the tables follow: the teacher's kind, ...)
+    for key, body in doc.items():
+        node = _node_of(key)
+        for target in (("homeokinetic", "sim_bridge", "teacher") if node == WILDCARD
+                       else (node,)):
+            given.setdefault(target, {}).update(body["ros__parameters"])
+    tables = node_parameters(given)
+    out: dict[str, dict] = {}
+    named = set()
+    for key, body in doc.items():
+        node = _node_of(key)
+        if node not in (WILDCARD, "scenario") and node not in tables:
+            raise ValueError(f"{path}: unknown node '{key}' (known: scenario, "
+                             f"{', '.join(sorted(tables))}, /**)")
+        if node in named:
             raise ValueError(f"{path}: node '{node}' appears twice")
-        params = dict(body["ros__parameters"])
-        for name, value in params.items():
-            where = f"{path}: {node}"
+        if node != WILDCARD:
+            named.add(node)
+        for name, value in body["ros__parameters"].items():
+            where = f"{path}: {node if node != WILDCARD else key}"
             if node == "scenario":
-                if name == "teacher":  # (the form of earlier versions)
-                    raise ValueError(f"{where}: the teacher is a section of its own: "
-                                     f"'/**/teacher: {{ros__parameters: {{kind: {value}, "
-                                     "...}}' (with its parameters)")
-                if name not in SCENARIO_KEYS:
-                    raise ValueError(f"{where}: unknown parameter '{name}' (known: "
-                                     f"{', '.join(SCENARIO_KEYS)})")
-                kind = SCENARIO_KEYS[name]
-                if kind is float and not (isinstance(value, (int, float))
-                                          and not isinstance(value, bool)
-                                          and math.isfinite(value) and value >= 0):
-                    raise ValueError(f"{where}: {name} must be a finite number >= 0, "
-                                     f"got {value!r}")
-                if kind is str and not isinstance(value, str):
-                    raise ValueError(f"{where}: {name} must be a string, got {value!r}")
-                if kind is list and not (isinstance(value, list) and value and all(
-                        v in FIGURE_ITEMS for v in value)):
-                    raise ValueError(f"{where}: {name} must be a list of "
-                                     f"{', '.join(FIGURE_ITEMS)}; got {value!r}")
-            elif name in tables[node]:
-                _check_value(where, tables[node][name], value)
-            elif name not in ROS_OWN:
+                _check_scenario_key(where, name, value)
+                targets = ["scenario"]
+            elif node == WILDCARD:
+                targets = [n for n in tables if name in tables[n] or name in ROS_OWN]
+                if not targets:
+                    known = sorted({k for table in tables.values() for k in table})
+                    close = [k for k in known if _similar(k, name)]
+                    hint = f" (did you mean '{close[0]}'?)" if close else ""
+                    raise ValueError(f"{where}: no node has a parameter '{name}'{hint}")
+            elif name in tables[node] or name in ROS_OWN:
+                targets = [node]
+            else:
                 close = [k for k in tables[node] if _similar(k, name)]
                 hint = f" (did you mean '{close[0]}'?)" if close else ""
                 raise ValueError(f"{where}: unknown parameter '{name}'{hint}")
-        out[node] = params
+            for target in targets:
+                if target in tables and name in tables[target]:
+                    _check_value(f"{path}: {target}", tables[target][name], value)
+                out.setdefault(target, {})[name] = value
     return out
+
+
+def _check_scenario_key(where: str, name: str, value) -> None:
+    """ValueError unless `name: value` is a valid key of the `scenario` section."""
+    if name == "teacher":  # (the form of earlier versions)
+        raise ValueError(f"{where}: the teacher is a section of its own: "
+                         f"'/**/teacher: {{ros__parameters: {{kind: {value}, "
+                         "...}}' (with its parameters)")
+    if name not in SCENARIO_KEYS:
+        raise ValueError(f"{where}: unknown parameter '{name}' (known: "
+                         f"{', '.join(SCENARIO_KEYS)})")
+    kind = SCENARIO_KEYS[name]
+    if kind is float and not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                              and math.isfinite(value) and value >= 0):
+        raise ValueError(f"{where}: {name} must be a finite number >= 0, got {value!r}")
+    if kind is str and not isinstance(value, str):
+        raise ValueError(f"{where}: {name} must be a string, got {value!r}")
+    if kind is list and not (isinstance(value, list) and value and all(
+            v in FIGURE_ITEMS for v in value)):
+        raise ValueError(f"{where}: {name} must be a list of "
+                         f"{', '.join(FIGURE_ITEMS)}; got {value!r}")
 
 
 def _similar(a: str, b: str) -> bool:
     import difflib
     return difflib.SequenceMatcher(None, a, b).ratio() >= 0.75
+
+
+def read_params_file(path: Path) -> dict[str, dict]:
+    """{node: parameters} of a ROS params file, every key checked (see _sections); any
+    file: a scenario, or one that only changes some parameters of one (given after it)."""
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ValueError(f"{path}: cannot read it as YAML: {' '.join(str(exc).split())}") \
+            from None
+    return _sections(doc, Path(path))
 
 
 def load_scenario(name_or_path: str) -> Scenario:
@@ -209,12 +253,7 @@ def load_scenario(name_or_path: str) -> Scenario:
     if not path.is_file():
         raise FileNotFoundError(f"no scenario {name_or_path!r}: {path} does not exist "
                                 f"(known: {', '.join(scenario_names())})")
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise ValueError(f"{path}: cannot read it as YAML: {' '.join(str(exc).split())}") \
-            from None
-    sections = _sections(doc, path)
+    sections = read_params_file(path)
     meta = sections.get("scenario", {})
     taught = dict(sections.get("teacher", {}))
     teacher = taught.pop("kind", teachers.NONE)

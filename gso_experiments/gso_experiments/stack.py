@@ -25,14 +25,14 @@ from gso_msgs_py.node_main import EXECUTORS, by_mode, checked_args, run
 from gso_msgs_py.node_params import NothingToRun, StartupError, refuse_unknown, unknown_overrides
 
 
-def _check_scenarios(ros_args: list[str]) -> None:
+def _check_params_files(ros_args: list[str]) -> None:
     """Every --params-file read (and checked, every key) as the in-process runner reads
-    it (scenario.load_scenario)."""
-    from .scenario import load_scenario
+    it (scenario.read_params_file); a later file may change only a few parameters."""
+    from .scenario import read_params_file
     for i, arg in enumerate(ros_args[:-1]):
         if arg == "--params-file":
             try:
-                load_scenario(ros_args[i + 1])
+                read_params_file(ros_args[i + 1])
             except (OSError, ValueError) as exc:
                 raise StartupError(str(exc)) from None
 
@@ -50,7 +50,7 @@ def main(argv: list[str] | None = None) -> None:
         from gso_controller.controller_node import HomeokineticNode
         from gso_controller.teacher_nodes import TeacherNode
         from gso_sim_bridge.bridge_node import SimBridge
-        _check_scenarios(ros_args)
+        _check_params_files(ros_args)
         # the controller first: it answers the bridge's first reading. A parameter given
         # here reaches all three nodes: it must be one of at least one of them
         built = [HomeokineticNode(strict_params=False)]

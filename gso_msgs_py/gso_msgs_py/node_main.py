@@ -13,7 +13,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from .dds import use_loopback_profile
-from .node_params import NothingToRun, StartupError
+from .node_params import NothingToRun, StartupError, params_files
 from .stops import on_stop
 
 
@@ -73,11 +73,7 @@ def check_params_files(args) -> None:
     """StartupError (one line) for a --params-file that rcl could not use: missing,
     unreadable, binary, not a mapping of node names (rcl's own refusal is a traceback)."""
     import yaml
-    args = list(sys.argv if args is None else args)
-    ros = args[args.index("--ros-args") + 1:] if "--ros-args" in args else []
-    for flag, path in zip(ros, ros[1:], strict=False):
-        if flag != "--params-file":
-            continue
+    for path in params_files(args):
         try:
             with open(path, "rb") as f:
                 raw = f.read(1 << 24)

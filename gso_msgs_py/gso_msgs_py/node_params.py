@@ -127,10 +127,45 @@ def declare(node, specs: Sequence[ParamSpec],
 ROS_OWN = ("use_sim_time", "start_type_description_service")  # declared by rclpy itself
 
 
+def params_files(args: list[str] | None = None) -> list[str]:
+    """The --params-file paths among the ROS arguments of args (default sys.argv)."""
+    import sys
+    args = list(sys.argv if args is None else args)
+    ros = args[args.index("--ros-args") + 1:] if "--ros-args" in args else []
+    return [path for flag, path in zip(ros, ros[1:], strict=False) if flag == "--params-file"]
+
+
+def wildcard_only(node_name: str, args: list[str] | None = None) -> set[str]:
+    """Names the params files give in wildcard sections (`/**:`, `/*:`) and not in a
+    section of this node: they address every node, and a node without such a parameter
+    ignores it, as ROS nodes do (a misspelled name in the node's own section is still
+    refused)."""
+    import yaml
+    wild, own = set(), set()
+    for path in params_files(args):
+        try:
+            with open(path, encoding="utf-8") as f:
+                doc = yaml.safe_load(f)
+        except (OSError, ValueError, yaml.YAMLError):
+            continue  # (reported by node_main.check_params_files)
+        for key, body in (doc.items() if isinstance(doc, dict) else ()):
+            names = (body or {}).get("ros__parameters") if isinstance(body, dict) else None
+            if not isinstance(names, dict):
+                continue
+            node = str(key).removeprefix("/**/").lstrip("/")
+            if "*" in node:
+                wild |= set(names)
+            elif node == node_name:
+                own |= set(names)
+    return wild - own
+
+
 def unknown_overrides(node, known: set[str] | None = None) -> list[str]:
     """The parameters given to the node (-p, --params-file) that it does not declare
-    (known: more names to accept), ROS's own and qos_overrides.* left out."""
-    known = set(node._parameters) | set(known or ()) | set(ROS_OWN)
+    (known: more names to accept), ROS's own, qos_overrides.* and wildcard-section
+    names (wildcard_only) left out."""
+    known = (set(node._parameters) | set(known or ()) | set(ROS_OWN)
+             | wildcard_only(node.get_name()))
     return sorted(n for n in getattr(node, "_parameter_overrides", {})
                   if n not in known and not n.startswith("qos_overrides."))
 
@@ -160,4 +195,5 @@ def _first_line(exc: Exception) -> str:
 
 
 __all__ = ["Param", "ParamSpec", "StartupError", "NothingToRun", "declare", "descriptor",
-           "check_overrides", "unknown_overrides", "refuse_unknown"]
+           "check_overrides", "unknown_overrides", "refuse_unknown", "params_files",
+           "wildcard_only"]
