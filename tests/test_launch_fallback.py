@@ -156,6 +156,30 @@ launch:
     assert logs and "[b-2] to-log-only" in logs[0].read_text()
 
 
+def test_log_prints_its_message_as_launch_user_in_order_and_after_its_timer(tmp_path):
+    """launch's LogInfo (`log: {message}`; the screen format '[{levelname}] [{name}]:
+    {msg}' of launch 3.4.3's logging, logger launch.user); it was refused as unsupported."""
+    (tmp_path / "l.launch.yaml").write_text("""
+launch:
+- arg: {name: who, default: world}
+- timer: {period: 0.3, children: [{log: {message: "later $(var who)"}}]}
+- log: {message: "hello $(var who)"}
+- executable: {cmd: "echo ran", name: e, output: screen}
+""")
+    res = subprocess.run(["ros2", "launch", str(tmp_path / "l.launch.yaml"), "who:=you"],
+                         env={**ros_env(1), "ROS_LOG_DIR": str(tmp_path / "logs")},
+                         capture_output=True, text=True, timeout=60)
+    lines = [line for line in res.stdout.splitlines() if "launch.user" in line or "ran" in
+             line]
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert lines[0] == "[INFO] [launch.user]: hello you" and lines[-1] == \
+        "[INFO] [launch.user]: later you" and "[e-1] ran" in lines, res.stdout
+    (tmp_path / "n.launch.yaml").write_text("launch:\n- log: {message: 5}\n")
+    res = subprocess.run(["ros2", "launch", str(tmp_path / "n.launch.yaml")], env=ros_env(1),
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 1 and "'log' attribute 'message' must be a string" in res.stderr
+
+
 def test_substitutions_read_as_the_upstream_launch_read_them(tmp_path):
     """Every case of tests/data/launch/substitution_cases.txt against what the upstream
     `ros2 launch` (Jazzy) did with it (recorded by record_substitutions.py beside it):

@@ -1,20 +1,20 @@
 """ros2 launch <package> <file> [name:=value ...] | ros2 launch <path> [...]
 
 The ROS 2 YAML launch frontend's common vocabulary, read as launch/launch_ros (Jazzy)
-read it: `arg` (name, default, description, choice), `let`, `group` (scoped,
-forwarding, keep, children), `timer` (period, children), `push-ros-namespace`, `include`
-(file, arg; not scoped), `node` (pkg, exec, exec_name, name, namespace, output, args,
-ros_args, param with name/value/type, nested params and `from:` files, remap, env),
-`executable` (cmd, cwd, name, output, env, shell), `set_env`, `unset_env`; `if` / `unless`
-on every entity (true/false/1/0); substitutions $(var), $(env NAME [default]), $(find-pkg-share),
-$(find-pkg-prefix), $(eval), $(dirname), $(filename), $(not/and/or), nested. Anything
-else is refused with the file, the line and the key - never silently ignored. `output`:
-screen (stdout and stderr to the screen), log (the default, as in launch: stdout to the
-launch log file, stderr to the screen and the log), both. Each process's output is
-prefixed with its name; SIGINT,
-SIGTERM or SIGHUP stops every process (SIGINT, then SIGTERM, then SIGKILL) and
-leaves no orphan; a launcher killed outright (SIGKILL) takes its nodes with it
-(each gets SIGTERM through the parent-death signal and saves its state).
+read it: `arg` (name, default, description, choice), `let`, `group` (scoped, forwarding,
+keep, children), `timer` (period, children), `push-ros-namespace`, `include` (file, arg;
+not scoped), `node` (pkg, exec, exec_name, name, namespace, output, args, ros_args,
+param with name/value/type, nested params and `from:` files, remap, env), `executable`
+(cmd, cwd, name, output, env, shell), `set_env`, `unset_env`, `log` (message); `if` /
+`unless` on every entity (true/false/1/0); substitutions $(var), $(env NAME [default]),
+$(find-pkg-share), $(find-pkg-prefix), $(eval), $(dirname), $(filename), $(not/and/or),
+nested. Anything else is refused with the file, the line and the key - never silently
+ignored. `output`: screen (stdout and stderr to the screen), log (the default, as in
+launch: stdout to the launch log file, stderr to the screen and the log), both. Each
+process's output is prefixed with its name; SIGINT, SIGTERM or SIGHUP stops every
+process (SIGINT, then SIGTERM, then SIGKILL) and leaves no orphan; a launcher killed
+outright (SIGKILL) takes its nodes with it (each gets SIGTERM through the parent-death
+signal and saves its state).
 """
 
 from __future__ import annotations
@@ -326,6 +326,7 @@ ENTITIES = {
              "param", "remap", "env"},
     "executable": {"cmd", "cwd", "name", "output", "env", "shell"},
     "set_env": {"name", "value"}, "unset_env": {"name"},
+    "log": {"message"},
 }
 OUTPUTS = ("log", "screen", "both")
 # the attributes that are lists
@@ -333,7 +334,7 @@ LISTS = {"param", "remap", "env", "arg", "children", "choice", "keep"}
 SCALARS = (str, int, float, bool, type(None))
 # what launch_yaml reads as text only (a number or a bool there is its TypeError)
 TEXT = {"if", "unless", "name", "default", "description", "value", "namespace", "file",
-        "pkg", "exec", "exec_name", "output", "cmd", "cwd"}
+        "pkg", "exec", "exec_name", "output", "cmd", "cwd", "message"}
 
 
 def _check(kind: str, body: dict, where: Where) -> None:
@@ -505,6 +506,10 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
             for a in body.get("arg", []):
                 scope.configs[a["name"]] = substitute(str(a["value"]), scope, where)
             collect(substitute(body["file"], scope, where), scope, entities, shown, including)
+        elif kind == "log":  # (launch's LogInfo: a line from the logger launch.user)
+            if shown is None:
+                entities.append({"log": substitute(body["message"], scope, where),
+                                 "delay": scope.delay})
         elif shown is None:
             entities.append({**(_node(body, scope, where) if kind == "node"
                                 else _executable(body, scope, where)), "delay": scope.delay})
@@ -767,6 +772,9 @@ def supervise(entities: list[dict]) -> int:
     waiting = sorted(entities, key=lambda e: e.get("delay", 0.0))  # (stable: file order)
 
     def start(ent: dict) -> None:
+        if "log" in ent:
+            say(f"[INFO] [launch.user]: {ent['log']}")
+            return
         label = f"{ent['name']}-{len(procs) + 1}"
         p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              start_new_session=True, preexec_fn=_die_with_parent,
