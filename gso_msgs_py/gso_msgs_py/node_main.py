@@ -33,7 +33,8 @@ class _Stop:
 
 
 EXECUTORS = ("single_threaded", "events")
-SHUTDOWN_LIMIT_S = 5.0  # a node's whole shutdown (its final save included) takes ms
+SHUTDOWN_LIMIT_S = 10.0  # a whole shutdown (final save, teardown, exit) takes well under 1 s;
+# 3 s seen with both cores busy. (Launch: SIGTERM 10 s after its SIGINT, SIGKILL 5 s later.)
 
 
 def bound_shutdown(limit_s: float = SHUTDOWN_LIMIT_S) -> None:
