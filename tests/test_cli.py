@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 import yaml
+from conftest import REPO
 from rosproc import ros_env
 from sensor_msgs.msg import JointState
 
@@ -638,3 +639,19 @@ def test_the_qos_choices_written_out_for_the_parser_are_rclpys():
                            "history": tuple(HistoryPolicy.short_keys()),
                            "reliability": tuple(ReliabilityPolicy.short_keys()),
                            "durability": tuple(DurabilityPolicy.short_keys())}
+
+
+@pytest.mark.light
+def test_ros2_in_a_shell_that_did_not_source_activate_is_one_line_naming_it():
+    """(The venv's `ros2` there ended every command, `--help` too, in a traceback:
+    ModuleNotFoundError: No module named 'gso_msgs_py'.)"""
+    ros2 = REPO / ".venv" / "bin" / "ros2"
+    if not ros2.exists() or "gso_ros2cli" not in ros2.read_text():
+        pytest.skip("not the fallback ros2 of this checkout's venv")
+    for args in (["node", "list"], ["--help"], ["run", "gso_controller", "homeokinetic"]):
+        res = subprocess.run([str(ros2), *args], env={"PATH": "/usr/bin:/bin", "HOME": "/tmp"},
+                             capture_output=True, text=True, timeout=60)
+        assert res.returncode == 1 and res.stdout == "", (args, res)
+        assert res.stderr.splitlines() == [
+            "ros2: this shell has no ROS 2 environment (AMENT_PREFIX_PATH is not set): run "
+            f"'source {REPO / 'ros_ws' / 'activate'}' first"], (args, res.stderr)

@@ -38,8 +38,27 @@ def run_executable(argv: list[str]) -> int:
     return 0  # not reached
 
 
+def unsourced() -> str | None:
+    """Why this shell cannot run ROS commands (None: it can). The venv's `ros2` run from a
+    shell that did not source ros_ws/activate found neither the project's packages nor the
+    ament index: every command ended in a ModuleNotFoundError traceback."""
+    import importlib.util
+    if not os.environ.get("AMENT_PREFIX_PATH"):
+        return "AMENT_PREFIX_PATH is not set"
+    if importlib.util.find_spec("gso_msgs_py") is None:
+        return "the workspace's Python packages are not on the path"
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    missing = unsourced()
+    if missing:
+        activate = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+            os.path.abspath(__file__)))), "activate")
+        print(f"ros2: this shell has no ROS 2 environment ({missing}): run "
+              f"'source {activate}' first", file=sys.stderr)
+        return 1
     if argv and argv[0] == "run":
         return run_executable(argv[1:])
     parser = argparse.ArgumentParser(prog="ros2", description="ros2 fallback "
