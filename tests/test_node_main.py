@@ -5,19 +5,18 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 from rosproc import fresh_domain, ros_env
-
-from gso_msgs_py.node_main import SHUTDOWN_LIMIT_S
 
 pytestmark = pytest.mark.light  # one child process, mostly asleep
 
 HANGING_NODE = """
 import time
 from rclpy.node import Node
-from gso_msgs_py.node_main import run
+from gso_msgs_py import node_main
+
+node_main.SHUTDOWN_LIMIT_S = 1.0  # (the mechanism of the default 10 s, quicker)
 
 class Hangs(Node):
     def __init__(self):
@@ -34,7 +33,7 @@ class Hangs(Node):
         print("destroying", flush=True)
         time.sleep(600)  # (a shutdown stuck somewhere)
 
-run(Hangs)
+node_main.run(Hangs)
 """
 
 
@@ -45,14 +44,12 @@ def test_a_shutdown_that_hangs_ends_within_the_limit_with_every_threads_stack():
         assert p.stdout.readline().strip() == "spinning"
         p.send_signal(signal.SIGINT)
         assert p.stdout.readline().strip() == "destroying"
-        start = time.monotonic()
         p.send_signal(signal.SIGTERM)  # (only sets the stop flag again: no way out)
-        code = p.wait(timeout=SHUTDOWN_LIMIT_S + 60)  # bounded; before: hung for good
-        waited = time.monotonic() - start
+        code = p.wait(timeout=60)  # bounded; before: hung for good
         err = p.stderr.read()
     finally:
         p.kill()
         p.wait()
     assert code == 1, err
     assert "Timeout" in err and "in destroy_node" in err, err
-    assert waited < SHUTDOWN_LIMIT_S + 60
+    assert "Timeout (0:00:01)" in err  # (the limit in force at the stop)

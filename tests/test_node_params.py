@@ -128,23 +128,15 @@ def test_a_wildcard_section_reaches_every_node_with_the_parameter_in_file_order(
 
 
 def test_a_node_ignores_a_wildcard_name_it_lacks_and_refuses_a_typo_in_its_own_section(
-        tmp_path):
+        tmp_path, monkeypatch):
     """A `/**` section speaks to every node: the bridge has no gamma and ignores it, as ROS
     nodes do (it refused to start: "unknown parameter 'gamma'")."""
     cls, args, kw = nodes()["sim_bridge"]
     f = tmp_path / "p.yaml"
     f.write_text("/**:\n  ros__parameters:\n    gamma: 0.5\n")
-    p = subprocess.Popen(["ros2", "run", "gso_sim_bridge", "sim_bridge", "--ros-args",
-                          "--params-file", str(f)], env=ros_env(fresh_domain()),
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        said = [p.stdout.readline()]
-        while said[-1] and "in arena" not in said[-1]:  # (its start line, or its exit)
-            said.append(p.stdout.readline())
-    finally:
-        p.send_signal(2)
-        said.append(p.communicate(timeout=60)[0])
-    assert "in arena" in "".join(said) and p.returncode == 0, said
+    # (a node reads the names of wildcard sections from its command line's params files)
+    monkeypatch.setattr(sys, "argv", ["sim_bridge", "--ros-args", "--params-file", str(f)])
+    build(cls, ["--params-file", str(f)], **kw)  # starts
     f.write_text("/**:\n  ros__parameters:\n    gamma: 0.5\n"
                  "sim_bridge:\n  ros__parameters:\n    gamma: 0.5\n")
     with pytest.raises(StartupError, match="unknown parameter 'gamma'"):

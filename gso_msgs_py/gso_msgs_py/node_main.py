@@ -37,15 +37,17 @@ SHUTDOWN_LIMIT_S = 10.0  # a whole shutdown (final save, teardown, exit) takes w
 # 3 s seen with both cores busy. (Launch: SIGTERM 10 s after its SIGINT, SIGKILL 5 s later.)
 
 
-def bound_shutdown(limit_s: float = SHUTDOWN_LIMIT_S) -> None:
-    """From now on the process has `limit_s` seconds to end: past them, the stack of every
+def bound_shutdown(limit_s: float | None = None) -> None:
+    """From now on the process has `limit_s` (default SHUTDOWN_LIMIT_S) seconds to end:
+    past them, the stack of every
     thread is written to stderr and the process exits with code 1 (faulthandler's watchdog
     thread: it works while the main thread is blocked in C, where no Python signal handler
     runs). A shutdown that hangs somewhere in rcl or DDS would otherwise ignore the stop
     signals that follow (they only set the stop flag) until a launcher's SIGKILL, and
     leave no trace of where it hung."""
     try:
-        faulthandler.dump_traceback_later(limit_s, exit=True)
+        faulthandler.dump_traceback_later(SHUTDOWN_LIMIT_S if limit_s is None else limit_s,
+                                          exit=True)
     except (ValueError, OSError, AttributeError):  # stderr closed or not a file
         pass
 
