@@ -38,6 +38,28 @@ def parent(pid: int) -> int | None:
     return None if fields is None else int(fields[1])
 
 
+def children(pid: int) -> list[int]:
+    """The pids whose parent is `pid`."""
+    return [int(d.name) for d in Path("/proc").iterdir()
+            if d.name.isdigit() and parent(int(d.name)) == pid]
+
+
+def descendants(pid: int) -> list[int]:
+    """Children, their children, ... of `pid`."""
+    found, todo = [], [pid]
+    while todo:
+        kids = children(todo.pop())
+        found.extend(kids)
+        todo.extend(kids)
+    return found
+
+
+def alive(pid: int) -> bool:
+    """Running (not gone, not a zombie)."""
+    fields = _stat(pid)
+    return fields is not None and fields[0] != "Z"
+
+
 def owned(token: str, exclude: tuple[int, ...] = ()) -> list[int]:
     """The processes whose environment carries this run's token (or a nested run's: its
     token begins with ours), not zombies, except `exclude`."""

@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -253,8 +254,9 @@ def assert_mcap_as_rosbag2_writes_it(path, meta: dict) -> None:
 def test_demo_runs_shortened_and_writes_all_outputs(ros, tmp_path):
     out = tmp_path / "demo"
     res = subprocess.run([sys.executable, "-m", "gso_experiments.demo", "--minutes", "0.5",
-                          "--out", str(out), "--video-seconds", "2"], capture_output=True,
-                         text=True, timeout=400)
+                          "--out", str(out), "--video-seconds", "2", "--domain",
+                          str(ros.domain)],  # (its own domain: 1 + pid % 100 could be
+                         capture_output=True, text=True, timeout=400)  # another test's)
     assert res.returncode == 0, res.stdout + res.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["simulated_s"] >= 29.9
@@ -269,6 +271,48 @@ def test_demo_runs_shortened_and_writes_all_outputs(ros, tmp_path):
     assert (out / "bag" / "metadata.yaml").exists()
     assert "ros2 param set /homeokinetic gamma" in res.stdout + res.stderr
     replay_the_demo_bag(ros, out / "bag")
+
+
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGKILL"])
+def test_a_demo_stopped_from_outside_leaves_no_process_of_its_stack(ros, tmp_path, how):
+    """(A SIGTERM - `kill`, a CI time limit - ended the demo and left its launch, bag
+    recorder and three nodes running, the lock-step stack at full speed for good.)"""
+    from processes import alive, descendants
+    out = tmp_path / "demo"
+    demo = subprocess.Popen([sys.executable, "-m", "gso_experiments.demo", "--minutes", "3",
+                             "--out", str(out), "--domain", str(ros.domain)],
+                            env=ros_env(ros.domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        tree: set[int] = set()
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and demo.poll() is None:
+            tree |= set(descendants(demo.pid))
+            log = (out / "launch.log").read_text() if (out / "launch.log").exists() else ""
+            if log.count("process started") >= 3 and (out / "bag").exists():
+                break
+            time.sleep(0.2)
+        time.sleep(2.0)  # (running: the monitor connected, the bridge unpaused)
+        tree |= set(descendants(demo.pid))
+        assert demo.poll() is None and len(tree) >= 5, (tree, demo.poll())  # launch, bag, 3
+        demo.send_signal(getattr(signal, how))
+        said = demo.communicate(timeout=90)[0]
+        deadline = time.monotonic() + 30  # (SIGKILL: the launch stops its nodes, <= 15 s)
+        while time.monotonic() < deadline and len([p for p in tree if alive(p)]) > 1:
+            time.sleep(0.2)
+        def daemon(pid: int) -> bool:  # (the CLI's daemon outlives the commands, as ros2cli's)
+            try:
+                return b"gso_ros2cli.daemon" in Path(f"/proc/{pid}/cmdline").read_bytes()
+            except OSError:
+                return False
+        assert not [p for p in tree if alive(p) and not daemon(p)], said
+    finally:
+        demo.kill()
+        demo.wait()
+    if how == "SIGTERM":
+        assert demo.returncode == 130 and "demo: stopped" in said and "Traceback" not in said, \
+            said
+        assert (out / "bag" / "metadata.yaml").exists()  # (the recording was finished)
 
 
 def replay_the_demo_bag(ros, bag) -> None:

@@ -8,22 +8,11 @@ import time
 from pathlib import Path
 
 import pytest
+from processes import children
 from test_sweep_ray import cli, interrupt_after_runs
 
 pytestmark = pytest.mark.timeout(180)
 SIG_BIT = {name: 1 << (int(getattr(signal, name)) - 1) for name in ("SIGHUP", "SIGINT", "SIGTERM")}
-
-
-def children(pid: int) -> list[int]:
-    out = []
-    for d in Path("/proc").iterdir():
-        try:
-            stat = (d / "stat").read_text()
-        except (OSError, ValueError):
-            continue
-        if d.name.isdigit() and int(stat.rsplit(")", 1)[1].split()[1]) == pid:
-            out.append(int(d.name))
-    return out
 
 
 def signal_masks(pid: int) -> dict[str, int]:

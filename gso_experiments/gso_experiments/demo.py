@@ -24,9 +24,14 @@ from pathlib import Path
 
 import numpy as np
 
+from gso_msgs_py.stops import dies_with_me
+
 
 def _ros2(args: list[str], env: dict, **kw) -> subprocess.Popen:
-    return subprocess.Popen(["ros2", *args], env=env, start_new_session=True, **kw)
+    """A `ros2` command of the demo: in a session of its own (the terminal's Ctrl-C is the
+    demo's to hand on), and stopped (SIGTERM) if the demo dies without stopping it."""
+    return subprocess.Popen(["ros2", *args], env=env, start_new_session=True,
+                            preexec_fn=dies_with_me(), **kw)
 
 
 def _stop(proc: subprocess.Popen, timeout: float = 20.0) -> None:
@@ -98,7 +103,8 @@ class ParamChanges:
     def set(self, name: str, value: str) -> None:
         cmd = ["ros2", "param", "set", "/homeokinetic", name, value]
         self.pending.append((" ".join(cmd), name, subprocess.Popen(
-            cmd, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)))
+            cmd, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            preexec_fn=dies_with_me())))
 
     def report(self, now: float, write) -> None:
         for item in list(self.pending):
@@ -117,7 +123,21 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--out", type=Path, default=Path("out/demo"))
     p.add_argument("--video-seconds", type=float, default=20.0)
+    p.add_argument("--domain", type=int, default=None,
+                   help="ROS_DOMAIN_ID of the demo's stack (default: one from the process id)")
     a = p.parse_args(argv)
+    if a.domain is not None and not 0 <= a.domain <= 232:
+        p.error(f"--domain must be a ROS domain id 0..232, got {a.domain}")
+    from gso_msgs_py.stops import on_stop, raise_interrupt
+    on_stop(raise_interrupt)  # Ctrl-C, SIGTERM, a closed terminal: the stack is stopped
+    try:
+        return _demo(a, p)
+    except KeyboardInterrupt:
+        print("\ndemo: stopped; the stack and the recording were ended", file=sys.stderr)
+        return 130
+
+
+def _demo(a, p) -> int:
     from .scenario import check_overrides, load_scenario
     try:
         check_overrides(gamma=a.gamma, minutes=a.minutes, seed=a.seed)
@@ -136,7 +156,7 @@ def main(argv=None) -> int:
     if bag_dir.exists():
         import shutil
         shutil.rmtree(bag_dir)
-    domain = 1 + (os.getpid() % 100)
+    domain = a.domain if a.domain is not None else 1 + (os.getpid() % 100)
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "PYTHONUNBUFFERED": "1"}
     use_loopback_profile(env)
     use_loopback_profile()
@@ -162,7 +182,8 @@ def main(argv=None) -> int:
         time.sleep(0.5)
         print("ros2 service call /sim_bridge/pause std_srvs/srv/SetBool '{data: false}'")
         subprocess.run(["ros2", "service", "call", "/sim_bridge/pause", "std_srvs/srv/SetBool",
-                        "{data: false}"], env=env, capture_output=True, timeout=60, check=True)
+                        "{data: false}"], env=env, capture_output=True, timeout=60, check=True,
+                       preexec_fn=dies_with_me())  # (it would wait for the service for ever)
         bar = tqdm(total=round(total), unit="sim s", desc="simulating",
                    mininterval=0.5 if sys.stderr.isatty() else 5.0)
         _simulate(monitor, params, launch, bar, a.gamma, switch, total, period, out)

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from gso_msgs_py.files import atomic_file
-from gso_msgs_py.stops import STOP_SIGNALS, on_stop
+from gso_msgs_py.stops import STOP_SIGNALS, die_with, on_stop
 
 from .runner import run
 from .scenario import Scenario
@@ -209,19 +209,6 @@ def _local_results(todo, workers):
         yield from pool.imap_unordered(compute, todo)
 
 
-def _die_with(parent: int) -> None:
-    """This process ends (SIGKILL) when `parent` does, however it ends (Linux
-    PR_SET_PDEATHSIG; elsewhere nothing)."""
-    try:
-        import ctypes
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        return
-    if os.getppid() != parent:  # the driver died before the line above
-        os._exit(1)
-
-
 def _worker_signals(driver: int) -> None:
     """At a pool worker's start: only the driver handles a stop. Ctrl-C and a closed
     terminal (SIGINT, SIGHUP to the whole process group) are ignored here - the driver
@@ -232,7 +219,8 @@ def _worker_signals(driver: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    _die_with(driver)  # a driver killed by SIGKILL must not leave its workers computing
+    die_with(driver, signal.SIGKILL)  # a driver killed by SIGKILL must not leave its
+    # workers computing
 
 
 RAY_MAX_RETRIES = 3  # a task whose worker or node dies is run again, up to this often

@@ -5,6 +5,7 @@ all mean "stop cleanly": finish the save, the bag, the run in flight."""
 
 from __future__ import annotations
 
+import os
 import signal
 from collections.abc import Callable
 
@@ -20,3 +21,24 @@ def on_stop(handler: Callable) -> dict:
 def raise_interrupt(signum, frame):
     """A stop signal as Ctrl-C: KeyboardInterrupt where the program is."""
     raise KeyboardInterrupt
+
+
+def die_with(parent: int, signum: int = signal.SIGTERM) -> None:
+    """In a child (a preexec_fn, a pool initializer): `signum` comes when `parent` ends,
+    however it ends - SIGKILL too (Linux PR_SET_PDEATHSIG; elsewhere nothing). A parent
+    already gone ends the child at once. SIGTERM lets a launcher or a recorder stop what
+    it runs cleanly; SIGKILL suits a worker with nothing to save."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signum), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # the parent died before the line above
+        os._exit(1)
+
+
+def dies_with_me(signum: int = signal.SIGTERM) -> Callable[[], None]:
+    """A preexec_fn for subprocess.Popen: the child gets `signum` when this process ends."""
+    me = os.getpid()
+    return lambda: die_with(me, signum)

@@ -35,7 +35,7 @@ from ament_index_python.packages import (
     get_package_share_directory,
 )
 
-from gso_msgs_py.stops import on_stop
+from gso_msgs_py.stops import dies_with_me, on_stop
 
 from .errors import CliError
 
@@ -742,16 +742,6 @@ def main(args) -> int:
     return supervise(entities)
 
 
-def _die_with_parent() -> None:
-    """In the child before exec: SIGTERM when the launcher dies, even by SIGKILL
-    (Linux prctl PR_SET_PDEATHSIG), so no node is left running under PID 1."""
-    import ctypes
-    libc = ctypes.CDLL(None, use_errno=True)
-    libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
-    if os.getppid() == 1:  # the launcher died before prctl took effect
-        os._exit(1)
-
-
 def supervise(entities: list[dict]) -> int:
     """Start every process, say so as launch does, report each end when it happens; a
     stop signal ends them all (SIGINT, then SIGTERM, then SIGKILL)."""
@@ -777,7 +767,7 @@ def supervise(entities: list[dict]) -> int:
             return
         label = f"{ent['name']}-{len(procs) + 1}"
         p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             start_new_session=True, preexec_fn=_die_with_parent,
+                             start_new_session=True, preexec_fn=dies_with_me(),
                              env={**ent["env"], "PYTHONUNBUFFERED": "1"}, cwd=ent["cwd"])
         say(f"[INFO] [{label}]: process started with pid [{p.pid}]")
         out_log = log if ent["output"] != "screen" else None
