@@ -129,6 +129,10 @@ def test_forged_foreign_and_broken_run_files_are_never_aggregated(tmp_path):
     (["sweep", "spherical_free", "--gammas", "0", "nan"], "gamma"),
     (["sweep", "spherical_free", "--gammas", "0", "--seeds", "0"], "seeds"),
     (["sweep", "spherical_free", "--gammas", "0", "--minutes", "-2"], "minutes"),
+    # (a MemoryError / OverflowError traceback: the record is allocated for the whole run)
+    (["experiment", "spherical_free", "--minutes", "1e9"], "GiB of memory"),
+    (["experiment", "spherical_free", "--minutes", "1e300"], "GiB of memory"),
+    (["sweep", "spherical_free", "--gammas", "0", "--minutes", "1e9"], "GiB of memory"),
 ])
 def test_bad_runner_and_sweep_input_is_one_clear_error_never_a_run(argv, word, capsys, tmp_path):
     from gso_experiments.cli import main

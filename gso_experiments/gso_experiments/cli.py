@@ -80,6 +80,8 @@ def sweep_main(argv=None) -> int:
         for g in a.gammas:
             check_overrides(gamma=g)
         sc = load_scenario(a.scenario).with_overrides(minutes=a.minutes, physics=a.physics)
+        from .runner import check_record_fits
+        check_record_fits(sc)
         if sc.physics == "ode":
             ode_lib.load()  # one line naming the package where libode is missing
     except (FileNotFoundError, ValueError, OdeUnavailable) as exc:

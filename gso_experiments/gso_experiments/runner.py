@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -122,14 +123,41 @@ class Episode:
         self.x, self.y_prev = x, y_prev
 
 
+def record_bytes(scenario: Scenario, n: int | None = None, m: int | None = None) -> int:
+    """Memory a run's record takes at its peak (the float64 arrays the steps write, the
+    float32 copies kept): a lower bound where the sizes are not known yet (1 x 1)."""
+    from gso_sim_bridge.robots import BRIDGE_DEFAULTS
+    period = float({**BRIDGE_DEFAULTS, **scenario.bridge}["control_period"])
+    n = n or scenario.controller.get("n_sensors") or 1
+    m = m or scenario.controller.get("n_motors") or 1
+    steps = scenario.duration / period
+    return int(steps * (8 * (18 + n + 2 * m) + 4 * (n + 2 * m + 12) + 24))
+
+
+def check_record_fits(scenario: Scenario, n: int | None = None, m: int | None = None) -> None:
+    """ValueError, before anything is allocated, for a run whose record cannot fit in this
+    machine's memory (`--minutes 1e9` ended in a MemoryError traceback after 0.5 s)."""
+    need = record_bytes(scenario, n, m)
+    try:
+        have = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return
+    if need > 0.8 * have:
+        raise ValueError(f"{scenario.duration / 60:g} simulated minutes: the run's record "
+                         f"would need {need / 2**30:.3g} GiB of memory, this machine has "
+                         f"{have / 2**30:.1f} GiB")
+
+
 def run(scenario: Scenario, record: bool = True, progress=None,
         dtype=np.float32) -> RunResult:
     """Run a scenario in-process. progress(k, total) is called every 1000 steps;
     dtype of the record: float32 keeps sweeps light, float64 keeps every bit."""
     wall0 = time.perf_counter()
+    check_record_fits(scenario)  # (before the robot is built)
     episode = Episode(scenario)
     robot, ctl = episode.robot, episode.ctl
     period, n, m = robot.control_period, robot.n, robot.m
+    check_record_fits(scenario, n, m)
     steps = int(round(scenario.duration / period))
     body_state = np.empty((steps, 18))  # position (3), free joint velocity (6), rotation (9)
     trace = np.empty((steps, n + 2 * m))  # x, y, motor target: written by the step itself
