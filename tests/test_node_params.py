@@ -190,3 +190,12 @@ def test_the_launch_files_run_arguments_default_to_the_nodes_own_defaults():
             checked += 1
     assert checked >= 6, passed
     assert args["gamma"] == ""  # (not given: the params file's)
+
+
+def test_a_damaged_state_file_that_cannot_be_set_aside_is_one_line_and_left_untouched():
+    """/proc/version reads as an empty file (damaged) and cannot be renamed, as a damaged
+    file in a read-only folder: a FileNotFoundError / PermissionError traceback before."""
+    cls, args, kw = nodes()["homeokinetic"]
+    with pytest.raises(StartupError, match="state_file /proc/version is damaged .* cannot be "
+                                           "kept aside as version.corrupt.N"):
+        build(cls, [*args, "-p", "state_file:=/proc/version"], **kw)

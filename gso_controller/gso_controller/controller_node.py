@@ -21,6 +21,7 @@ see state_file.py for what happens to a file that is damaged or not ours.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -213,9 +214,22 @@ class HomeokineticNode(Node):
             raise StartupError(f"state_file {path} cannot be read ({exc.strerror}); it is "
                                "left untouched") from None
         except state_file.Damaged as exc:
-            kept = state_file.quarantine(path)
-            log.error(f"state file damaged ({exc}): kept as {kept}, starting fresh")
+            self._set_aside(path, exc)
             return None
+
+    def _set_aside(self, path: str, damage: Exception) -> None:
+        """A damaged state file of ours kept as <file>.corrupt.N, the node starting fresh;
+        StartupError (one line, the file untouched) where it cannot be moved (a read-only
+        folder, /proc: it was a FileNotFoundError / PermissionError traceback)."""
+        try:
+            kept = state_file.quarantine(path)
+        except OSError as exc:
+            raise StartupError(f"state_file {path} is damaged ({damage}) and cannot be kept "
+                               f"aside as {Path(path).name}.corrupt.N "
+                               f"({exc.strerror or exc}); it is left untouched: remove it or "
+                               "point state_file at a new path") from None
+        self.get_logger().error(f"state file damaged ({damage}): kept as {kept}, "
+                                "starting fresh")
 
     def _restore(self, ctl: Controller, saved: state_file.Saved, path: str) -> None:
         """Learned state from the file, parameters from the node (reported where the
@@ -226,9 +240,7 @@ class HomeokineticNode(Node):
             ctl.restore({"kind": saved.kind, "n": saved.n, "m": saved.m, "state": saved.state,
                          "params": saved.params, "counters": saved.counters}, params=mine)
         except ValueError as exc:
-            kept = state_file.quarantine(path)
-            self.get_logger().error(f"state file damaged ({exc}): kept as {kept}, "
-                                    "starting fresh")
+            self._set_aside(path, exc)
             return
         differ = [f"{s.name}: file {saved.params.get(s.name)}, node {getattr(mine, s.name)}"
                   for s in self.core_specs
