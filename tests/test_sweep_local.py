@@ -165,3 +165,18 @@ def test_impossible_sweeps_are_one_line_errors(tmp_path, what):
     assert len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
     if what.endswith("_is_a_folder") and what != "run_file_is_a_folder":
         assert not list(out.glob("runs/g*")), "refused only after computing the runs"
+
+
+def test_more_workers_than_cores_are_not_started(tmp_path):
+    """(`--workers 1000` forked a process per run: each holds its robot and record, and a
+    big sweep filled the machine's memory.)"""
+    from gso_experiments.sweep import usable_cores
+    proc = cli(tmp_path, "--workers", "1000", minutes=0.3, seeds=4)  # 8 runs
+    most, deadline = 0, time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:
+        most = max(most, len(children(proc.pid)))
+        time.sleep(0.02)
+    log = proc.communicate(timeout=120)[0]
+    assert proc.returncode == 0, log
+    assert f"sweep: --workers 1000, but {usable_cores()} cores here" in log
+    assert 0 < most <= usable_cores(), most

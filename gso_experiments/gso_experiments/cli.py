@@ -65,7 +65,8 @@ def sweep_main(argv=None) -> int:
     p.add_argument("--gammas", type=float, nargs="+", required=True)
     p.add_argument("--seeds", type=int, default=5, help="runs per gamma (seeds 0..N-1)")
     p.add_argument("--minutes", type=float, help="simulated minutes per run")
-    p.add_argument("--workers", type=int, help="worker processes (default: all cores)")
+    p.add_argument("--workers", type=int, help="worker processes (default and at most: the "
+                   "cores here; a cluster, --address, runs as many tasks as it has CPUs)")
     p.add_argument("--out", type=Path, help="default: out/sweeps/<scenario>")
     p.add_argument("--backend", choices=("local", "ray"), default="local",
                    help="local: a process pool here (default); ray: tasks on a Ray cluster")
@@ -90,6 +91,10 @@ def sweep_main(argv=None) -> int:
     out = a.out or DEFAULT_OUT / "sweeps" / (sc.name + ("" if sc.physics == "mujoco"
                                                          else f"_{sc.physics}"))
 
+    from .sweep import usable_cores
+    if a.workers and a.workers > usable_cores() and not a.address:
+        print(f"sweep: --workers {a.workers}, but {usable_cores()} cores here: "
+              f"{usable_cores()} worker processes", file=sys.stderr)
     on_stop(raise_interrupt)  # SIGTERM, SIGHUP (a closed terminal): as Ctrl-C
     try:
         if a.address and a.backend != "ray":

@@ -124,6 +124,14 @@ class Unwritten(OSError):
         self.kept = kept
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity; the machine's count elsewhere)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
 OUTPUTS = ("sweep.json", "runs.csv", "figure.png")  # what a sweep writes beside runs/
 
 
@@ -155,7 +163,9 @@ def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
         raise ValueError(f"{out} holds runs of another scenario or parameter set "
                          f"({other[0].split(':')[0]}, ...): use another --out")
     todo = [(scenario, g, s) for g in gammas for s in range(seeds) if (g, s) not in done]
-    workers = workers or os.cpu_count() or 1
+    # more processes than cores only adds memory (each one its robot and record: 1000
+    # workers asked for on 2 cores would fill the machine)
+    workers = min(workers or usable_cores(), usable_cores())  # (unused with an address)
     failures = []
     t0 = time.perf_counter()
     if todo:
