@@ -11,7 +11,10 @@ import pytest
 from processes import children
 from test_sweep_ray import cli, interrupt_after_runs
 
+from gso_experiments.sweep import usable_cores
+
 pytestmark = pytest.mark.timeout(180)
+POOL = min(2, usable_cores())  # the sweeps' --workers 2, on the cores there are
 SIG_BIT = {name: 1 << (int(getattr(signal, name)) - 1) for name in ("SIGHUP", "SIGINT", "SIGTERM")}
 
 
@@ -28,10 +31,10 @@ def test_workers_ignore_ctrl_c_and_die_by_the_pools_sigterm(tmp_path):
     keep SIGTERM's default action."""
     proc = cli(tmp_path, minutes=1.0, seeds=3)  # 6 runs on 2 workers
     workers, deadline = [], time.monotonic() + 90
-    while len(workers) < 2 and time.monotonic() < deadline:
+    while len(workers) < POOL and time.monotonic() < deadline:
         workers = children(proc.pid)
         time.sleep(0.05)
-    assert len(workers) == 2, workers
+    assert len(workers) == POOL, workers
     for pid in workers:
         masks = signal_masks(pid)
         assert masks["SigIgn"] & SIG_BIT["SIGINT"] and masks["SigIgn"] & SIG_BIT["SIGHUP"]
@@ -75,10 +78,10 @@ def test_a_sweep_killed_by_sigkill_takes_its_workers_with_it(tmp_path):
     """(Workers of a SIGKILLed driver computed on for 42 s, their results lost.)"""
     proc = cli(tmp_path, minutes=1.0, seeds=3)
     workers, deadline = [], time.monotonic() + 90
-    while len(workers) < 2 and time.monotonic() < deadline:
+    while len(workers) < POOL and time.monotonic() < deadline:
         workers = children(proc.pid)
         time.sleep(0.05)
-    assert len(workers) == 2, workers
+    assert len(workers) == POOL, workers
     time.sleep(1.0)  # computing
     proc.kill()
     proc.wait(10)
