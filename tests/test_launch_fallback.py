@@ -339,3 +339,4 @@ def test_the_launcher_prints_what_the_upstream_launch_printed(tmp_path):
             wrong.append(f"{case['case']}:\n  upstream {recorded['got']}\n  ours     {got}"
                          f"\n  {res.stderr[-300:]}")
     assert not wrong, "\n".join(wrong)
+

@@ -18,6 +18,35 @@ def on_stop(handler: Callable) -> dict:
     return {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
 
 
+class StopFlag:
+    """Set by a stop signal (install it with on_stop), read by a loop: `is_set()`,
+    `wait(timeout)`, `signals` (the ones that came). Takes no lock, as a signal handler must
+    not: Python runs the handler in the main thread between two bytecodes - inside
+    threading.Event.wait() too, while the Event's own lock is held - and an Event.set()
+    there waits for that lock for ever (a launcher and a bag recorder were found deaf to
+    every signal so, after one came at that moment)."""
+
+    def __init__(self):
+        self.signals: list[int] = []
+
+    def __call__(self, signum, frame) -> None:
+        self.signals.append(signum)
+
+    def set(self) -> None:
+        self.signals.append(0)
+
+    def is_set(self) -> bool:
+        return bool(self.signals)
+
+    def wait(self, timeout: float) -> bool:
+        """Sleep until set or `timeout` s have passed; whether it is set."""
+        import time
+        end = time.monotonic() + timeout
+        while not self.signals and (left := end - time.monotonic()) > 0:
+            time.sleep(min(left, 0.01))
+        return bool(self.signals)
+
+
 def raise_interrupt(signum, frame):
     """A stop signal as Ctrl-C: KeyboardInterrupt where the program is."""
     raise KeyboardInterrupt

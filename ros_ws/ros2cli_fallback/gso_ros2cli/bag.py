@@ -19,7 +19,7 @@ import yaml
 from rclpy.qos import QoSProfile
 
 from gso_msgs_py import drain
-from gso_msgs_py.stops import on_stop
+from gso_msgs_py.stops import StopFlag, on_stop
 
 from .bag_storage import (
     SUFFIX,
@@ -286,8 +286,8 @@ def play(args) -> int:
 
     use_loopback_profile()
     rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    on_stop(lambda *_: stop.set())
+    stop = StopFlag()  # (a signal handler takes no lock: see StopFlag)
+    on_stop(stop)
     node = rclpy.create_node("rosbag2_player")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
@@ -456,7 +456,7 @@ def record(args) -> int:
         raise CliError(f"Cannot create the output folder '{out}': "
                        f"{exc.strerror or exc}") from None
     bag = WRITERS[args.storage](out, args.max_bag_duration * NS_PER_S)
-    stop = threading.Event()
+    stop = StopFlag()  # (a signal handler takes no lock: see StopFlag)
     by_sub: dict = {}
     cli = CliNode("bag")
     if args.use_sim_time:  # log time = the node's clock, i.e. /clock
@@ -465,7 +465,7 @@ def record(args) -> int:
     clock = cli.node.get_clock()
     tag = f"[INFO] [{args.node_name}]:"
     # Ctrl-C, SIGTERM, SIGHUP end the recording; the file is finished below in any case
-    on_stop(lambda *_: stop.set())
+    on_stop(stop)
     try:
         def subscribe_new():
             for topic, types in cli.node.get_topic_names_and_types():

@@ -35,7 +35,7 @@ from ament_index_python.packages import (
     get_package_share_directory,
 )
 
-from gso_msgs_py.stops import dies_with_me, on_stop
+from gso_msgs_py.stops import StopFlag, dies_with_me, on_stop
 
 from .errors import CliError
 
@@ -745,14 +745,10 @@ def main(args) -> int:
 def supervise(entities: list[dict]) -> int:
     """Start every process, say so as launch does, report each end when it happens; a
     stop signal ends them all (SIGINT, then SIGTERM, then SIGKILL)."""
-    stop = threading.Event()
-    received: list[int] = []
-
-    def on_signal(signum, frame):
-        received.append(signum)
-        stop.set()
+    stop = StopFlag()
+    received = stop.signals
     # Ctrl-C, a service manager's SIGTERM and a closed terminal's SIGHUP all stop the launch
-    on_stop(on_signal)
+    on_stop(stop)
     procs = []
     pumps: list[threading.Thread] = []
     log = launch_log()
