@@ -273,13 +273,12 @@ def test_demo_runs_shortened_and_writes_all_outputs(ros, tmp_path):
     replay_the_demo_bag(ros, out / "bag")
 
 
-@pytest.mark.parametrize("how", ["SIGTERM", "SIGHUP"])
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGHUP", "SIGKILL"])
 def test_a_demo_stopped_from_outside_leaves_no_process_of_its_stack(ros, tmp_path, how):
     """(A SIGTERM - `kill`, a CI time limit - or a closed terminal ended the demo and left
     its launch, bag recorder and three nodes running, the lock-step stack at full speed
-    for good.) A SIGKILLed demo's children get SIGTERM from the parent-death signal; that
-    is not asserted here: in 2 of ~10 runs with both cores busy the launch did not get it
-    (nothing pending, its handler installed; the cause is not found)."""
+    for good; SIGKILL too.) A SIGKILLed demo's children get SIGTERM from the parent-death
+    signal (a launcher whose stop handler deadlocked on its Event missed it: StopFlag)."""
     from processes import alive, descendants, start_time
     out = tmp_path / "demo"
     demo = subprocess.Popen([sys.executable, "-m", "gso_experiments.demo", "--minutes", "3",
@@ -324,6 +323,9 @@ def test_a_demo_stopped_from_outside_leaves_no_process_of_its_stack(ros, tmp_pat
     finally:
         demo.kill()
         demo.wait()
+    if how == "SIGKILL":
+        assert demo.returncode == -signal.SIGKILL
+        return
     assert demo.returncode == 130 and "demo: stopped" in said and "Traceback" not in said, said
     assert (out / "bag" / "metadata.yaml").exists()  # (the recording was finished)
 
