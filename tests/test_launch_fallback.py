@@ -139,23 +139,6 @@ def test_show_args_prints_what_the_upstream_launch_printed(name):
     assert res.stdout == expected
 
 
-def test_output_screen_log_and_both_send_stdout_where_launch_would(tmp_path):
-    (tmp_path / "o.launch.yaml").write_text("""
-launch:
-- executable: {cmd: "echo to-screen", name: a, output: screen}
-- executable: {cmd: "echo to-log-only", name: b}
-- executable: {cmd: "sh -c 'echo err-seen >&2'", name: c, output: log}
-""")
-    env = {**ros_env(1), "ROS_LOG_DIR": str(tmp_path / "logs")}
-    res = subprocess.run(["ros2", "launch", str(tmp_path / "o.launch.yaml")], env=env,
-                         capture_output=True, text=True, timeout=60)
-    assert "[a-1] to-screen" in res.stdout
-    assert "to-log-only" not in res.stdout  # output log (the default): stdout to the log
-    assert "[c-3] err-seen" in res.stdout  # stderr always reaches the screen
-    logs = list((tmp_path / "logs").glob("*/launch.log"))
-    assert logs and "[b-2] to-log-only" in logs[0].read_text()
-
-
 def test_log_prints_its_message_as_launch_user_in_order_and_after_its_timer(tmp_path):
     """launch's LogInfo (`log: {message}`; the screen format '[{levelname}] [{name}]:
     {msg}' of launch 3.4.3's logging, logger launch.user); it was refused as unsupported."""
@@ -266,6 +249,17 @@ def test_hostile_files_and_values_are_one_line_each(tmp_path):
         assert "\n" not in str(err.value) and time.monotonic() - t0 < 5, (path, err.value)
 
 
+def test_a_launch_log_folder_that_cannot_be_made_is_one_line(tmp_path, monkeypatch):
+    """(ROS_LOG_DIR under a file: a FileExistsError / NotADirectoryError traceback.)"""
+    from gso_ros2cli.launch import LaunchLog
+    (tmp_path / "afile").write_text("")
+    monkeypatch.setenv("ROS_LOG_DIR", str(tmp_path / "afile" / "logs"))
+    with pytest.raises(CliError, match="cannot make the launch log folder .*afile/logs/") \
+            as err:
+        LaunchLog()
+    assert "\n" not in str(err.value)
+
+
 def test_a_node_without_pkg_runs_a_path_or_a_program_on_path(tmp_path):
     """(`node` without `pkg`, as launch_ros' own tests write it: a KeyError traceback.)"""
     script = tmp_path / "talker.sh"
@@ -314,15 +308,18 @@ def test_nodes_get_what_the_upstream_launch_gave_them(tmp_path):
     assert not wrong, "\n".join(wrong)
 
 
-def test_the_launcher_prints_what_the_upstream_launch_printed(tmp_path):
+def test_the_launcher_prints_and_logs_what_the_upstream_launch_did(tmp_path):
     """Every case of tests/data/launch/output_cases.yaml (group scoped / forwarding / keep,
-    timer, exec_name, process labels, the died line) run by our `ros2 launch`: the same
-    process lines as the upstream printed (record_launch.py), or refused where it refused."""
+    timer, exec_name, process labels, the died line, what each `output` sends where) run by
+    our `ros2 launch`: the same process lines on the screen and in the launch log file
+    (each after its time, the launcher's own lines too) as the upstream wrote
+    (record_launch.py); where it refused the file, ours refuses it too, and its log says
+    why in one [ERROR] line."""
     import shutil
 
     import yaml
     sys.path.insert(0, str(REPO / "tests/data/launch"))
-    from record_launch import launch, output_lines
+    from record_launch import launch, outputs
     from rosproc import fresh_domain
     data = json.loads((REPO / "tests/data/launch/output_cases.json").read_text())
     cases = yaml.safe_load((REPO / "tests/data/launch/output_cases.yaml").read_text())
@@ -332,11 +329,17 @@ def test_the_launcher_prints_what_the_upstream_launch_printed(tmp_path):
     wrong = []
     for case, recorded in zip(cases, data["cases"], strict=True):
         res = launch(ros2, case, env)
-        got = output_lines(res)
-        if got is None:
+        got, want = outputs(res), recorded["got"]
+        if any("Caught exception" in x for x in want["log"]):  # refused (reasons worded apart)
             assert res.returncode != 0 and res.stdout + res.stderr, case["case"]
-        if got != recorded["got"]:
-            wrong.append(f"{case['case']}:\n  upstream {recorded['got']}\n  ours     {got}"
+            errors = [x for x in got["log"] if x.startswith("[ERROR] [launch]: ")]
+            if len(errors) != 1:
+                wrong.append(f"{case['case']}: not one error line in the log: {got['log']}")
+            got = {**got, "log": [x for x in got["log"] if not x.startswith("[ERROR]")]}
+            want = {**want, "log": [x for x in want["log"]
+                                    if not x.startswith(("[ERROR]", "NO TIME"))]}
+        if got != want:
+            wrong.append(f"{case['case']}:\n  upstream {want}\n  ours     {got}"
                          f"\n  {res.stderr[-300:]}")
     assert not wrong, "\n".join(wrong)
 

@@ -665,7 +665,6 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
             "env": _process_env(body, scope, where), "cwd": None}
 
 
-_LOG_LOCK = threading.Lock()
 _SCREEN_LOCK = threading.Lock()
 
 
@@ -680,7 +679,53 @@ def say(line: str) -> None:
         sys.stdout.flush()
 
 
-def _pump(stream, label: str, screen: bool, log) -> None:
+class LaunchLog:
+    """The launch log file, where launch puts it ($ROS_LOG_DIR or ~/.ros/log, a folder per
+    launch, `latest` a link to the newest): every line of the launcher and what the
+    processes' `output` sends to the log, each line whole and after the time it was written
+    (`1797923842.0628109 [talk-1] hi`), as the running launch 3.4.3 writes it."""
+
+    def __init__(self) -> None:
+        import socket
+        base = os.environ.get("ROS_LOG_DIR") or os.path.join(
+            os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "log")
+        self.folder = os.path.join(base, time.strftime("%Y-%m-%d-%H-%M-%S-") +
+                                   f"{time.time_ns() % 10**6:06d}-{socket.gethostname()}-"
+                                   f"{os.getpid()}")
+        try:
+            os.makedirs(self.folder, exist_ok=True)
+        except OSError as exc:
+            raise CliError(f"launch: cannot make the launch log folder {self.folder}: "
+                           f"{exc.strerror} (ROS_LOG_DIR chooses where it goes)") from None
+        latest = os.path.join(base, "latest")  # launch's link to the newest folder
+        try:
+            if os.path.islink(latest):  # (anything else of that name is left alone)
+                os.unlink(latest)
+            if not os.path.lexists(latest):
+                os.symlink(self.folder, latest, target_is_directory=True)
+        except OSError:  # another launch renewed it at the same moment
+            pass
+        self._file = open(os.path.join(self.folder, "launch.log"), "a")  # noqa: SIM115
+        self._lock = threading.Lock()
+
+    def write(self, line: str) -> None:
+        with self._lock:
+            if self._file.closed:
+                return
+            self._file.write(f"{time.time():.7f} {line.rstrip(chr(10))}\n")
+            self._file.flush()
+
+    def say(self, line: str) -> None:
+        """A line of the launcher: on the screen and in the log."""
+        say(line)
+        self.write(line)
+
+    def close(self) -> None:
+        with self._lock:
+            self._file.close()
+
+
+def _pump(stream, label: str, screen: bool, log: LaunchLog | None) -> None:
     """One output stream of a process: to the screen (prefixed with its name) and/or the
     launch log file, as `output` says (launch's log: stdout to the log, stderr to both)."""
     for line in iter(stream.readline, b""):
@@ -688,21 +733,7 @@ def _pump(stream, label: str, screen: bool, log) -> None:
         if screen:
             say(text)
         if log is not None:
-            with _LOG_LOCK:
-                log.write(text)
-                log.flush()
-
-
-def launch_log():
-    """The launch log file, where launch puts it: $ROS_LOG_DIR or ~/.ros/log, one folder
-    per launch."""
-    import socket
-    base = os.environ.get("ROS_LOG_DIR") or os.path.join(
-        os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "log")
-    folder = os.path.join(base, time.strftime("%Y-%m-%d-%H-%M-%S-") +
-                          f"{time.time_ns() % 10**6:06d}-{socket.gethostname()}-{os.getpid()}")
-    os.makedirs(folder, exist_ok=True)
-    return open(os.path.join(folder, "launch.log"), "a")  # noqa: SIM115 - for the launch
+            log.write(text)
 
 
 def main(args) -> int:
@@ -738,11 +769,23 @@ def main(args) -> int:
             print(f"\n    '{name}':\n        {desc or 'no description given'}\n"
                   f"        {default_text}")
         return 0
-    collect(path, Scope(dict(cli_args), dict(os.environ)), entities)
-    return supervise(entities)
+    log = LaunchLog()
+    header = [f"[INFO] [launch]: All log files can be found below {log.folder}",
+              "[INFO] [launch]: Default logging verbosity is set to INFO"]
+    try:
+        collect(path, Scope(dict(cli_args), dict(os.environ)), entities)
+    except CliError as exc:  # one line on the screen; the log says it too, as launch's
+        for line in header:
+            log.write(line)
+        log.write(f"[ERROR] [launch]: {str(exc).removeprefix('launch: ')}")
+        log.close()
+        raise
+    for line in header:
+        log.say(line)
+    return supervise(entities, log)
 
 
-def supervise(entities: list[dict]) -> int:
+def supervise(entities: list[dict], log: LaunchLog) -> int:
     """Start every process, say so as launch does, report each end when it happens; a
     stop signal ends them all (SIGINT, then SIGTERM, then SIGKILL)."""
     stop = StopFlag()
@@ -751,21 +794,18 @@ def supervise(entities: list[dict]) -> int:
     on_stop(stop)
     procs = []
     pumps: list[threading.Thread] = []
-    log = launch_log()
-    say(f"[INFO] [launch]: All log files can be found below {os.path.dirname(log.name)}")
-    say("[INFO] [launch]: Default logging verbosity is set to INFO")
     started = time.monotonic()
     waiting = sorted(entities, key=lambda e: e.get("delay", 0.0))  # (stable: file order)
 
     def start(ent: dict) -> None:
         if "log" in ent:
-            say(f"[INFO] [launch.user]: {ent['log']}")
+            log.say(f"[INFO] [launch.user]: {ent['log']}")
             return
         label = f"{ent['name']}-{len(procs) + 1}"
         p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              start_new_session=True, preexec_fn=dies_with_me(),
                              env={**ent["env"], "PYTHONUNBUFFERED": "1"}, cwd=ent["cwd"])
-        say(f"[INFO] [{label}]: process started with pid [{p.pid}]")
+        log.say(f"[INFO] [{label}]: process started with pid [{p.pid}]")
         out_log = log if ent["output"] != "screen" else None
         mine = []
         for stream, screen in ((p.stdout, ent["output"] != "log"), (p.stderr, True)):
@@ -794,7 +834,7 @@ def supervise(entities: list[dict]) -> int:
             rc = p.returncode
             if rc not in (0, -signal.SIGINT):
                 code = 1
-            say(f"[INFO] [{label}]: process has finished cleanly [pid {p.pid}]" if rc == 0
+            log.say(f"[INFO] [{label}]: process has finished cleanly [pid {p.pid}]" if rc == 0
                 else f"[ERROR] [{label}]: process has died [pid {p.pid}, exit code {rc}, "
                 f"cmd '{' '.join(p.args)}'].")
 
@@ -805,7 +845,7 @@ def supervise(entities: list[dict]) -> int:
     if received:
         name = {signal.SIGINT: "user interrupted with ctrl-c (SIGINT)"}.get(
             received[0], f"signal {signal.Signals(received[0]).name} received")
-        say(f"[WARNING] [launch]: {name}")
+        log.say(f"[WARNING] [launch]: {name}")
     for sig, wait in ((signal.SIGINT, 10.0), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
         report_ended()
         alive = [(label, p) for label, p, _ in procs if p.poll() is None]
@@ -813,7 +853,7 @@ def supervise(entities: list[dict]) -> int:
             break
         for label, p in reversed(alive):
             if sig != signal.SIGKILL:
-                say(f"[INFO] [{label}]: sending signal '{signal.Signals(sig).name}' to "
+                log.say(f"[INFO] [{label}]: sending signal '{signal.Signals(sig).name}' to "
                     f"process[{label}]")
             try:
                 os.killpg(p.pid, sig)

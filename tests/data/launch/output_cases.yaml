@@ -119,3 +119,11 @@
       </arg>
       <executable cmd="echo X4 $(var mode)" output="screen"/>
     </launch>
+- case: "what each output sends to the launch log (log, screen, both, the launcher's lines)"
+  launch: |
+    launch:
+    - log: {message: "hello from the file"}
+    - executable: {cmd: "sh -c 'echo S-out; echo S-err >&2; sleep 0.3; echo S-out2'", name: talk, output: screen}
+    - executable: {cmd: "sh -c 'echo L-out; echo L-err >&2'", name: quiet, output: log}
+    - executable: {cmd: "sh -c 'echo B-out; echo B-err >&2'", name: both, output: both}
+    - executable: {cmd: "sh -c 'echo D-out; exit 3'", name: bad}

@@ -1,8 +1,9 @@
 """Record what the upstream `ros2 launch` (launch/launch_ros, Jazzy) does with the cases of
 node_cases.yaml (what a node gets: argv, name, namespace, typed parameters, remaps) and
-output_cases.yaml (the lines its processes and the launcher print); writes node_cases.json
-and output_cases.json beside them, which tests/test_launch_fallback.py compares our
-fallback against. A file upstream refuses is recorded as null.
+output_cases.yaml (the lines its processes and the launcher print, on the screen and in the
+launch log file); writes node_cases.json and output_cases.json beside them, which
+tests/test_launch_fallback.py compares our fallback against. A file upstream refuses is
+recorded as null.
 
 Run with the upstream ros2 first on PATH (see README.md here), e.g.
     PATH=/path/to/upstream/bin:$PATH python tests/data/launch/record_launch.py
@@ -27,14 +28,19 @@ RECORDED_WITH = ("launch 3.4.3, launch_ros 0.26.6 (ros2/launch, ros2/launch_ros 
 
 
 def launch(ros2: str, case: dict, env: dict | None = None) -> subprocess.CompletedProcess:
-    """Run a case (its `launch` text: YAML; its `xml` text: XML) with `ros2 launch`."""
+    """Run a case (its `launch` text: YAML; its `xml` text: XML) with `ros2 launch`; the
+    lines of its launch log file (ROS_LOG_DIR is a folder of its own) are `.log_text`."""
     with tempfile.TemporaryDirectory() as tmp:
         kind = "xml" if "xml" in case else "yaml"
         path = Path(tmp) / f"case.launch.{kind}"
         path.write_text(case.get("launch", case.get("xml")).replace(
             "REPORT", str(HERE / "report_node.py")))
-        return subprocess.run([ros2, "launch", str(path)], capture_output=True, text=True,
-                              timeout=60, env=env or dict(os.environ))
+        logs = Path(tmp) / "log"
+        res = subprocess.run([ros2, "launch", str(path)], capture_output=True, text=True,
+                             timeout=60, env={**(env or os.environ), "ROS_LOG_DIR": str(logs)})
+        res.log_text = "".join(f.read_text() for f in sorted(logs.glob("*/launch.log"))
+                               if not f.parent.is_symlink())  # (launch's "latest" link)
+        return res
 
 
 def report(res: subprocess.CompletedProcess) -> dict | None:
@@ -54,10 +60,30 @@ def output_lines(res: subprocess.CompletedProcess) -> list[str] | None:
     return kept or None
 
 
+def log_lines(res: subprocess.CompletedProcess) -> list[str]:
+    """The process lines of the launch log file, sorted, pids as N: each must begin with the
+    time it was written (seconds, 7 decimals), which is taken off; a line without it is
+    kept whole, after "NO TIME: ". The "All log files" line (it names the folder) is left
+    out."""
+    out = []
+    for line in res.log_text.splitlines():
+        m = re.match(r"\d{10}\.\d{7} (.*)$", line)
+        text = m.group(1) if m else f"NO TIME: {line}"
+        if "All log files can be found below" not in text:
+            out.append(re.sub(r"pid \[?\d+", "pid N", text).replace(
+                str(HERE / "report_node.py"), "REPORT"))
+    return sorted(out)
+
+
+def outputs(res: subprocess.CompletedProcess) -> dict:
+    """What an output case records: the screen's process lines and the log's lines."""
+    return {"screen": output_lines(res), "log": log_lines(res)}
+
+
 def main() -> None:
     ros2 = shutil.which("ros2")
     print(f"recording with {ros2}", file=sys.stderr)
-    for name, what in (("node_cases", report), ("output_cases", output_lines)):
+    for name, what in (("node_cases", report), ("output_cases", outputs)):
         out = []
         for case in yaml.safe_load((HERE / f"{name}.yaml").read_text()):
             got = what(launch(ros2, case))
