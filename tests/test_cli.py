@@ -175,13 +175,16 @@ def record_joint_states(ros, bag, sent: list, *flags: str) -> subprocess.Complet
 
 
 def test_bag_record_writes_mcap_that_reads_back_with_the_same_messages(ros, tmp_path):
-    from mcap_ros2.reader import read_ros2_messages
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
     bag = tmp_path / "bag"
     sent = [[k * 0.5, -k, 1e-9 * k] for k in range(50)]
     record_joint_states(ros, bag, sent)
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["storage_identifier"] == "mcap" and meta["message_count"] == 50
-    got = [list(m.ros_msg.position) for m in read_ros2_messages(str(bag / "bag_0.mcap"))]
+    with open(bag / "bag_0.mcap", "rb") as f:
+        got = [list(msg.position) for *_, msg in make_reader(
+            f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()]
     assert got == sent
     info = ros2(ros, "bag", "info", str(bag)).stdout
     assert "Topic: /probe_data | Type: sensor_msgs/msg/JointState | Count: 50" in info
