@@ -33,8 +33,9 @@ class _Stop:
 
 
 EXECUTORS = ("single_threaded", "events")
-SHUTDOWN_LIMIT_S = 10.0  # a whole shutdown (final save, teardown, exit) takes well under 1 s;
-# 3 s seen with both cores busy. (Launch: SIGTERM 10 s after its SIGINT, SIGKILL 5 s later.)
+SHUTDOWN_LIMIT_S = 8.0  # a whole shutdown (final save, teardown, exit) takes well under 1 s;
+# 3 s seen with both cores busy. Launch sends SIGTERM 5 s after its SIGINT (only a flag here)
+# and SIGKILL 5 s after that: the stack must be written before.
 
 
 def bound_shutdown(limit_s: float | None = None) -> None:

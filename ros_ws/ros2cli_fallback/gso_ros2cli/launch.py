@@ -666,6 +666,7 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
 
 
 _SCREEN_LOCK = threading.Lock()
+STOP_WAIT_S = 5.0  # after each stop signal (launch: sigterm_timeout, sigkill_timeout)
 
 
 def say(line: str) -> None:
@@ -846,20 +847,25 @@ def supervise(entities: list[dict], log: LaunchLog) -> int:
         name = {signal.SIGINT: "user interrupted with ctrl-c (SIGINT)"}.get(
             received[0], f"signal {signal.Signals(received[0]).name} received")
         log.say(f"[WARNING] [launch]: {name}")
-    for sig, wait in ((signal.SIGINT, 10.0), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+    # launch's escalation (sigterm_timeout 5, sigkill_timeout 5), with its lines
+    escalation = ((signal.SIGINT, None), (signal.SIGTERM, "'5' seconds after receiving "
+                  "'SIGINT', escalating to 'SIGTERM'"), (signal.SIGKILL, "'10.0' seconds "
+                  "after receiving 'SIGTERM', escalating to 'SIGKILL'"))
+    for sig, late in escalation:
         report_ended()
         alive = [(label, p) for label, p, _ in procs if p.poll() is None]
         if not alive:
             break
         for label, p in reversed(alive):
-            if sig != signal.SIGKILL:
-                log.say(f"[INFO] [{label}]: sending signal '{signal.Signals(sig).name}' to "
+            if late:
+                log.say(f"[ERROR] [{label}]: process[{label}] failed to terminate {late}")
+            log.say(f"[INFO] [{label}]: sending signal '{signal.Signals(sig).name}' to "
                     f"process[{label}]")
             try:
                 os.killpg(p.pid, sig)
             except ProcessLookupError:
                 pass
-        end = time.monotonic() + wait
+        end = time.monotonic() + STOP_WAIT_S
         while time.monotonic() < end and any(p.poll() is None for _, p in alive):
             time.sleep(0.05)
             report_ended()

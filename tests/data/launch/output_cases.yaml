@@ -127,3 +127,14 @@
     - executable: {cmd: "sh -c 'echo L-out; echo L-err >&2'", name: quiet, output: log}
     - executable: {cmd: "sh -c 'echo B-out; echo B-err >&2'", name: both, output: both}
     - executable: {cmd: "sh -c 'echo D-out; exit 3'", name: bad}
+- case: "Ctrl-C: SIGINT to every process, newest first"
+  interrupt: 2.0
+  launch: |
+    launch:
+    - executable: {cmd: "sleep 30", name: sl, output: screen}
+    - executable: {cmd: "python3 -c 'import time\nwhile True: time.sleep(1)'", name: py, output: both}
+- case: "Ctrl-C: a process that ignores SIGINT and SIGTERM (5 s, SIGTERM, 5 s, SIGKILL)"
+  interrupt: 2.0
+  launch: |
+    launch:
+    - executable: {cmd: "python3 -c 'import signal, time\nsignal.signal(2, signal.SIG_IGN)\nsignal.signal(15, signal.SIG_IGN)\nprint(\"stubborn\", flush=True)\nwhile True: time.sleep(1)'", name: stub, output: screen}

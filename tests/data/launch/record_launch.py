@@ -15,6 +15,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -28,19 +29,39 @@ RECORDED_WITH = ("launch 3.4.3, launch_ros 0.26.6 (ros2/launch, ros2/launch_ros 
 
 
 def launch(ros2: str, case: dict, env: dict | None = None) -> subprocess.CompletedProcess:
-    """Run a case (its `launch` text: YAML; its `xml` text: XML) with `ros2 launch`; the
-    lines of its launch log file (ROS_LOG_DIR is a folder of its own) are `.log_text`."""
+    """Run a case (its `launch` text: YAML; its `xml` text: XML) with `ros2 launch`, sent
+    SIGINT `interrupt` seconds after the start if the case says so; the lines of its launch
+    log file (ROS_LOG_DIR is a folder of its own) are `.log_text`."""
     with tempfile.TemporaryDirectory() as tmp:
         kind = "xml" if "xml" in case else "yaml"
         path = Path(tmp) / f"case.launch.{kind}"
         path.write_text(case.get("launch", case.get("xml")).replace(
             "REPORT", str(HERE / "report_node.py")))
         logs = Path(tmp) / "log"
-        res = subprocess.run([ros2, "launch", str(path)], capture_output=True, text=True,
-                             timeout=60, env={**(env or os.environ), "ROS_LOG_DIR": str(logs)})
+        proc = subprocess.Popen([ros2, "launch", str(path)], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint,
+                                env={**(env or os.environ), "ROS_LOG_DIR": str(logs)})
+        try:
+            if "interrupt" in case:  # Ctrl-C that many seconds after the start
+                try:
+                    proc.wait(timeout=case["interrupt"])
+                except subprocess.TimeoutExpired:
+                    proc.send_signal(signal.SIGINT)
+            out, err = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        res = subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
         res.log_text = "".join(f.read_text() for f in sorted(logs.glob("*/launch.log"))
                                if not f.parent.is_symlink())  # (launch's "latest" link)
         return res
+
+
+def _default_sigint() -> None:
+    """(A background job of a non-interactive shell starts with SIGINT ignored; a launcher
+    that inherits that cannot be interrupted.)"""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def report(res: subprocess.CompletedProcess) -> dict | None:
