@@ -330,6 +330,8 @@ def test_the_launcher_prints_and_logs_what_the_upstream_launch_did(tmp_path):
     for case, recorded in zip(cases, data["cases"], strict=True):
         res = launch(ros2, case, env)
         got, want = outputs(res), recorded["got"]
+        if want["screen"] is None:  # refused (before the launch: nothing in any log)
+            assert res.returncode != 0 and res.stderr, case["case"]
         if any("Caught exception" in x for x in want["log"]):  # refused (reasons worded apart)
             assert res.returncode != 0 and res.stdout + res.stderr, case["case"]
             errors = [x for x in got["log"] if x.startswith("[ERROR] [launch]: ")]

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shlex
 import signal
 import subprocess
@@ -42,9 +43,24 @@ from .errors import CliError
 
 def add_parser(sub):
     p = sub.add_parser("launch", help="Run a launch file")
-    p.add_argument("package_or_file")
-    p.add_argument("launch_file_or_args", nargs="*")
-    p.add_argument("-s", "--show-args", "--show-arguments", action="store_true")
+    p.add_argument("package_or_file", help="Name of the ROS package which contains the "
+                   "launch file, or the path to a launch file")
+    p.add_argument("launch_file_or_args", nargs="*", help="Name of the launch file, then "
+                   "its arguments: '<name>:=<value>' (for duplicates, last one wins)")
+    p.add_argument("-n", "--noninteractive", action="store_true", help="Run the launch "
+                   "system non-interactively, with no terminal associated (this launcher "
+                   "never reads the terminal: accepted for ros2launch's sake)")
+    p.add_argument("-s", "--show-args", "--show-arguments", action="store_true",
+                   help="Show arguments that may be given to the launch file.")
+    p.add_argument("-a", "--show-all-subprocesses-output", action="store_true",
+                   help="Show all launched subprocesses' output by overriding their output "
+                   "configuration using the OVERRIDE_LAUNCH_PROCESS_OUTPUT envvar.")
+    p.add_argument("--launch-prefix", help="Prefix command, which should go before all "
+                   "executables. Command must be wrapped in quotes if it contains spaces "
+                   "(e.g. --launch-prefix 'xterm -e gdb -ex run --args').")
+    p.add_argument("--launch-prefix-filter", help="Regex pattern for filtering which "
+                   "executables the --launch-prefix is applied to by matching the "
+                   "executable name.")
     p.set_defaults(func=main)
 
 
@@ -323,8 +339,8 @@ ENTITIES = {
     "push-ros-namespace": {"namespace"}, "push_ros_namespace": {"namespace"},
     "include": {"file", "arg"},
     "node": {"pkg", "exec", "exec_name", "name", "namespace", "output", "args", "ros_args",
-             "param", "remap", "env"},
-    "executable": {"cmd", "cwd", "name", "output", "env", "shell"},
+             "param", "remap", "env", "launch-prefix"},
+    "executable": {"cmd", "cwd", "name", "output", "env", "shell", "launch-prefix"},
     "set_env": {"name", "value"}, "unset_env": {"name"},
     "log": {"message"},
 }
@@ -334,7 +350,7 @@ LISTS = {"param", "remap", "env", "arg", "children", "choice", "keep"}
 SCALARS = (str, int, float, bool, type(None))
 # what launch_yaml reads as text only (a number or a bool there is its TypeError)
 TEXT = {"if", "unless", "name", "default", "description", "value", "namespace", "file",
-        "pkg", "exec", "exec_name", "output", "cmd", "cwd", "message"}
+        "pkg", "exec", "exec_name", "output", "cmd", "cwd", "message", "launch-prefix"}
 
 
 def _check(kind: str, body: dict, where: Where) -> None:
@@ -516,10 +532,34 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
 
 
 def _output(body: dict, scope: Scope, where: Where) -> str:
+    """A process's `output`; OVERRIDE_LAUNCH_PROCESS_OUTPUT (what `-a` sets) replaces it."""
+    forced = os.environ.get("OVERRIDE_LAUNCH_PROCESS_OUTPUT")
+    if forced:
+        if forced not in OUTPUTS:
+            raise CliError(f"launch: OVERRIDE_LAUNCH_PROCESS_OUTPUT is '{forced}', not one "
+                           f"of {', '.join(OUTPUTS)}")
+        return forced
     output = substitute(str(body.get("output", "log")), scope, where)
     if output not in OUTPUTS:
         raise where.error(f"output '{output}' is not one of {', '.join(OUTPUTS)}")
     return output
+
+
+def _prefixed(cmd: list[str], body: dict, scope: Scope, where: Where) -> list[str]:
+    """The command after its prefix, as launch prefixes it: the entity's own
+    `launch-prefix`, or else the `launch-prefix` configuration (`--launch-prefix`, or the
+    argument `launch-prefix:=...`) if the executable's name matches `launch-prefix-filter`
+    from its start (re.match) or there is no filter."""
+    if "launch-prefix" in body:
+        return command_line(body["launch-prefix"], scope, where) + cmd
+    prefix = scope.configs.get("launch-prefix", "")
+    wanted = scope.configs.get("launch-prefix-filter", "")
+    try:
+        applies = not wanted or re.match(wanted, os.path.basename(cmd[0])) is not None
+    except re.error as exc:
+        raise where.error(f"launch-prefix-filter {wanted!r} is not a regular expression: "
+                          f"{exc}") from None
+    return (command_line(prefix, scope, where) if applies else []) + cmd
 
 
 def _process_env(body: dict, scope: Scope, where: Where) -> dict:
@@ -530,7 +570,7 @@ def _process_env(body: dict, scope: Scope, where: Where) -> dict:
 
 
 def _executable(body: dict, scope: Scope, where: Where) -> dict:
-    cmd = command_line(body["cmd"], scope, where)
+    cmd = _prefixed(command_line(body["cmd"], scope, where), body, scope, where)
     name = substitute(body.get("name", os.path.basename(cmd[0])), scope, where)
     return {"name": name, "cmd": cmd, "output": _output(body, scope, where),
             "env": _process_env(body, scope, where),
@@ -651,7 +691,10 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
     cmd = [path, *command_line(body.get("args", ""), scope, where), "--ros-args"]
     if "name" in body:
         cmd += ["-r", f"__node:={substitute(body['name'], scope, where)}"]
-    label = substitute(body.get("exec_name", exe), scope, where)  # (launch: not the node name)
+    cmd = _prefixed(cmd, body, scope, where)
+    # the output's label: exec_name, or the program (the prefix's if any), not the node name
+    label = substitute(body["exec_name"], scope, where) if "exec_name" in body else \
+        os.path.basename(cmd[0])
     ns = substitute(str(body.get("namespace", "")), scope, where).strip("/")
     full_ns = "/".join(x for x in (scope.namespace, ns) if x) if not str(
         body.get("namespace", "")).startswith("/") else ns
@@ -753,12 +796,21 @@ def main(args) -> int:
         if not os.path.isfile(path):
             raise CliError(f"file '{name}' was not found in the share directory of "
                            f"package '{target}' which is at '{share}'")
+    if args.launch_prefix_filter is not None and args.launch_prefix is None:
+        raise CliError("--launch-prefix must be specified if --launch-prefix-filter is "
+                       "provided")
+    if args.show_all_subprocesses_output:
+        os.environ["OVERRIDE_LAUNCH_PROCESS_OUTPUT"] = "both"
     cli_args = {}
     for item in rest:
         if ":=" not in item:
             raise CliError(f"launch: malformed launch argument '{item}', expected name:=value")
         k, v = item.split(":=", 1)
         cli_args[k] = v
+    if args.launch_prefix is not None:  # (ros2launch: as the last launch arguments)
+        cli_args["launch-prefix"] = args.launch_prefix
+    if args.launch_prefix_filter is not None:
+        cli_args["launch-prefix-filter"] = args.launch_prefix_filter
     entities: list = []
     if args.show_args:
         shown: list = []

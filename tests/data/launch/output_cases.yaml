@@ -138,3 +138,56 @@
   launch: |
     launch:
     - executable: {cmd: "python3 -c 'import signal, time\nsignal.signal(2, signal.SIG_IGN)\nsignal.signal(15, signal.SIG_IGN)\nprint(\"stubborn\", flush=True)\nwhile True: time.sleep(1)'", name: stub, output: screen}
+- case: "launch-prefix in the file (executable, node)"
+  launch: |
+    launch:
+    - executable: {cmd: "echo P1", name: named, output: screen, launch-prefix: "echo PRE"}
+    - executable: {cmd: "echo P2", output: screen, launch-prefix: "echo PRE"}
+    - node: {exec: REPORT, name: n1, output: screen, launch-prefix: "echo PRE"}
+- case: "--launch-prefix: every process without its own"
+  args: [--launch-prefix, "echo PRE -x"]
+  launch: |
+    launch:
+    - executable: {cmd: "echo P3", name: named, output: screen}
+    - executable: {cmd: "echo P4", output: screen}
+    - executable: {cmd: "echo P5", output: screen, launch-prefix: "echo OWN"}
+    - node: {exec: REPORT, name: n1, output: screen}
+- case: "--launch-prefix-filter matches the executable's name from its start"
+  args: [--launch-prefix, "echo PRE", --launch-prefix-filter, "rep.*"]
+  launch: |
+    launch:
+    - executable: {cmd: "echo P6", output: screen}
+    - node: {exec: REPORT, name: n1, output: screen}
+- case: "--launch-prefix-filter without --launch-prefix"
+  args: [--launch-prefix-filter, "rep.*"]
+  launch: |
+    launch:
+    - executable: {cmd: "echo P7", output: screen}
+- case: "launch-prefix as a launch argument"
+  args: ["launch-prefix:=echo ARG"]
+  launch: |
+    launch:
+    - executable: {cmd: "echo P8", output: screen}
+- case: "-a: every process's output on the screen"
+  args: [-a]
+  launch: |
+    launch:
+    - executable: {cmd: "echo P9", name: quiet}
+    - executable: {cmd: "echo P10", name: loud, output: screen}
+- case: "OVERRIDE_LAUNCH_PROCESS_OUTPUT"
+  env: {OVERRIDE_LAUNCH_PROCESS_OUTPUT: screen}
+  launch: |
+    launch:
+    - executable: {cmd: "echo P11", name: quiet}
+    - executable: {cmd: "echo P12", name: both, output: both}
+- case: "-n"
+  args: [-n]
+  launch: |
+    launch:
+    - executable: {cmd: "echo P13", output: screen}
+- case: "xml: launch-prefix"
+  xml: |
+    <launch>
+      <executable cmd="echo X5" output="screen" launch-prefix="echo PRE"/>
+      <node exec="REPORT" name="n1" output="screen" launch-prefix="echo PRE"/>
+    </launch>

@@ -29,8 +29,9 @@ RECORDED_WITH = ("launch 3.4.3, launch_ros 0.26.6 (ros2/launch, ros2/launch_ros 
 
 
 def launch(ros2: str, case: dict, env: dict | None = None) -> subprocess.CompletedProcess:
-    """Run a case (its `launch` text: YAML; its `xml` text: XML) with `ros2 launch`, sent
-    SIGINT `interrupt` seconds after the start if the case says so; the lines of its launch
+    """Run a case (its `launch` text: YAML; its `xml` text: XML) with `ros2 launch` and the
+    case's `args` after the file, its `env` added, sent SIGINT `interrupt` seconds after
+    the start if the case says so; the lines of its launch
     log file (ROS_LOG_DIR is a folder of its own) are `.log_text`."""
     with tempfile.TemporaryDirectory() as tmp:
         kind = "xml" if "xml" in case else "yaml"
@@ -38,9 +39,11 @@ def launch(ros2: str, case: dict, env: dict | None = None) -> subprocess.Complet
         path.write_text(case.get("launch", case.get("xml")).replace(
             "REPORT", str(HERE / "report_node.py")))
         logs = Path(tmp) / "log"
-        proc = subprocess.Popen([ros2, "launch", str(path)], stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint,
-                                env={**(env or os.environ), "ROS_LOG_DIR": str(logs)})
+        proc = subprocess.Popen([ros2, "launch", str(path), *case.get("args", [])],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                preexec_fn=_default_sigint,
+                                env={**(env or os.environ), **case.get("env", {}),
+                                     "ROS_LOG_DIR": str(logs)})
         try:
             if "interrupt" in case:  # Ctrl-C that many seconds after the start
                 try:
