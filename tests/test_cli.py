@@ -100,14 +100,6 @@ def test_node_list_info_topic_list_service_list_and_interface_show(ros):
     assert "float64[] position" in show
 
 
-@pytest.mark.light  # one process at a time, that exits at start
-def test_unknown_package_and_executable_read_like_ros2cli(ros):
-    res = ros2(ros, "run", "no_such_pkg", "x")
-    assert res.returncode == 1 and res.stderr.strip() == "Package not found"
-    res = ros2(ros, "run", "gso_controller", "no_such_exe")
-    assert res.returncode == 1 and res.stderr.strip() == "No executable found"
-
-
 def test_launch_starts_all_nodes_and_sigint_stops_them_all(ros):
     proc = subprocess.Popen(["ros2", "launch", "gso_experiments", "scenario.launch.yaml",
                              "scenario:=twowheeled_cross_motor", "mode:=lockstep",

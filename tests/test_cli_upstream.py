@@ -42,8 +42,10 @@ def test_commands_print_what_upstream_ros2cli_printed(graph):
         answers = list(pool.map(lambda c: run(ros2, c, graph), cases))  # waits ~3 s)
     wrong = []
     for case, want, got in zip(cases, recorded, answers, strict=True):
-        if got["stdout"] != want["stdout"] or (got["rc"] == 0) != (want["rc"] == 0):
+        if got["stdout"] != want["stdout"] or (got["rc"] == 0) != (want["rc"] == 0) or \
+                got.get("stderr") != want.get("stderr"):
             wrong.append(f"ros2 {' '.join(case['args'])} (exit {want['rc']} / ours "
-                         f"{got['rc']}):\n--- upstream\n{want['stdout']}--- ours\n"
-                         f"{got['stdout']}")
+                         f"{got['rc']}):\n--- upstream\n{want['stdout']}"
+                         f"{want.get('stderr', '')}--- ours\n{got['stdout']}"
+                         f"{got.get('stderr', '')}")
     assert not wrong, f"{len(wrong)} of {len(cases)} differ:\n" + "\n".join(wrong)

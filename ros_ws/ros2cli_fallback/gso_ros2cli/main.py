@@ -19,22 +19,42 @@ VERB_MODULES = {command: module for module, (_, commands) in MODULES.items()
 
 
 def run_executable(argv: list[str]) -> int:
-    """ros2 run <package> <executable> [args]: found through the ament index."""
+    """ros2 run [--prefix PREFIX] <package> <executable> [args]: found through the ament
+    index, then this process becomes it (signals reach the node directly; ros2run keeps a
+    parent process that says "[ros2run]: Process exited with failure N")."""
+    import shlex
+
     from ament_index_python.packages import PackageNotFoundError, get_package_prefix
-    if len(argv) < 2:
-        print("usage: ros2 run [-h] package_name executable_name ...", file=sys.stderr)
-        return 2
-    pkg, exe, rest = argv[0], argv[1], argv[2:]
+    parser = argparse.ArgumentParser(prog="ros2 run",
+                                     description="Run a package specific executable")
+    parser.add_argument("--prefix", help="Prefix command, which should go before the "
+                        "executable. Command must be wrapped in quotes if it contains spaces "
+                        "(e.g. --prefix 'gdb -ex run --args').")
+    parser.add_argument("package_name", help="Name of the ROS package")
+    parser.add_argument("executable_name", help="Name of the executable")
+    parser.add_argument("argv", nargs=argparse.REMAINDER,
+                        help="Pass arbitrary arguments to the executable")
+    args = parser.parse_args(argv)
     try:
-        prefix = get_package_prefix(pkg)
-    except (PackageNotFoundError, ValueError):
-        print("Package not found", file=sys.stderr)
+        prefix = shlex.split(args.prefix or "")
+    except ValueError as exc:
+        print(f"ros2 run: --prefix {args.prefix!r}: {exc}", file=sys.stderr)
         return 1
-    path = os.path.join(prefix, "lib", pkg, exe)
+    try:
+        root = get_package_prefix(args.package_name)
+    except (PackageNotFoundError, ValueError):
+        print(f"Package '{args.package_name}' not found", file=sys.stderr)
+        return 1
+    path = os.path.join(root, "lib", args.package_name, args.executable_name)
     if not (os.path.isfile(path) and os.access(path, os.X_OK)):
         print("No executable found", file=sys.stderr)
         return 1
-    os.execv(path, [path, *rest])  # becomes the node: signals reach it directly
+    cmd = [*prefix, path, *args.argv]
+    try:
+        os.execvp(cmd[0], cmd)  # becomes the node (or the prefix's program)
+    except OSError as exc:
+        print(f"ros2 run: cannot run {cmd[0]!r}: {exc.strerror}", file=sys.stderr)
+        return 1
     return 0  # not reached
 
 

@@ -83,3 +83,14 @@
   graph: true
 - args: [param, dump, /cli_probe]
   graph: true
+- args: [run, no_such_pkg, x]
+  stderr: true
+- args: [run, gso_controller]
+  stderr: true
+- args: [run, gso_controller, no_such_exe]
+  stderr: true
+- args: [run, --prefix]
+  stderr: true
+- args: [run, -h]
+- args: [run, --prefix, echo, gso_controller, homeokinetic, -x, --ros-args, -p, "gamma:=0.1"]
+- args: [run, --prefix, "echo A  B", gso_controller, homeokinetic]

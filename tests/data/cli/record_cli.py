@@ -39,12 +39,25 @@ def stop_graph(graph: subprocess.Popen) -> None:
 WAITING = "waiting for service to become available...\n"
 
 
+REPO = str(HERE.parents[2])
+
+
+def _plain(text: str) -> str:
+    """This checkout's path as REPO; the program name ros2cli got when run as `python -c`
+    (its `-c run` in usage lines) as `ros2`."""
+    return text.replace(REPO, "REPO").replace("usage: -c ", "usage: ros2 ").replace(
+        "\n-c ", "\nros2 ")
+
+
 def run(ros2: str, case: dict, env: dict) -> dict:
     """stdout (less the line a service call prints while discovery is not done yet: it
-    depends on timing) and the exit code."""
+    depends on timing), the exit code, and stderr where the case says `stderr: true`."""
     res = subprocess.run([ros2, *case["args"]], env=env, capture_output=True, text=True,
                          timeout=60, input=case.get("stdin", ""))
-    return {"stdout": res.stdout.replace(WAITING, ""), "rc": res.returncode}
+    got = {"stdout": _plain(res.stdout.replace(WAITING, "")), "rc": res.returncode}
+    if case.get("stderr"):
+        got["stderr"] = _plain(res.stderr)
+    return got
 
 
 def main() -> None:
