@@ -259,7 +259,10 @@ def test_demo_runs_shortened_and_writes_all_outputs(ros, tmp_path):
     # monitor is connected); a monitor starved of CPU for > ~1 s at ~1 kHz can lose samples
     # from the writers' 1000-deep history - reported by the demo, bounded here
     assert summary["missing_steps"] <= 0.05 * 3000, summary["missing_runs"]
-    assert summary["switch_s"] >= 15.0
+    # the simulation stands still while `ros2 param set` runs: the change is at 15 s, give
+    # or take the steps until the pause arrives (it was at 30 s once: the command took more
+    # than the 7 s of wall the rest of the run lasted on a loaded machine)
+    assert 15.0 <= summary["switch_s"] <= 16.0, summary["switch_s"]
     assert summary["after"]["teaching_error"] is not None  # gamma was raised at run time
     assert (out / "demo.png").stat().st_size > 10_000
     assert (out / "robot.mp4").stat().st_size > 1_000

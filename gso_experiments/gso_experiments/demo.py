@@ -115,6 +115,43 @@ class ParamChanges:
                     self.gamma_changed_at = now  # the split is at the change, not the request
                 self.pending.remove(item)
 
+    def settled(self, write) -> bool:
+        """Every change asked for is done (each said with `write`)."""
+        self.report(0.0, write)
+        return not self.pending
+
+
+class Pause:
+    """The bridge's `~/pause` service, called from a node of the demo's own: the
+    simulation stands still while `ros2 param set` runs (a command that takes ~1 s, and
+    more on a loaded machine, while the lock-step run goes twice as fast as real time: the
+    switch would drift by many simulated seconds)."""
+
+    def __init__(self, ctx):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from std_srvs.srv import SetBool
+        self.request = SetBool.Request
+        self.node = rclpy.create_node("_gso_demo_pause", context=ctx,
+                                      start_parameter_services=False)
+        self.client = self.node.create_client(SetBool, "/sim_bridge/pause")
+        self.executor = SingleThreadedExecutor(context=ctx)
+        self.executor.add_node(self.node)
+        self.paused = False
+
+    def set(self, paused: bool, timeout: float = 30.0) -> None:
+        if not self.client.wait_for_service(timeout_sec=timeout):
+            raise RuntimeError("no /sim_bridge/pause service")
+        future = self.client.call_async(self.request(data=paused))
+        self.executor.spin_until_future_complete(future, timeout_sec=timeout)
+        if not future.done():
+            raise RuntimeError(f"/sim_bridge/pause did not answer within {timeout:g} s")
+        self.paused = paused
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n\n")[0])
@@ -166,7 +203,7 @@ def _demo(a, p) -> int:
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)
     node = rclpy.create_node("_gso_demo", context=ctx, start_parameter_services=False)
-    monitor, params = Monitor(node), ParamChanges(env)
+    monitor, params, pause = Monitor(node), ParamChanges(env), Pause(ctx)
     log = open(out / "launch.log", "w")  # noqa: SIM115 - closed in finally
     wall0 = time.monotonic()
     launch = _ros2(["launch", "gso_experiments", "scenario.launch.yaml", f"scenario:={SCENARIO}",
@@ -179,6 +216,8 @@ def _demo(a, p) -> int:
                      "/teaching/sensor_target", "/homeokinetic/errors"], env,
                     stdout=log, stderr=subprocess.STDOUT)
         _wait(lambda: monitor.connected(), launch, 120, out)  # no step unseen
+        params.set("guidance_start", "0.0")  # (before the start: in force at the switch)
+        _wait(lambda: params.settled(print), launch, 60, out)
         time.sleep(0.5)
         print("ros2 service call /sim_bridge/pause std_srvs/srv/SetBool '{data: false}'")
         subprocess.run(["ros2", "service", "call", "/sim_bridge/pause", "std_srvs/srv/SetBool",
@@ -186,13 +225,14 @@ def _demo(a, p) -> int:
                        preexec_fn=dies_with_me())  # (it would wait for the service for ever)
         bar = tqdm(total=round(total), unit="sim s", desc="simulating",
                    mininterval=0.5 if sys.stderr.isatty() else 5.0)
-        _simulate(monitor, params, launch, bar, a.gamma, switch, total, period, out)
+        _simulate(monitor, params, pause, launch, bar, a.gamma, switch, total, period, out)
         bar.close()
     finally:
         if bag is not None:
             _stop(bag)
         _stop(launch)
         log.close()
+        pause.close()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
     wall = time.monotonic() - wall0
@@ -216,12 +256,12 @@ def _wait(condition, launch, timeout: float, out: Path) -> None:
         time.sleep(0.1)
 
 
-def _simulate(monitor: Monitor, params: ParamChanges, launch, bar, gamma: float,
-              switch: float, total: float, period: float, out: Path) -> None:
+def _simulate(monitor: Monitor, params: ParamChanges, pause: Pause, launch, bar,
+              gamma: float, switch: float, total: float, period: float, out: Path) -> None:
     """Drain until the end of the run; guidance on at once (the scenario file delays it to
     600 s, the paper's protocol; the demo switches it with gamma alone), gamma raised at
-    `switch`. Fails after 60 s wall without progress."""
-    params.set("guidance_start", "0.0")
+    `switch`, the simulation paused until the command has done it. Fails after 60 s wall
+    without progress."""
     raised = False
     last_t, last_progress = None, time.monotonic()
     while True:
@@ -232,10 +272,14 @@ def _simulate(monitor: Monitor, params: ParamChanges, launch, bar, gamma: float,
         if launch.poll() is not None:
             raise RuntimeError(f"the launch ended early; see {out / 'launch.log'}")
         if not raised and now >= switch:
-            bar.write(f"t = {now:.1f} s: ros2 param set /homeokinetic gamma {gamma:g}")
+            pause.set(True)
+            bar.write(f"t = {now:.1f} s: ros2 param set /homeokinetic gamma {gamma:g} "
+                      "(the simulation paused meanwhile)")
             params.set("gamma", f"{gamma}")
             raised = True
         params.report(now, bar.write)
+        if pause.paused and not params.pending:
+            pause.set(False)
         if now >= total - 1.1 * period and not params.pending:
             return
         if now != last_t:
