@@ -193,6 +193,12 @@ def pytest_configure(config):
         import tempfile
         config._gso_locks = tempfile.mkdtemp(prefix="gso-test-locks-")
         os.environ[LOCKS] = f"{token}|{config._gso_locks}"
+    # the ROS log files of everything the run starts (rcl's file per node, each launch's
+    # folder) in a folder of the run's, not the user's ~/.ros/log (some 300 files a run)
+    if not (folder and creator == parent):
+        import tempfile
+        config._gso_ros_log = tempfile.mkdtemp(prefix="gso-test-ros-log-")
+        os.environ["ROS_LOG_DIR"] = config._gso_ros_log
     config._gso_token = token
     config._gso_reaper = subprocess.Popen(
         [sys.executable, str(Path(__file__).with_name("processes.py")), str(os.getpid()),
@@ -214,3 +220,14 @@ def pytest_unconfigure(config):
     if left:
         print(f"\n[test run] ended {len(left)} process(es) the tests left: {left}",
               file=sys.stderr)
+    logs = getattr(config, "_gso_ros_log", None)
+    if logs:  # kept when a test failed: its nodes' and launches' logs are there
+        import shutil
+        if getattr(config, "_gso_failed", False):
+            print(f"[test run] ROS logs of this run: {logs}", file=sys.stderr)
+        else:
+            shutil.rmtree(logs, ignore_errors=True)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    session.config._gso_failed = exitstatus != 0

@@ -47,3 +47,19 @@ def test_a_run_ended_from_outside_leaves_no_process_behind(tmp_path, sig):
     finally:
         stranger.kill()
         stranger.wait()
+
+
+def test_a_run_writes_its_ros_logs_in_a_folder_of_its_own_removed_when_it_passes(tmp_path):
+    """(Every node's rcl log file and every launch's folder went to the user's ~/.ros/log:
+    some 300 files a run.)"""
+    home = tmp_path / "home"
+    home.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("ROS_LOG_DIR", "ROS_HOME")}
+    res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                          str(REPO / "tests" / "helpers" / "ros_logs.py")],
+                         env={**env, "HOME": str(home), "GSO_LOGS_OUT": str(tmp_path)},
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stdout + res.stderr
+    used = (tmp_path / "ros_log_dir").read_text()
+    assert not used.startswith(str(home)) and not os.path.exists(used)
+    assert not (home / ".ros").exists(), list((home / ".ros").rglob("*"))
