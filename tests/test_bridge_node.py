@@ -113,6 +113,31 @@ def test_lockstep_bad_motor_messages_are_counted_and_do_not_stop_it(ros):
     assert ros.probe.spin_until(counted, 5), diag_values(diags, "sim_bridge")
 
 
+def test_lockstep_pause_step_and_resume_repeat_no_state(ros):
+    """The controller's answer that comes while the bridge is paused is kept: `~/step` and
+    the resume go on with it. (Resuming published the current state again, so a bag
+    recorded across a pause held one reading twice: the demo's, at its gamma change.)"""
+    host_bridge(ros, {"robot": "spherical", "mode": "lockstep", "lockstep_timeout": 2.0})
+    drv = LockstepDriver(ros, lambda k: [0.3, -0.2, 0.5], 3)
+    seen = []
+    ros.probe.node.create_subscription(
+        JointState, "sensors", lambda m: seen.append(contract.stamp_ns(m.header.stamp)),
+        contract.stream_qos("lockstep"))
+    assert ros.probe.spin_until(lambda: len(drv.sensors) >= 30, 30)
+    assert ros.probe.call(SetBool, "/sim_bridge/pause", SetBool.Request(data=True)).success
+    ros.probe.spin_for(0.5)
+    first = len(seen)
+    ros.probe.spin_for(0.5)
+    assert len(seen) == first  # paused: no state, not even a repeated one
+    assert ros.probe.call(Trigger, "/sim_bridge/step", Trigger.Request()).success
+    assert ros.probe.spin_until(lambda: len(seen) == first + 1, 5)
+    ros.probe.spin_for(0.3)
+    assert ros.probe.call(SetBool, "/sim_bridge/pause", SetBool.Request(data=False)).success
+    assert ros.probe.spin_until(lambda: len(seen) >= first + 30, 30)
+    after = seen[first - 1:]
+    assert all(b - a == 10_000_000 for a, b in zip(after, after[1:], strict=False)), after[:8]
+
+
 def test_lockstep_without_answer_republishes_instead_of_deadlocking(ros):
     host_bridge(ros, {"robot": "spherical", "mode": "lockstep", "lockstep_timeout": 0.2})
     sensors = []

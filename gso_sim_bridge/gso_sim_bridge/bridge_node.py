@@ -8,6 +8,8 @@ A thin shell around `robots.Robot`: publishes `sensors`, `odom` and `/clock`
 - lockstep: publish x_t, wait for the motor command stamped t, apply, step,
   publish x_{t+1}. If no answer comes within `lockstep_timeout` (wall time),
   x_t is published again (a lost message never deadlocks the loop).
+  While paused, the answer to x_t is kept: `~/step` and the resume go on with it
+  (no state is published twice).
 """
 
 from __future__ import annotations
@@ -74,6 +76,7 @@ class SimBridge(Node):
                          "stale_motor_periods": 0}
         self._motor = np.zeros(self.robot.m)
         self._motor_wall = -1e9  # wall time of the newest motor command
+        self._held = None  # lock-step: the answer to the current state that came while paused
         self._wall_start = time.monotonic()
         self._x = self.robot.reset()
         self.pub_arena.publish(self._marker_array(self.robot.shapes(True), []))
@@ -196,8 +199,11 @@ class SimBridge(Node):
             self._motor = y
             self._motor_wall = time.monotonic()
             return
-        if contract.stamp_ns(msg.header.stamp) != self.sim_ns or self.paused:
+        if contract.stamp_ns(msg.header.stamp) != self.sim_ns:
             return  # an answer to an older state (e.g. after a re-publish)
+        if self.paused:
+            self._held = y  # used by ~/step or on resume: no need to ask for it again
+            return
         self._advance(y)
 
     def _on_param_change(self, changes: dict) -> None:
@@ -212,14 +218,19 @@ class SimBridge(Node):
     def _srv_reset(self, request, response):
         self._x = self.robot.reset(seed=self.cfg["seed"])
         self._motor[:] = 0.0
+        self._held = None
         self._publish_state()
         response.success, response.message = True, f"reset with seed {self.cfg['seed']}"
         return response
 
     def _srv_pause(self, request, response):
-        self.paused = bool(request.data)
-        if not self.paused:
-            self._last_publish_wall = 0.0  # lock-step: ask for the answer again at once
+        was, self.paused = self.paused, bool(request.data)
+        if was and not self.paused and self.mode == "lockstep":
+            held, self._held = self._held, None
+            if held is not None:
+                self._advance(held)  # the answer that came while paused
+            else:
+                self._last_publish_wall = 0.0  # none came (or was lost): ask again at once
         response.success, response.message = True, "paused" if self.paused else "running"
         return response
 
@@ -227,7 +238,8 @@ class SimBridge(Node):
         if not self.paused:
             response.success, response.message = False, "single step needs the bridge paused"
             return response
-        self._advance(self._motor)
+        held, self._held = self._held, None  # lock-step: the controller's answer, if it came
+        self._advance(self._motor if held is None or self.mode != "lockstep" else held)
         response.success, response.message = True, f"stepped to {self.sim_ns / 1e9:.3f} s"
         return response
 
