@@ -849,15 +849,25 @@ def supervise(entities: list[dict], log: LaunchLog) -> int:
     pumps: list[threading.Thread] = []
     started = time.monotonic()
     waiting = sorted(entities, key=lambda e: e.get("delay", 0.0))  # (stable: file order)
+    numbered = 0  # processes, those that could not start too (launch numbers them all)
+    code = 0
 
     def start(ent: dict) -> None:
+        nonlocal numbered, code
         if "log" in ent:
             log.say(f"[INFO] [launch.user]: {ent['log']}")
             return
-        label = f"{ent['name']}-{len(procs) + 1}"
-        p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             start_new_session=True, preexec_fn=dies_with_me(),
-                             env={**ent["env"], "PYTHONUNBUFFERED": "1"}, cwd=ent["cwd"])
+        numbered += 1
+        label = f"{ent['name']}-{numbered}"
+        try:
+            p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 start_new_session=True, preexec_fn=dies_with_me(),
+                                 env={**ent["env"], "PYTHONUNBUFFERED": "1"}, cwd=ent["cwd"])
+        except OSError as exc:  # not there, not executable, a bad cwd: the rest runs on
+            code = 1  # (launch's own line, and its reason without launch's traceback)
+            log.say(f"[ERROR] [{label}]: exception occurred while executing process:\n"
+                    f"{type(exc).__name__}: {exc}")
+            return
         log.say(f"[INFO] [{label}]: process started with pid [{p.pid}]")
         out_log = log if ent["output"] != "screen" else None
         mine = []
@@ -874,7 +884,6 @@ def supervise(entities: list[dict], log: LaunchLog) -> int:
             start(waiting.pop(0))
     start_due()
     reported: set[int] = set()
-    code = 0
 
     def report_ended() -> None:
         nonlocal code

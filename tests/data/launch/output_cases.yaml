@@ -191,3 +191,24 @@
       <executable cmd="echo X5" output="screen" launch-prefix="echo PRE"/>
       <node exec="REPORT" name="n1" output="screen" launch-prefix="echo PRE"/>
     </launch>
+- case: "an executable that is not there, a folder: the rest runs"
+  launch: |
+    launch:
+    - executable: {cmd: "nosuchprog x", name: missing}
+    - executable: {cmd: "/", name: plain}
+    - executable: {cmd: "echo P14", output: screen}
+- case: "a prefix that is not there"
+  args: [--launch-prefix, nosuchprog]
+  launch: |
+    launch:
+    - executable: {cmd: "echo P15", output: screen}
+- case: "a working directory that is not there"
+  launch: |
+    launch:
+    - executable: {cmd: "echo P16", cwd: /nonexistent/dir, output: screen}
+    - executable: {cmd: "echo P17", output: screen}
+- case: "a node whose executable its package lacks"
+  launch: |
+    launch:
+    - node: {pkg: gso_controller, exec: nosuch_exec, name: n}
+    - executable: {cmd: "echo P18", output: screen}

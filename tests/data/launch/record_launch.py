@@ -87,11 +87,16 @@ def output_lines(res: subprocess.CompletedProcess) -> list[str] | None:
 def log_lines(res: subprocess.CompletedProcess) -> list[str]:
     """The process lines of the launch log file, sorted, pids as N: each must begin with the
     time it was written (seconds, 7 decimals), which is taken off; a line without it is
-    kept whole, after "NO TIME: ". The "All log files" line (it names the folder) is left
-    out."""
-    out = []
+    kept whole, after "NO TIME: " (of a traceback only its last line). The "All log files"
+    line (it names the folder) is left out."""
+    out, traceback = [], False
     for line in res.log_text.splitlines():
         m = re.match(r"\d{10}\.\d{7} (.*)$", line)
+        if not m and (not line.strip() or line == "Traceback (most recent call last):"
+                      or (traceback and line[0].isspace())):
+            traceback = traceback or line.startswith("Traceback")
+            continue  # a traceback's frames (of the upstream's own code): its last line stays
+        traceback = False
         text = m.group(1) if m else f"NO TIME: {line}"
         if "All log files can be found below" not in text:
             out.append(re.sub(r"pid \[?\d+", "pid N", text).replace(
