@@ -49,3 +49,72 @@ def test_commands_print_what_upstream_ros2cli_printed(graph):
                          f"{want.get('stderr', '')}--- ours\n{got['stdout']}"
                          f"{got.get('stderr', '')}")
     assert not wrong, f"{len(wrong)} of {len(cases)} differ:\n" + "\n".join(wrong)
+
+
+def _bytes(number: str, unit: str) -> float:
+    return float(number) * {"B": 1, "KB": 1e3, "MB": 1e6}[unit]
+
+
+def test_bw_delay_and_verbose_list_measure_the_graph(graph):
+    """What the recorded cases cannot hold (measurements, counts that change with every
+    command's own node), in ros2topic's formats: `topic bw` gives the serialized size of
+    /cli_js and about 10 of them a second, `topic delay` the age of its fixed stamp (5 s
+    after the epoch), `topic list -v` its publisher."""
+    import re
+    import subprocess
+
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    msg = JointState(name=["a", "b", ""], position=[0.5, -1.25, 3.0], velocity=[],
+                     effort=[1e-9, 2.0, 1e20])  # (graph_node.py's)
+    msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id = 5, 6, "base"
+    size = len(serialize_message(msg))
+    ros2 = shutil.which("ros2", path=graph["PATH"])
+
+    def run(*args):
+        res = subprocess.run([ros2, *args], env=graph, capture_output=True, text=True,
+                             timeout=60)
+        assert res.returncode == 0, res.stdout + res.stderr
+        return res.stdout
+    out = run("topic", "bw", "/cli_js", "--duration", "3.5")
+    assert out.startswith("Subscribed to [/cli_js]\n"), out
+    found = re.findall(r"([\d.]+) (B|KB|MB)/s from (\d+) messages\n\tMessage size mean: "
+                       r"([\d.]+) (B|KB|MB) min: ([\d.]+) (B|KB|MB) max: ([\d.]+) (B|KB|MB)",
+                       out)
+    assert found, out
+    rate, unit, _n, mean, mean_unit, low, low_unit, high, high_unit = found[-1]
+    for value, u in ((mean, mean_unit), (low, low_unit), (high, high_unit)):
+        assert abs(_bytes(value, u) - size) <= 5, (out, size)  # (KB: two decimals)
+    assert 0.5 * 10 * size <= _bytes(rate, unit) <= 1.6 * 10 * size, (out, size)
+
+    before = time.time()
+    out = run("topic", "delay", "/cli_js", "--duration", "2.5")
+    delays = [float(x) for x in re.findall(r"average delay: ([\d.]+)\n\tmin: [\d.]+s max: "
+                                           r"[\d.]+s std dev: [\d.]+s window: \d+", out)]
+    assert delays, out
+    assert before - 5 - 1 <= delays[-1] <= time.time() - 5 + 1, (out, before)
+
+    out = run("topic", "list", "-v")
+    published, _, subscribed = out.partition("\nSubscribed topics:\n")
+    assert published.startswith("Published topics:\n"), out
+    assert " * /cli_js [sensor_msgs/msg/JointState] 1 publisher\n" in published, out
+    assert "/cli_js" not in subscribed, out
+
+
+def test_output_into_a_pipe_closed_early_ends_quietly(graph):
+    """`ros2 topic echo /cli_js | head -1`: the reader goes, the command ends without a
+    BrokenPipeError traceback (ros2cli prints one)."""
+    import subprocess
+    ros2 = shutil.which("ros2", path=graph["PATH"])
+    proc = subprocess.Popen([ros2, "topic", "echo", "/cli_js"], env=graph,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        assert proc.stdout.readline() == b"header:\n"
+        proc.stdout.close()  # (as head does after its line)
+        err = proc.stderr.read().decode()  # until it ends (a message or two later)
+        assert proc.wait(timeout=30) == 1, err
+        assert err == "", err
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()

@@ -114,6 +114,15 @@ class CliNode:
         return [tuple(t) for t in self.graph["topics"]] if self.graph is not None \
             else self.node.get_topic_names_and_types()
 
+    def endpoint_counter(self, side: str):
+        """topic -> how many "publishers" / "subscribers" it has: the daemon's counts (its
+        own node among them, as ros2cli's daemon counts), or this command's node's."""
+        if self.graph is not None and side in self.graph:
+            counts = self.graph[side]
+            return lambda topic: counts.get(topic, 0)
+        return (self.node.count_publishers if side == "publishers"
+                else self.node.count_subscribers)
+
     def service_names_and_types(self) -> list:
         return [tuple(t) for t in self.graph["services"]] if self.graph is not None \
             else self.node.get_service_names_and_types()
@@ -177,14 +186,15 @@ def get_interface(name: str, kind: str = "msg"):
     parts = name.split("/")
     if len(parts) == 2:
         parts = [parts[0], kind, parts[1]]
+    word = {"msg": "message", "srv": "service", "action": "action"}.get(kind, kind)
     if len(parts) != 3 or not all(parts):
-        raise CliError(f"The passed {kind} type is invalid")
+        raise CliError(f"The passed {word} type is invalid")
     pkg, sub, typ = parts
     try:
         module = importlib.import_module(f"{pkg}.{sub}")
         return getattr(module, typ)
     except (ImportError, AttributeError):
-        raise CliError(f"The passed {kind} type is invalid") from None
+        raise CliError(f"The passed {word} type is invalid") from None
 
 
 def type_name(cls) -> str:

@@ -205,8 +205,9 @@ def serve() -> None:
                         "nodes": node.get_node_names_and_namespaces(),
                         "topics": topics,
                         "services": node.get_service_names_and_types(),
-                        "subscribers": {t: node.count_subscribers(t)  # (for bag play)
-                                        for t, _ in topics}}
+                        "subscribers": {t: node.count_subscribers(t)  # (bag play, list -v)
+                                        for t, _ in topics},
+                        "publishers": {t: node.count_publishers(t) for t, _ in topics}}
                 try:
                     conn.sendall(json.dumps(answer).encode() + b"\n")
                 except OSError:

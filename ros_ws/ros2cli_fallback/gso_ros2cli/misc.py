@@ -1,4 +1,5 @@
-"""ros2 node list|info, ros2 service list|call, ros2 interface show"""
+"""ros2 node list|info, ros2 service list|type|find|call, ros2 interface show|list|proto|package,
+ros2 pkg"""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from .common import (
     fill,
     get_interface,
     hidden,
+    to_yaml,
 )
 
 
@@ -38,9 +40,20 @@ def add_parsers(sub):
     verbs = p.add_subparsers(dest="verb", required=True)
     v = verbs.add_parser("list")
     v.add_argument("-t", "--show-types", action="store_true")
+    v.add_argument("-c", "--count-services", action="store_true",
+                   help="Only display the number of services discovered")
+    v.add_argument("--include-hidden-services", action="store_true",
+                   help="Consider hidden services as well")
     add_strategy_args(v)
     v = verbs.add_parser("type")
     v.add_argument("service_name")
+    add_strategy_args(v)
+    v = verbs.add_parser("find", help="Output a list of available services of a given type")
+    v.add_argument("service_type")
+    v.add_argument("-c", "--count-services", action="store_true",
+                   help="Only display the number of services discovered")
+    v.add_argument("--include-hidden-services", action="store_true",
+                   help="Consider hidden services as well")
     add_strategy_args(v)
     v = verbs.add_parser("call")
     v.add_argument("service_name")
@@ -63,6 +76,10 @@ def add_parsers(sub):
     v = verbs.add_parser("list")
     for flag, name in (("-m", "--only-msgs"), ("-s", "--only-srvs"), ("-a", "--only-actions")):
         v.add_argument(flag, name, action="store_true")
+    v = verbs.add_parser("proto", help="Output an interface prototype")
+    v.add_argument("type", help="an interface (e.g. std_msgs/msg/String)")
+    v.add_argument("--no-quotes", action="store_true", help="if true output has no outer "
+                   "quotes.")
     v = verbs.add_parser("package")
     v.add_argument("package_name")
     for flag, name in (("-m", "--only-msgs"), ("-s", "--only-srvs"), ("-a", "--only-actions")):
@@ -131,11 +148,15 @@ def service_main(args) -> int:
                 raise CliError(f"Unknown service '{name}'")
             print("\n".join(types))
             return 0
-        if args.verb == "list":
-            for name, types in sorted(cli.service_names_and_types()):
-                if hidden(name):
-                    continue
-                print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+        if args.verb in ("list", "find"):
+            found = [(name, types) for name, types in sorted(cli.service_names_and_types())
+                     if (args.include_hidden_services or not hidden(name)) and (
+                         args.verb == "list" or args.service_type in types)]
+            if args.count_services:
+                print(len(found))
+            for name, types in [] if args.count_services else found:
+                print(f"{name} [{', '.join(types)}]"
+                      if getattr(args, "show_types", False) else name)
             return 0
         return _call(cli, args)
 
@@ -198,6 +219,13 @@ def interface_main(args) -> int:
                 for name in every:
                     if name.split("/")[1] == kind:
                         print(f"    {name}")
+        return 0
+    if args.verb == "proto":  # a message's default values as YAML (a service's request)
+        cls = get_interface(args.type, args.type.split("/")[1] if args.type.count("/") == 2
+                            else "msg")
+        text = to_yaml(cls.Request() if hasattr(cls, "Request") else cls(),
+                       truncate_length=None, no_arr=False, no_str=False)
+        print(text if args.no_quotes else f'"{text}"')
         return 0
     name = args.type
     if name == "-":

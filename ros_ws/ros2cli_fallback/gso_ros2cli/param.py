@@ -1,4 +1,4 @@
-"""ros2 param list|get|set|describe|dump|load"""
+"""ros2 param list|get|set|delete|describe|dump|load"""
 
 from __future__ import annotations
 
@@ -37,6 +37,8 @@ def add_parser(sub):
     v = verbs.add_parser("list")
     v.add_argument("node_name", nargs="?")
     v.add_argument("--filter", help="Filter parameter names by this regular expression")
+    v.add_argument("--param-type", action="store_true", help="Print parameter types with "
+                   "parameter names")
     add_strategy_args(v)
     v = verbs.add_parser("get")
     v.add_argument("node_name")
@@ -46,6 +48,10 @@ def add_parser(sub):
     v = verbs.add_parser("set")
     v.add_argument("node_name")
     v.add_argument("params_and_values", nargs="+", metavar="name value")
+    add_strategy_args(v)
+    v = verbs.add_parser("delete", help="Delete parameter")
+    v.add_argument("node_name")
+    v.add_argument("parameter_name")
     add_strategy_args(v)
     v = verbs.add_parser("describe")
     v.add_argument("node_name")
@@ -100,8 +106,13 @@ def main(args) -> int:
                     names = [n for n in names if re.match(args.filter, n)]
                 if not args.node_name and names:  # the header only for all nodes, as ros2cli
                     print(f"{node}:")
+                types = {}
+                if args.param_type and names:
+                    res = cli.call(DescribeParameters, f"{node}/describe_parameters",
+                                   DescribeParameters.Request(names=names))
+                    types = {d.name: TYPE_NAMES.get(d.type, "unknown") for d in res.descriptors}
                 for name in names:
-                    print(f"  {name}")
+                    print(f"  {name} (type: {types[name]})" if args.param_type else f"  {name}")
             return 0
         node = _node(cli, args.node_name)
         if args.verb == "get":
@@ -119,6 +130,17 @@ def main(args) -> int:
                                f"name value [name value ...]. Got {len(pairs)} argument(s).")
             pairs = list(zip(pairs[::2], pairs[1::2], strict=True))
             return _set(cli, node, pairs)
+        if args.verb == "delete":  # as ros2param: the value "not set" (the node may refuse)
+            from rcl_interfaces.msg import ParameterValue
+            res = cli.call(SetParameters, f"{node}/set_parameters", SetParameters.Request(
+                parameters=[Parameter(name=args.parameter_name, value=ParameterValue(
+                    type=ParameterType.PARAMETER_NOT_SET))]))
+            r = res.results[0]
+            msg = "Deleted parameter successfully" if r.successful else \
+                "Deleting parameter failed"
+            print(msg + (": " + r.reason if r.reason else ""),
+                  file=sys.stdout if r.successful else sys.stderr)
+            return 0
         if args.verb == "describe":
             res = cli.call(DescribeParameters, f"{node}/describe_parameters",
                            DescribeParameters.Request(names=args.parameter_names))

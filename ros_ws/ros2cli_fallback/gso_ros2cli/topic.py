@@ -1,4 +1,4 @@
-"""ros2 topic list|echo|hz|info|pub"""
+"""ros2 topic list|echo|hz|bw|delay|find|info|type|pub"""
 
 from __future__ import annotations
 
@@ -26,6 +26,16 @@ def add_parser(sub):
     verbs = p.add_subparsers(dest="verb", required=True)
     v = verbs.add_parser("list")
     v.add_argument("-t", "--show-types", action="store_true")
+    v.add_argument("-c", "--count-topics", action="store_true",
+                   help="Only display the number of topics discovered")
+    v.add_argument("--include-hidden-topics", action="store_true")
+    v.add_argument("-v", "--verbose", action="store_true",
+                   help="List full details about each topic")
+    add_strategy_args(v)
+    v = verbs.add_parser("find", help="Output a list of available topics of a given type")
+    v.add_argument("topic_type")
+    v.add_argument("-c", "--count-topics", action="store_true",
+                   help="Only display the number of topics discovered")
     v.add_argument("--include-hidden-topics", action="store_true")
     add_strategy_args(v)
     v = verbs.add_parser("echo")
@@ -56,6 +66,18 @@ def add_parser(sub):
     v = verbs.add_parser("hz")
     v.add_argument("topic_name")
     v.add_argument("-w", "--window", type=int, default=10000)
+    v.add_argument("--duration", type=float, help="stop after this many seconds")
+    add_strategy_args(v)
+    v = verbs.add_parser("bw", help="Display bandwidth used by topic")
+    v.add_argument("topic_name")
+    v.add_argument("-w", "--window", type=_positive, default=100, help="maximum window "
+                   "size, in # of messages, for calculating rate (default: 100)")
+    v.add_argument("--duration", type=float, help="stop after this many seconds")
+    add_strategy_args(v)
+    v = verbs.add_parser("delay", help="Display delay of topic from timestamp in header")
+    v.add_argument("topic_name")
+    v.add_argument("-w", "--window", type=_positive, default=10000,
+                   help="window size, in # of messages, for calculating rate (default: 10000)")
     v.add_argument("--duration", type=float, help="stop after this many seconds")
     add_strategy_args(v)
     v = verbs.add_parser("info")
@@ -99,6 +121,14 @@ QOS_CHOICES = {
                    "best_available")}
 
 
+def _positive(text: str) -> int:
+    value = int(text)
+    if value <= 0:
+        import argparse
+        raise argparse.ArgumentTypeError("value must be positive")
+    return value
+
+
 def _qos_args(v) -> None:
     """ros2cli's --qos-* options (they override what the publishers offer)."""
     v.add_argument("--qos-profile", choices=QOS_CHOICES["profile"])
@@ -139,16 +169,44 @@ def _topic(name: str) -> str:
 
 def main(args) -> int:
     with CliNode("topic", args) as cli:
-        cli.discover(own=args.verb not in ("list", "type"))  # (those: the daemon's answer)
-        return {"list": _list, "echo": _echo, "hz": _hz, "info": _info,
-                "pub": _pub, "type": _type}[args.verb](cli, args)
+        # (list, type, find: the daemon's answer, list -v's counts too)
+        cli.discover(own=args.verb not in ("list", "type", "find"))
+        return {"list": _list, "echo": _echo, "hz": _hz, "bw": _bw, "delay": _delay,
+                "find": _find, "info": _info, "pub": _pub, "type": _type}[args.verb](cli, args)
+
+
+def _topics(cli, args) -> list:
+    return [(name, types) for name, types in sorted(cli.topic_names_and_types())
+            if args.include_hidden_topics or not hidden(name)]
 
 
 def _list(cli, args) -> int:
-    for name, types in sorted(cli.topic_names_and_types()):
-        if hidden(name) and not args.include_hidden_topics:
-            continue
-        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    topics = _topics(cli, args)
+    if args.count_topics:
+        print(len(topics))
+    elif args.verbose:  # as ros2topic: the publishers' side, then the subscribers'
+        for side in ("publisher", "subscriber"):
+            count = cli.endpoint_counter(side + "s")
+            lines = [f"{'Published' if side == 'publisher' else 'Subscribed'} topics:"]
+            for name, types in topics:
+                n = count(name)
+                if n:
+                    lines.append(f" * {name} [{', '.join(types)}] {n} {side}"
+                                 f"{'s' if n > 1 else ''}")
+            print("\n".join(lines) + "\n")
+    else:
+        for name, types in topics:
+            print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    return 0
+
+
+def _find(cli, args) -> int:
+    """The topics of exactly that type (as ros2topic's find)."""
+    found = [name for name, types in _topics(cli, args) if args.topic_type in types]
+    if args.count_topics:
+        print(len(found))
+    for name in [] if args.count_topics else found:
+        print(name)
     return 0
 
 
@@ -243,22 +301,110 @@ def _hz(cli, args) -> int:
     stamps: list[float] = []
     cli.node.create_subscription(cls, topic, lambda _m: stamps.append(time.monotonic()),
                                  qos_for_topic(cli.node, topic, depth=100))
+
+    def report() -> None:
+        window = stamps[-args.window:]
+        if len(window) < 2:
+            print("no new messages")
+            return
+        gaps = [b - a for a, b in zip(window, window[1:], strict=False)]
+        mean = sum(gaps) / len(gaps)
+        std = math.sqrt(sum((g - mean) ** 2 for g in gaps) / len(gaps))
+        print(f"average rate: {1.0 / mean:.3f}\n\tmin: {min(gaps):.3f}s max: "
+              f"{max(gaps):.3f}s std dev: {std:.5f}s window: {len(window)}", flush=True)
+    return _report_each_second(cli, args, report)
+
+
+def _wait_for_type(cli, args):
+    """The topic and its message class, waiting until it is published (as ros2topic's bw
+    and delay wait)."""
+    topic = _topic(args.topic_name)
+    end = time.monotonic() + (args.duration if args.duration else math.inf)
+    tname = None
+    while tname is None:
+        tname = topic_type(cli, topic, timeout=max(0.0, min(2.0, end - time.monotonic())))
+        if tname is None and time.monotonic() >= end:
+            return topic, None
+    return topic, get_interface(tname)
+
+
+def _report_each_second(cli, args, report) -> int:
     end = time.monotonic() + (args.duration if args.duration else math.inf)
     next_report = time.monotonic() + 1.0
     while time.monotonic() < end:
         cli.executor.spin_once(timeout_sec=0.01)
         if time.monotonic() >= next_report:
             next_report += 1.0
-            window = stamps[-args.window:]
-            if len(window) < 2:
-                print("no new messages")
-                continue
-            gaps = [b - a for a, b in zip(window, window[1:], strict=False)]
-            mean = sum(gaps) / len(gaps)
-            std = math.sqrt(sum((g - mean) ** 2 for g in gaps) / len(gaps))
-            print(f"average rate: {1.0 / mean:.3f}\n\tmin: {min(gaps):.3f}s max: "
-                  f"{max(gaps):.3f}s std dev: {std:.5f}s window: {len(window)}", flush=True)
+            report()
     return 0
+
+
+def _bw(cli, args) -> int:
+    """As ros2topic's bw: the serialized sizes of the last `window` messages, and bytes per
+    second from the first of them to now, every second (B, KB or MB by the rate)."""
+    from rclpy.qos import qos_profile_sensor_data
+    topic, cls = _wait_for_type(cli, args)
+    if cls is None:  # (--duration passed before anyone published it)
+        return 0
+    seen: list[tuple[float, int]] = []
+
+    def on_msg(data: bytes) -> None:
+        seen.append((time.monotonic(), len(data)))
+        del seen[:-args.window]
+    cli.node.create_subscription(cls, topic, on_msg, qos_profile_sensor_data, raw=True)
+    print(f"Subscribed to [{topic}]", flush=True)
+
+    def report() -> None:
+        if len(seen) < 2:
+            return
+        sizes = [n for _, n in seen]
+        rate = sum(sizes) / (time.monotonic() - seen[0][0])
+        unit, scale = ("B", 1) if rate < 1e3 else ("KB", 1e3) if rate < 1e6 else ("MB", 1e6)
+        digits = 0 if unit == "B" else 2
+
+        def text(x):
+            return f"{x / scale:.{digits}f} {unit}"
+        print(f"{text(rate)}/s from {len(sizes)} messages\n\tMessage size mean: "
+              f"{text(sum(sizes) / len(sizes))} min: {text(min(sizes))} max: "
+              f"{text(max(sizes))}", flush=True)
+    return _report_each_second(cli, args, report)
+
+
+def _delay(cli, args) -> int:
+    """As ros2topic's delay: the node's clock (sim time with -s) minus each message's
+    header stamp over the last `window` messages, every second."""
+    topic, cls = _wait_for_type(cli, args)
+    if cls is None:
+        return 0
+    if "header" not in cls.get_fields_and_field_types():
+        raise CliError(f"the messages of '{topic}' ({cls.__name__}) have no header")
+    delays: list[int] = []
+    state = {"new": False}
+    clock = cli.node.get_clock()
+
+    def on_msg(msg) -> None:
+        now = clock.now().nanoseconds
+        if now == 0:  # (sim time before the first /clock)
+            delays.clear()
+            return
+        delays.append(now - msg.header.stamp.sec * 10**9 - msg.header.stamp.nanosec)
+        del delays[:-args.window]
+        state["new"] = True
+    cli.node.create_subscription(cls, topic, on_msg, qos_for_topic(cli.node, topic))
+
+    def report() -> None:
+        if not delays:
+            return
+        if not state["new"]:
+            print("no new messages", flush=True)
+            return
+        state["new"] = False
+        mean = sum(delays) / len(delays)
+        std = math.sqrt(sum((d - mean) ** 2 for d in delays) / len(delays))
+        print(f"average delay: {mean * 1e-9:.3f}\n\tmin: {min(delays) * 1e-9:.3f}s max: "
+              f"{max(delays) * 1e-9:.3f}s std dev: {std * 1e-9:.5f}s window: "
+              f"{len(delays)}", flush=True)
+    return _report_each_second(cli, args, report)
 
 
 def _info(cli, args) -> int:

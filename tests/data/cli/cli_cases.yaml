@@ -94,3 +94,29 @@
 - args: [run, -h]
 - args: [run, --prefix, echo, gso_controller, homeokinetic, -x, --ros-args, -p, "gamma:=0.1"]
 - args: [run, --prefix, "echo A  B", gso_controller, homeokinetic]
+- args: [topic, find, sensor_msgs/msg/JointState]
+  graph: true
+- args: [topic, find, std_msgs/msg/String, -c]
+  graph: true
+- args: [topic, find, std_msgs/msg/String, --include-hidden-topics]
+  graph: true
+- args: [topic, list, -c]
+  graph: true
+- args: [service, find, std_srvs/srv/SetBool]
+  graph: true
+- args: [service, find, std_srvs/srv/SetBool, -c]
+  graph: true
+- args: [service, list, -c]
+  graph: true
+- args: [param, list, /cli_probe, --param-type]
+  graph: true
+- args: [param, delete, /cli_probe, no_such_param]
+  graph: true
+  stderr: true
+- args: [interface, proto, std_msgs/msg/Header]
+- args: [interface, proto, sensor_msgs/msg/JointState, --no-quotes]
+- args: [interface, proto, std_srvs/srv/SetBool]
+- args: [topic, pub, --once, /cli_x, std_msgs/msg/Nope, "{}"]
+  stderr: true
+- args: [service, call, /cli_x, std_srvs/srv/Nope]
+  stderr: true
