@@ -345,3 +345,30 @@ def test_the_launcher_prints_and_logs_what_the_upstream_launch_did(tmp_path):
                          f"\n  {res.stderr[-300:]}")
     assert not wrong, "\n".join(wrong)
 
+
+
+def test_a_screen_closed_early_leaves_the_launch_running_and_logging(tmp_path):
+    """`ros2 launch ... | head -3`: the reader of the screen goes; the processes run to
+    their end and the launch log gets every line of the launcher (the launcher died of a
+    BrokenPipeError, taking its processes with it)."""
+    launch = tmp_path / "p.launch.yaml"
+    launch.write_text("launch:\n"
+                      "- executable: {cmd: \"seq 1 20000\", name: talk, output: screen}\n"
+                      "- executable: {cmd: \"sleep 1.5\", name: s}\n")
+    proc = subprocess.Popen(["ros2", "launch", str(launch)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE,
+                            env={**ros_env(1), "ROS_LOG_DIR": str(tmp_path / "logs")})
+    try:
+        first = [proc.stdout.readline() for _ in range(3)]  # (as head -3 reads)
+        assert first[0].startswith(b"[INFO] [launch]: All log files"), first
+        proc.stdout.close()
+        err = proc.stderr.read().decode()
+        assert proc.wait(timeout=60) == 0, err
+        assert "Traceback" not in err, err
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    log = next((tmp_path / "logs").glob("*/launch.log")).read_text()
+    for label in ("talk-1", "s-2"):
+        assert f"[INFO] [{label}]: process has finished cleanly" in log, log

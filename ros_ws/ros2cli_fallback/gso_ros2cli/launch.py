@@ -719,8 +719,14 @@ def say(line: str) -> None:
     if not line.endswith("\n"):
         line += "\n"
     with _SCREEN_LOCK:
-        sys.stdout.write(line)
-        sys.stdout.flush()
+        try:
+            sys.stdout.write(line)
+            sys.stdout.flush()
+        except BrokenPipeError:  # the screen's reader has gone (`| head`): the launch goes
+            # on, its log file gets every line still (as launch's)
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
 
 
 class LaunchLog:
