@@ -99,8 +99,12 @@ launch:
 
 
 @pytest.mark.parametrize("entity, message", [
+    ("- node: {pkg: gso_controller, exec: homeokinetic, sigterm_timeout: '2'}",
+     "test.launch.yaml:3: 'node' has attribute(s) sigterm_timeout"),
     ("- node: {pkg: gso_controller, exec: homeokinetic, respawn: true}",
-     "test.launch.yaml:3: 'node' has attribute(s) respawn"),
+     "'node' attribute 'respawn' must be a string, got bool True (quote it: respawn: 'true')"),
+    ("- node: {pkg: gso_controller, exec: homeokinetic, respawn_max_retries: 2.0}",
+     "'node' attribute 'respawn_max_retries' must be an int, got float 2.0"),
     ("- set_parameter: {name: a, value: '1'}",
      "test.launch.yaml:3: entity 'set_parameter' is not supported"),
     ("- timer: {children: []}", "test.launch.yaml:3: 'timer' needs 'period'"),

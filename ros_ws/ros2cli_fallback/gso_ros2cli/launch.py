@@ -331,6 +331,8 @@ def _ros_value(value) -> str:
 # The YAML frontend's vocabulary this launcher implements, by entity: its attributes.
 # Anything else is refused with its key and line (never silently ignored).
 COMMON = {"if", "unless", "__line__", "__xml__"}  # (__xml__: read from an XML file)
+# what becomes of a process when it ends (launch's ExecuteProcess attributes)
+LIFECYCLE = {"respawn", "respawn_delay", "respawn_max_retries", "on_exit"}
 ENTITIES = {
     "arg": {"name", "default", "description", "choice"},
     "let": {"name", "value"},
@@ -339,8 +341,9 @@ ENTITIES = {
     "push-ros-namespace": {"namespace"}, "push_ros_namespace": {"namespace"},
     "include": {"file", "arg"},
     "node": {"pkg", "exec", "exec_name", "name", "namespace", "output", "args", "ros_args",
-             "param", "remap", "env", "launch-prefix"},
-    "executable": {"cmd", "cwd", "name", "output", "env", "shell", "launch-prefix"},
+             "param", "remap", "env", "launch-prefix", *LIFECYCLE},
+    "executable": {"cmd", "cwd", "name", "output", "env", "shell", "launch-prefix",
+                   *LIFECYCLE},
     "set_env": {"name", "value"}, "unset_env": {"name"},
     "log": {"message"},
 }
@@ -350,7 +353,11 @@ LISTS = {"param", "remap", "env", "arg", "children", "choice", "keep"}
 SCALARS = (str, int, float, bool, type(None))
 # what launch_yaml reads as text only (a number or a bool there is its TypeError)
 TEXT = {"if", "unless", "name", "default", "description", "value", "namespace", "file",
-        "pkg", "exec", "exec_name", "output", "cmd", "cwd", "message", "launch-prefix"}
+        "pkg", "exec", "exec_name", "output", "cmd", "cwd", "message", "launch-prefix",
+        "respawn", "on_exit"}
+# what launch_yaml reads as a number of exactly this type (an int for a float is its
+# TypeError; XML's text is converted: launch_xml.py)
+NUMBERS = {"respawn_delay": float, "respawn_max_retries": int}
 
 
 def _check(kind: str, body: dict, where: Where) -> None:
@@ -374,6 +381,12 @@ def _check(kind: str, body: dict, where: Where) -> None:
         elif key != "__line__" and not isinstance(value, SCALARS):
             raise where.error(f"'{kind}' attribute '{key}' must be a string, got a "
                               f"{type(value).__name__}")
+        elif key in NUMBERS and type(value) is not NUMBERS[key]:
+            wanted = "an int" if NUMBERS[key] is int else "a float"
+            hint = f" (write {float(value)})" if wanted == "a float" and type(value) is int \
+                else ""
+            raise where.error(f"'{kind}' attribute '{key}' must be {wanted}, got "
+                              f"{type(value).__name__} {value!r}{hint}")
         elif key in TEXT and not isinstance(value, str):
             # (the real launcher raises TypeError on it: a file must run under both)
             raise where.error(f"'{kind}' attribute '{key}' must be a string, got "
@@ -531,6 +544,33 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
                                 else _executable(body, scope, where)), "delay": scope.delay})
 
 
+def _lifecycle(body: dict, scope: Scope, where: Where) -> dict:
+    """respawn (text read as a bool: true/false/1/0), respawn_delay (s, >= 0),
+    respawn_max_retries (< 0: for ever), on_exit (only 'shutdown': the launch ends when
+    the process does), as launch's ExecuteProcess."""
+    out = {"respawn": False, "respawn_delay": 0.0, "respawn_max_retries": -1,
+           "shutdown_on_exit": False}
+    if "respawn" in body:
+        text = substitute(body["respawn"], scope, where)
+        value = _yaml_value({"1": "true", "0": "false"}.get(text, text))
+        if not isinstance(value, bool):
+            raise where.error(f"respawn '{text}' is not a bool (true or false)")
+        out["respawn"] = value
+    if "respawn_delay" in body:
+        if not body["respawn_delay"] >= 0.0:
+            raise where.error(f"respawn_delay {body['respawn_delay']} is negative (seconds "
+                              "before the process is started again)")
+        out["respawn_delay"] = float(body["respawn_delay"])
+    if "respawn_max_retries" in body:
+        out["respawn_max_retries"] = body["respawn_max_retries"]
+    if "on_exit" in body:
+        action = substitute(body["on_exit"], scope, where)
+        if action != "shutdown":
+            raise where.error(f"on_exit '{action}': only 'shutdown' is supported (as launch)")
+        out["shutdown_on_exit"] = True
+    return out
+
+
 def _output(body: dict, scope: Scope, where: Where) -> str:
     """A process's `output`; OVERRIDE_LAUNCH_PROCESS_OUTPUT (what `-a` sets) replaces it."""
     forced = os.environ.get("OVERRIDE_LAUNCH_PROCESS_OUTPUT")
@@ -574,7 +614,8 @@ def _executable(body: dict, scope: Scope, where: Where) -> dict:
     name = substitute(body.get("name", os.path.basename(cmd[0])), scope, where)
     return {"name": name, "cmd": cmd, "output": _output(body, scope, where),
             "env": _process_env(body, scope, where),
-            "cwd": substitute(body.get("cwd"), scope, where) if body.get("cwd") else None}
+            "cwd": substitute(body.get("cwd"), scope, where) if body.get("cwd") else None,
+            **_lifecycle(body, scope, where)}
 
 
 def _param_args(params: list, scope: Scope, where: Where, prefix: str = "") -> list[str]:
@@ -705,7 +746,8 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
         cmd += ["-r", f"{substitute(r['from'], scope, where)}:={substitute(r['to'], scope, where)}"]
     cmd += command_line(body.get("ros_args", ""), scope, where)
     return {"name": label, "cmd": cmd, "output": _output(body, scope, where),
-            "env": _process_env(body, scope, where), "cwd": None}
+            "env": _process_env(body, scope, where), "cwd": None,
+            **_lifecycle(body, scope, where)}
 
 
 _SCREEN_LOCK = threading.Lock()
@@ -852,19 +894,21 @@ def supervise(entities: list[dict], log: LaunchLog) -> int:
     # Ctrl-C, a service manager's SIGTERM and a closed terminal's SIGHUP all stop the launch
     on_stop(stop)
     procs = []
-    pumps: list[threading.Thread] = []
     started = time.monotonic()
     waiting = sorted(entities, key=lambda e: e.get("delay", 0.0))  # (stable: file order)
     numbered = 0  # processes, those that could not start too (launch numbers them all)
     code = 0
+    respawns: list[tuple[float, dict, str]] = []  # (when, entity, its label): to start again
+    retries: dict[str, int] = {}
 
-    def start(ent: dict) -> None:
+    def start(ent: dict, label: str | None = None) -> None:
         nonlocal numbered, code
         if "log" in ent:
             log.say(f"[INFO] [launch.user]: {ent['log']}")
             return
-        numbered += 1
-        label = f"{ent['name']}-{numbered}"
+        if label is None:  # (a respawned process keeps its label, as launch's)
+            numbered += 1
+            label = f"{ent['name']}-{numbered}"
         try:
             p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                  start_new_session=True, preexec_fn=dies_with_me(),
@@ -882,35 +926,51 @@ def supervise(entities: list[dict], log: LaunchLog) -> int:
                                     daemon=True)
             pump.start()
             mine.append(pump)
-        pumps.extend(mine)
-        procs.append((label, p, mine))
+        procs.append((label, p, mine, ent))
 
     def start_due() -> None:
         while waiting and time.monotonic() - started >= waiting[0].get("delay", 0.0):
             start(waiting.pop(0))
+        for item in [r for r in respawns if r[0] <= time.monotonic()]:
+            respawns.remove(item)
+            start(item[1], item[2])
+
+    def after_end(label: str, ent: dict) -> None:
+        """on_exit shutdown ends the launch; respawn starts the process again."""
+        if stop.is_set():
+            return
+        if ent.get("shutdown_on_exit"):
+            log.say(f"[INFO] [launch]: process[{label}] was required: shutting down "
+                    "launched system")
+            stop.set()
+        elif ent.get("respawn") and (ent["respawn_max_retries"] < 0
+                                     or retries.get(label, 0) < ent["respawn_max_retries"]):
+            retries[label] = retries.get(label, 0) + 1
+            respawns.append((time.monotonic() + ent["respawn_delay"], ent, label))
     start_due()
-    reported: set[int] = set()
 
     def report_ended() -> None:
         nonlocal code
-        for label, p, mine in procs:
-            if p.pid in reported or p.poll() is None:
+        for item in list(procs):  # (an ended one leaves the list: a process respawned for
+            label, p, mine, ent = item  # hours does not grow it)
+            if p.poll() is None:
                 continue
+            procs.remove(item)
             for pump in mine:  # a process's last lines are printed before its end is
                 pump.join(timeout=2.0)
-            reported.add(p.pid)
             rc = p.returncode
             if rc not in (0, -signal.SIGINT):
                 code = 1
             log.say(f"[INFO] [{label}]: process has finished cleanly [pid {p.pid}]" if rc == 0
                 else f"[ERROR] [{label}]: process has died [pid {p.pid}, exit code {rc}, "
                 f"cmd '{' '.join(p.args)}'].")
+            after_end(label, ent)
 
-    while not stop.is_set() and (waiting or any(p.poll() is None for _, p, _ in procs)):
+    while not stop.is_set() and (waiting or respawns or procs):  # (procs: not yet reported)
         report_ended()
         stop.wait(0.05)
         start_due()
-    if received:
+    if received and received[0]:  # (0: stop.set(), an on_exit shutdown, said already)
         name = {signal.SIGINT: "user interrupted with ctrl-c (SIGINT)"}.get(
             received[0], f"signal {signal.Signals(received[0]).name} received")
         log.say(f"[WARNING] [launch]: {name}")
@@ -920,7 +980,7 @@ def supervise(entities: list[dict], log: LaunchLog) -> int:
                   "after receiving 'SIGTERM', escalating to 'SIGKILL'"))
     for sig, late in escalation:
         report_ended()
-        alive = [(label, p) for label, p, _ in procs if p.poll() is None]
+        alive = [(label, p) for label, p, _, _ in procs if p.poll() is None]
         if not alive:
             break
         for label, p in reversed(alive):
@@ -936,7 +996,7 @@ def supervise(entities: list[dict], log: LaunchLog) -> int:
         while time.monotonic() < end and any(p.poll() is None for _, p in alive):
             time.sleep(0.05)
             report_ended()
-    for _, p, _ in procs:
+    for _, p, _, _ in procs:
         p.wait()
     report_ended()
     log.close()

@@ -23,6 +23,7 @@ CHILD_LISTS = {
 }
 HOLDS_ENTITIES = {"launch", "group", "timer"}
 BOOLS = {"scoped", "forwarding"}
+NUMBERS = {"respawn_delay": float, "respawn_max_retries": int}  # (launch_xml converts them)
 MAX_DEPTH = 100  # (read recursively: a deeper file is refused, not a RecursionError)
 
 
@@ -84,7 +85,8 @@ def _entity_list(path: str, el: _Element) -> list:
 def _body(path: str, el: _Element) -> dict:
     body: dict = {"__line__": el.line, "__xml__": True}
     for key, value in el.attrs.items():
-        body[key] = _bool(path, el, key, value) if key in BOOLS else value
+        body[key] = _bool(path, el, key, value) if key in BOOLS else \
+            _number(path, el, key, value) if key in NUMBERS else value
     lists = CHILD_LISTS.get(el.tag, {})
     entities = []
     for child in el.children:
@@ -107,3 +109,11 @@ def _bool(path: str, el: _Element, key: str, value: str) -> bool:
         return False
     raise CliError(f"launch: {path}:{el.line}: <{el.tag}> {key}={value!r} is not true or "
                    "false")
+
+
+def _number(path: str, el: _Element, key: str, value: str):
+    try:
+        return NUMBERS[key](value)
+    except ValueError:
+        raise CliError(f"launch: {path}:{el.line}: <{el.tag}> {key}={value!r} is not "
+                       f"{'an int' if NUMBERS[key] is int else 'a number'}") from None

@@ -212,3 +212,49 @@
     launch:
     - node: {pkg: gso_controller, exec: nosuch_exec, name: n}
     - executable: {cmd: "echo P18", output: screen}
+- case: "respawn with a delay and a bound, beside a process that runs on"
+  launch: |
+    launch:
+    - arg: {name: again, default: "true"}
+    - executable: {cmd: "sh -c 'echo R; exit 3'", name: r, output: screen, respawn: "$(var again)", respawn_delay: 0.2, respawn_max_retries: 2}
+    - executable: {cmd: "sleep 2", name: long}
+- case: "respawn of a node that ends cleanly, once"
+  launch: |
+    launch:
+    - node: {exec: REPORT, name: n1, output: screen, respawn: "1", respawn_max_retries: 1}
+- case: "respawn false"
+  launch: |
+    launch:
+    - executable: {cmd: "echo F", output: screen, respawn: "false"}
+- case: "on_exit shutdown ends the others"
+  launch: |
+    launch:
+    - executable: {cmd: "sh -c 'echo A; sleep 0.5'", name: a, output: screen, on_exit: shutdown}
+    - executable: {cmd: "sleep 10", name: long}
+- case: "xml: respawn and on_exit"
+  xml: |
+    <launch>
+      <executable cmd="sh -c 'echo X; exit 1'" name="x" output="screen" respawn="true" respawn_delay="0.1" respawn_max_retries="1"/>
+      <executable cmd="sh -c 'sleep 1'" name="y" on_exit="shutdown"/>
+      <executable cmd="sleep 10" name="z"/>
+    </launch>
+- case: "respawn a YAML bool"
+  launch: |
+    launch:
+    - executable: {cmd: "echo 1", respawn: true}
+- case: "respawn_delay an int"
+  launch: |
+    launch:
+    - executable: {cmd: "echo 1", respawn: "true", respawn_delay: 1}
+- case: "respawn_delay negative"
+  launch: |
+    launch:
+    - executable: {cmd: "echo 1", respawn: "true", respawn_delay: -1.0}
+- case: "respawn not a bool"
+  launch: |
+    launch:
+    - executable: {cmd: "echo 1", respawn: "maybe"}
+- case: "on_exit restart"
+  launch: |
+    launch:
+    - executable: {cmd: "echo 1", on_exit: restart}
