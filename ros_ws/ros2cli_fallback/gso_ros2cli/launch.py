@@ -75,15 +75,21 @@ class LineLoader(yaml.SafeLoader):
 
 class Scope:
     """Launch configurations (the values of $(var ...)), the environment for processes
-    and the ROS namespace: a group with scoped: true works on a copy."""
+    and the ROS namespace: a group with scoped: true works on a copy. `params` and
+    `remaps`: what set_parameter and set_remap give every node after them (launch
+    configurations in launch_ros: a group that does not forward drops them too)."""
 
-    def __init__(self, configs: dict, env: dict, namespace: str = "", delay: float = 0.0):
+    def __init__(self, configs: dict, env: dict, namespace: str = "", delay: float = 0.0,
+                 params: list | None = None, remaps: list | None = None):
         self.configs, self.env, self.namespace = configs, env, namespace
         self.delay = delay  # s after the start that a process here starts (timer)
+        self.params = [] if params is None else params  # ["-p", "name:=value", ...]
+        self.remaps = [] if remaps is None else remaps  # ["-r", "from:=to", ...]
 
     def child(self, forwarding: bool = True) -> Scope:
         return Scope(dict(self.configs) if forwarding else {}, dict(self.env), self.namespace,
-                     self.delay)
+                     self.delay, list(self.params) if forwarding else [],
+                     list(self.remaps) if forwarding else [])
 
 
 class Where:
@@ -345,6 +351,7 @@ ENTITIES = {
     "executable": {"cmd", "cwd", "name", "output", "env", "shell", "launch-prefix",
                    *LIFECYCLE},
     "set_env": {"name", "value"}, "unset_env": {"name"},
+    "set_parameter": {"name", "value"}, "set_remap": {"from", "to"},
     "log": {"message"},
 }
 OUTPUTS = ("log", "screen", "both")
@@ -503,6 +510,12 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
                 scope.env[name] = substitute(str(body["value"]), scope, where)
             else:
                 scope.env.pop(name, None)
+        elif kind == "set_parameter":
+            name = substitute(body["name"], scope, where)
+            scope.params += ["-p", f"{name}:={_global_param(body['value'], scope, where)}"]
+        elif kind == "set_remap":
+            scope.remaps += ["-r", f"{substitute(body['from'], scope, where)}:="
+                             f"{substitute(body['to'], scope, where)}"]
         elif kind in ("push-ros-namespace", "push_ros_namespace"):
             given = substitute(str(body["namespace"]), scope, where)
             ns = given.strip("/")
@@ -528,7 +541,8 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
             if not 0 <= seconds < 1e9:
                 raise where.error(f"timer period {seconds} must be >= 0 s")
             # (not scoped: its children act in the same configurations, later)
-            inner = Scope(scope.configs, scope.env, scope.namespace, scope.delay + seconds)
+            inner = Scope(scope.configs, scope.env, scope.namespace, scope.delay + seconds,
+                          scope.params, scope.remaps)
             _entities(body.get("children") or [], path, inner, entities, shown, including)
         elif kind == "include":
             # (not scoped, as in launch: what the included file declares stays visible)
@@ -542,6 +556,22 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
         elif shown is None:
             entities.append({**(_node(body, scope, where) if kind == "node"
                                 else _executable(body, scope, where)), "delay": scope.delay})
+
+
+def _global_param(raw: str, scope: Scope, where: Where) -> str:
+    """set_parameter's value as launch_ros passes it: the text read as YAML, then given to
+    the node as Python writes that value (`'12'` reaches it as the integer 12, `True` as
+    a bool). A list would reach it as the text '(1, 2)', nothing as a broken argument:
+    both refused."""
+    text = substitute(raw, scope, where)
+    value = _yaml_value(text)
+    if isinstance(value, list):
+        raise where.error(f"set_parameter value {text!r}: launch passes a list to the node "
+                          f"as the text {str(tuple(value))!r}; give it as the node's param")
+    if isinstance(value, dict) or value is None or value == "":
+        raise where.error(f"set_parameter value {text!r} is not a parameter value (a "
+                          "string, number or bool)")
+    return str(value)
 
 
 def _lifecycle(body: dict, scope: Scope, where: Where) -> dict:
@@ -741,7 +771,9 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
         body.get("namespace", "")).startswith("/") else ns
     if full_ns:
         cmd += ["-r", f"__ns:=/{full_ns}"]
-    cmd += _param_args(body.get("param", []), scope, where)
+    # (set_parameter's and set_remap's first, as launch_ros: a node's own parameter
+    # replaces one of set_parameter, and of two remaps of one name the first applies)
+    cmd += scope.params + _param_args(body.get("param", []), scope, where) + scope.remaps
     for r in body.get("remap", []):
         cmd += ["-r", f"{substitute(r['from'], scope, where)}:={substitute(r['to'], scope, where)}"]
     cmd += command_line(body.get("ros_args", ""), scope, where)

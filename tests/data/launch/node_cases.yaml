@@ -269,3 +269,57 @@
         <param name="q" value="5" type="float"/>
       </node>
     </launch>
+- case: "set_parameter and set_remap in a scoped group"
+  launch: |
+    launch:
+    - group:
+        - push_ros_namespace: {namespace: ns1}
+        - set_remap: {from: chatter, to: talk}
+        - set_parameter: {name: p, value: "3"}
+        - node: {exec: REPORT, name: h, output: screen}
+- case: "set_parameter and set_remap are not forwarded into a group that does not forward"
+  launch: |
+    launch:
+    - set_parameter: {name: top, value: "a"}
+    - set_remap: {from: chatter, to: top_chat}
+    - group:
+        scoped: true
+        forwarding: false
+        children:
+        - node: {exec: REPORT, name: h, output: screen}
+- case: "set_remap before a node's own remap of the same name"
+  launch: |
+    launch:
+    - set_remap: {from: chatter, to: first}
+    - node: {exec: REPORT, name: h, output: screen, remap: [{from: chatter, to: own}]}
+- case: "a node's own parameter over set_parameter's"
+  launch: |
+    launch:
+    - set_parameter: {name: p, value: "1"}
+    - set_parameter: {name: q, value: "'12'"}
+    - node: {exec: REPORT, name: h, output: screen, param: [{name: p, value: 5}]}
+- case: "set_parameter with a substitution"
+  launch: |
+    launch:
+    - arg: {name: x, default: "2.5"}
+    - set_parameter: {name: p, value: "$(var x)"}
+    - set_parameter: {name: flag, value: "true"}
+    - node: {exec: REPORT, name: h, output: screen}
+- case: "set_parameter value a YAML number"
+  launch: |
+    launch:
+    - set_parameter: {name: p, value: 3}
+    - node: {exec: REPORT, name: h, output: screen}
+- case: "after a group: set_parameter in a scoped group stays there"
+  launch: |
+    launch:
+    - group:
+        - set_parameter: {name: p, value: "1"}
+    - node: {exec: REPORT, name: h, output: screen}
+- case: "xml: set_parameter and set_remap"
+  xml: |
+    <launch>
+      <set_parameter name="p" value="7"/>
+      <set_remap from="chatter" to="xml_chat"/>
+      <node exec="REPORT" name="h" output="screen"/>
+    </launch>
