@@ -118,3 +118,49 @@ def test_output_into_a_pipe_closed_early_ends_quietly(graph):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_hz_counts_only_what_its_filter_passes(graph):
+    """`topic hz --filter`: /cli_js at 10 Hz, every message passes `m.position[0] > 0`,
+    none passes `< 0` (no rate is ever printed then)."""
+    import re
+    import subprocess
+    ros2 = shutil.which("ros2", path=graph["PATH"])
+    rates = {}
+    for expr in ("m.position[0] > 0", "m.position[0] < 0"):
+        res = subprocess.run([ros2, "topic", "hz", "/cli_js", "--filter", expr, "--duration",
+                              "3.5"], env=graph, capture_output=True, text=True, timeout=60)
+        assert res.returncode == 0, res.stdout + res.stderr
+        rates[expr] = [float(x) for x in re.findall(r"average rate: ([\d.]+)", res.stdout)]
+    assert rates["m.position[0] > 0"] and 5 <= rates["m.position[0] > 0"][-1] <= 15, rates
+    assert rates["m.position[0] < 0"] == [], rates
+
+
+def test_param_timeout_waits_for_a_node_that_comes_later(tmp_path):
+    """`ros2 param get /cli_probe gain --timeout 30` issued before the node starts: it
+    answers once the node is there (without --timeout: "Node not found" at once, as
+    ros2cli's 1 s default)."""
+    import subprocess
+    sys.path.insert(0, str(DATA))
+    from record_cli import start_graph, stop_graph
+    env = ros_env(fresh_domain())
+    ros2 = shutil.which("ros2", path=env["PATH"])
+    early = subprocess.run([ros2, "param", "get", "/cli_probe", "gain"], env=env,
+                           capture_output=True, text=True, timeout=60)
+    assert early.returncode == 1 and "Node not found" in early.stderr, early
+    waiting = subprocess.Popen([ros2, "param", "get", "/cli_probe", "gain", "--timeout", "30"],
+                               env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    graph_proc = None
+    try:
+        time.sleep(2.0)
+        assert waiting.poll() is None  # (still waiting for it)
+        graph_proc = start_graph(env)
+        out, err = waiting.communicate(timeout=60)
+        assert waiting.returncode == 0 and out == "Double value is: 0.5\n", out + err
+    finally:
+        if waiting.poll() is None:
+            waiting.kill()
+            waiting.wait()
+        if graph_proc is not None:
+            stop_graph(graph_proc)

@@ -143,10 +143,25 @@ class CliNode:
                if hidden or not name.startswith("_")]
         return sorted(set(out)) if unique else sorted(out)
 
-    def wait_for_node(self, full_name: str, timeout: float = 5.0) -> bool:
-        if self.graph is not None:  # the daemon's graph has settled: there, or not (ros2cli)
-            return full_name in self.node_names()
-        return self.spin_until(lambda: full_name in self.node_names(), timeout)
+    def wait_for_node(self, full_name: str, timeout: float = 5.0, hidden: bool = False,
+                      ask_again: bool = False) -> bool:
+        """hidden: a node whose name starts with '_' counts too (--include-hidden-nodes).
+        With a daemon its settled graph answers at once, unless ask_again (--timeout
+        given): then it is asked until the node is there or the time is up."""
+        if self.graph is not None:
+            from . import daemon
+            end = time.monotonic() + (timeout if ask_again else 0.0)
+            while full_name not in self.node_names(hidden=hidden):
+                if time.monotonic() >= end:
+                    return False
+                time.sleep(0.2)
+                answer = daemon.ask({"call": "graph"})  # (as it is now, settled or not)
+                if answer is not None and "nodes" in answer:
+                    self.graph = answer
+            if ask_again:  # (this node must see it too, for the calls it makes)
+                self.spin_until(lambda: full_name in self._own_node_names(), timeout)
+            return True
+        return self.spin_until(lambda: full_name in self.node_names(hidden=hidden), timeout)
 
     def call(self, srv_type, service: str, request, timeout: float | None = 10.0):
         client = self.node.create_client(srv_type, service)

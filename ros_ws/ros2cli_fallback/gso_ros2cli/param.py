@@ -66,12 +66,22 @@ def add_parser(sub):
     v.add_argument("--no-use-wildcard", action="store_true",
                    help="do not load the parameters of the '/**' section")
     add_strategy_args(v)
+    for v in verbs.choices.values():  # (ros2param's on every verb; list: no --timeout)
+        v.add_argument("--include-hidden-nodes", action="store_true",
+                       help="Consider hidden nodes as well")
+        if v.prog.split()[-1] != "list":
+            v.add_argument("--timeout", metavar="N", type=int, default=None, help="Wait for "
+                           "N seconds until node becomes available (default: what the daemon "
+                           "knows, or 5 s of discovery without one)")
     p.set_defaults(func=main)
 
 
-def _node(cli: CliNode, name: str) -> str:
+def _node(cli: CliNode, name: str, args=None) -> str:
     full = absolute_node_name(name)
-    if not cli.wait_for_node(full):
+    hidden = bool(getattr(args, "include_hidden_nodes", False))
+    timeout = getattr(args, "timeout", None)
+    if not cli.wait_for_node(full, 5.0 if timeout is None else timeout, hidden,
+                             ask_again=timeout is not None):
         raise CliError("Node not found")
     return full
 
@@ -91,7 +101,8 @@ def main(args) -> int:
     with CliNode("param", args) as cli:
         cli.discover()
         if args.verb == "list":
-            nodes = [_node(cli, args.node_name)] if args.node_name else cli.node_names()
+            nodes = [_node(cli, args.node_name, args)] if args.node_name else \
+                cli.node_names(hidden=args.include_hidden_nodes)
             for node in nodes:
                 if args.node_name:
                     names = _list_names(cli, node)
@@ -114,7 +125,7 @@ def main(args) -> int:
                 for name in names:
                     print(f"  {name} (type: {types[name]})" if args.param_type else f"  {name}")
             return 0
-        node = _node(cli, args.node_name)
+        node = _node(cli, args.node_name, args)
         if args.verb == "get":
             values = _get(cli, node, [args.parameter_name])
             if not values or values[0].type == ParameterType.PARAMETER_NOT_SET:

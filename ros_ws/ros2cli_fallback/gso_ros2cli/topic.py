@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 import time
 
 import yaml
@@ -65,7 +66,11 @@ def add_parser(sub):
     add_strategy_args(v)
     v = verbs.add_parser("hz")
     v.add_argument("topic_name")
-    v.add_argument("-w", "--window", type=int, default=10000)
+    v.add_argument("-w", "--window", type=_positive, default=10000)
+    v.add_argument("--filter", dest="filter_expr", help="only measure messages matching the "
+                   "specified Python expression (of m, the message)")
+    v.add_argument("--wall-time", action="store_true", help="calculates rate using wall "
+                   "time (with -s: when the clock is not published during simulation)")
     v.add_argument("--duration", type=float, help="stop after this many seconds")
     add_strategy_args(v)
     v = verbs.add_parser("bw", help="Display bandwidth used by topic")
@@ -90,6 +95,7 @@ def add_parser(sub):
     v.add_argument("topic_name")
     v.add_argument("message_type")
     v.add_argument("values", nargs="?", default="{}")
+    v.add_argument("--stdin", action="store_true", help="Read values from standard input")
     v.add_argument("-r", "--rate", type=float, default=1.0)
     v.add_argument("-1", "--once", action="store_true")
     v.add_argument("-t", "--times", type=int, default=0)
@@ -243,24 +249,15 @@ def _echo(cli, args) -> int:
     topic, cls = _resolve(cli, args)
     if args.field:
         _field(cls(), args.field)  # fail early on a bad field
-    where = {"__builtins__": __builtins__}
-    try:
-        test = compile(args.filter_expr, "--filter", "eval") if args.filter_expr else None
-    except SyntaxError as exc:
-        raise CliError(f"--filter {args.filter_expr!r} is not a Python expression: "
-                       f"{exc.msg}") from None
+    test = _compile_filter(args.filter_expr)
     done = {"n": 0}
     fmt = {"truncate_length": None if args.full_length else args.truncate_length,
            "no_arr": args.no_arr, "no_str": args.no_str}
 
     def on_msg(msg, info):
         value = msg if args.raw else (_field(msg, args.field) if args.field else msg)
-        try:
-            if test is not None and not eval(test, where, {"m": value}):  # noqa: S307
-                return
-        except Exception as exc:  # noqa: BLE001 - the user's expression (ros2cli: traceback)
-            raise CliError(f"--filter {args.filter_expr!r} failed on a message: "
-                           f"{type(exc).__name__}: {exc}") from None
+        if test is not None and not test(value):
+            return
         done["n"] += 1
         meta = _message_info(info) if args.include_message_info else None
         if not hasattr(value, "get_fields_and_field_types"):  # raw bytes, a plain field
@@ -296,11 +293,42 @@ def _message_info(info) -> dict:
             if k in info}
 
 
+def _compile_filter(expr: str | None):
+    """--filter's expression of m, or None; a broken one is one line."""
+    if not expr:
+        return None
+    try:
+        code = compile(expr, "--filter", "eval")
+    except SyntaxError as exc:
+        raise CliError(f"--filter {expr!r} is not a Python expression: {exc.msg}") from None
+
+    def test(m) -> bool:
+        try:
+            return bool(eval(code, {"__builtins__": __builtins__}, {"m": m}))  # noqa: S307
+        except Exception as exc:  # noqa: BLE001 - the user's expression (ros2cli: traceback)
+            raise CliError(f"--filter {expr!r} failed on a message: "
+                           f"{type(exc).__name__}: {exc}") from None
+    return test
+
+
 def _hz(cli, args) -> int:
+    """As ros2topic's hz: the rate over the last `window` arrivals, every second; on the
+    node's clock (sim time with -s) unless --wall-time."""
     topic, cls = _resolve(cli, args)
+    test = _compile_filter(args.filter_expr)
     stamps: list[float] = []
-    cli.node.create_subscription(cls, topic, lambda _m: stamps.append(time.monotonic()),
-                                 qos_for_topic(cli.node, topic, depth=100))
+    clock = cli.node.get_clock()
+    sim = getattr(args, "use_sim_time", False) and not args.wall_time
+
+    def on_msg(m) -> None:
+        if test is None or test(m):
+            now = clock.now().nanoseconds * 1e-9 if sim else time.monotonic()
+            if sim and stamps and now < stamps[-1]:  # (sim time went back: a reset)
+                stamps.clear()
+            if not sim or now > 0:  # (sim time before the first /clock: not counted)
+                stamps.append(now)
+            del stamps[:-args.window]
+    cli.node.create_subscription(cls, topic, on_msg, qos_for_topic(cli.node, topic, depth=100))
 
     def report() -> None:
         window = stamps[-args.window:]
@@ -309,6 +337,9 @@ def _hz(cli, args) -> int:
             return
         gaps = [b - a for a, b in zip(window, window[1:], strict=False)]
         mean = sum(gaps) / len(gaps)
+        if mean <= 0:  # (sim time standing still)
+            print("no new messages")
+            return
         std = math.sqrt(sum((g - mean) ** 2 for g in gaps) / len(gaps))
         print(f"average rate: {1.0 / mean:.3f}\n\tmin: {min(gaps):.3f}s max: "
               f"{max(gaps):.3f}s std dev: {std:.5f}s window: {len(window)}", flush=True)
@@ -429,10 +460,13 @@ def _pub(cli, args) -> int:
     topic = _topic(args.topic_name)
     cls = get_interface(args.message_type)
     msg = cls()
+    text = sys.stdin.buffer.read(1 << 24).decode(errors="replace") if args.stdin \
+        else args.values
     try:
-        values = yaml.safe_load(args.values)
+        values = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise CliError(f"the passed value needs to be a dictionary in YAML format: {exc}") from None
+        raise CliError("the passed value needs to be a dictionary in YAML format: "
+                       f"{' '.join(str(exc).split())}") from None
     def now():
         return cli.node.get_clock().now().to_msg()
     fill(msg, values, now)  # checks the values before anything is published

@@ -120,3 +120,12 @@
   stderr: true
 - args: [service, call, /cli_x, std_srvs/srv/Nope]
   stderr: true
+- args: [param, get, /cli_probe, gain, --timeout, "3"]
+  graph: true
+- args: [param, list, /cli_probe, --include-hidden-nodes]
+  graph: true
+- args: [param, get, /cli_probe, gain, --include-hidden-nodes]
+  graph: true
+- args: [topic, pub, --once, -w, "0", --stdin, /cli_in, std_msgs/msg/String]
+  stdin: "data: from stdin"
+  graph: true
