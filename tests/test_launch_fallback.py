@@ -383,3 +383,30 @@ def test_a_screen_closed_early_leaves_the_launch_running_and_logging(tmp_path):
     log = next((tmp_path / "logs").glob("*/launch.log")).read_text()
     for label in ("talk-1", "s-2"):
         assert f"[INFO] [{label}]: process has finished cleanly" in log, log
+
+
+def test_print_shows_what_would_run_and_debug_says_each_command(tmp_path):
+    """`ros2 launch -p` prints each process the file resolves to (its command line) and
+    starts none; `-d` runs it at DEBUG verbosity with each process's command line,
+    environment changes and working folder before it starts (both were refused)."""
+    launch = tmp_path / "d.launch.yaml"
+    launch.write_text("launch:\n- arg: {name: word, default: hi}\n"
+                      "- set_env: {name: GSO_DEBUG_VAR, value: 'on'}\n"
+                      "- executable: {cmd: \"echo $(var word)\", name: say, output: screen}\n")
+    env = {**ros_env(1), "ROS_LOG_DIR": str(tmp_path / "logs")}
+    res = subprocess.run(["ros2", "launch", "-p", str(launch), "word:=there"], env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert res.stdout.splitlines()[1:] == [
+        "└── ExecuteProcess(name='say', cmd=['echo', 'there'], cwd=None, output='screen')"], \
+        res.stdout
+    assert not (tmp_path / "logs").exists()  # (nothing launched)
+    res = subprocess.run(["ros2", "launch", "-d", str(launch)], env=env, capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 0, res.stdout + res.stderr
+    lines = res.stdout.splitlines()
+    assert "[INFO] [launch]: Default logging verbosity is set to DEBUG" in lines, lines
+    debug = [x for x in lines if x.startswith("[DEBUG] [say-1]: ")]
+    assert debug == ["[DEBUG] [say-1]: cmd ['echo', 'hi'], cwd None, env set "
+                     "{'GSO_DEBUG_VAR': 'on'}, env unset []"], lines
+    assert "[say-1] hi" in lines

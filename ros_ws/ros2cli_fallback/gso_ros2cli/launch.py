@@ -50,6 +50,12 @@ def add_parser(sub):
     p.add_argument("-n", "--noninteractive", action="store_true", help="Run the launch "
                    "system non-interactively, with no terminal associated (this launcher "
                    "never reads the terminal: accepted for ros2launch's sake)")
+    p.add_argument("-d", "--debug", action="store_true", help="Put the launch system in "
+                   "debug mode, provides more verbose output (here: each process's command "
+                   "line, environment changes and working folder before it starts).")
+    p.add_argument("-p", "--print", "--print-description", action="store_true",
+                   help="Print the launch description to the console without launching it "
+                   "(here: what the file resolves to: each process with its command line).")
     p.add_argument("-s", "--show-args", "--show-arguments", action="store_true",
                    help="Show arguments that may be given to the launch file.")
     p.add_argument("-a", "--show-all-subprocesses-output", action="store_true",
@@ -902,9 +908,24 @@ def main(args) -> int:
             print(f"\n    '{name}':\n        {desc or 'no description given'}\n"
                   f"        {default_text}")
         return 0
+    if args.print:  # (launch prints its description objects; this, what they resolve to)
+        collect(path, Scope(dict(cli_args), dict(os.environ)), entities)
+        print(f"<launch description of {path}>")
+        for i, ent in enumerate(entities):
+            branch = "└── " if i == len(entities) - 1 else "├── "
+            if "log" in ent:
+                print(f"{branch}LogInfo(msg={ent['log']!r})")
+                continue
+            extra = "".join(f", {k}={ent[k]!r}" for k in ("delay", "respawn")
+                            if ent.get(k)) + (", on_exit='shutdown'"
+                                              if ent.get("shutdown_on_exit") else "")
+            print(f"{branch}ExecuteProcess(name={ent['name']!r}, cmd={ent['cmd']!r}, "
+                  f"cwd={ent['cwd']!r}, output={ent['output']!r}{extra})")
+        return 0
     log = LaunchLog()
     header = [f"[INFO] [launch]: All log files can be found below {log.folder}",
-              "[INFO] [launch]: Default logging verbosity is set to INFO"]
+              "[INFO] [launch]: Default logging verbosity is set to "
+              f"{'DEBUG' if args.debug else 'INFO'}"]
     try:
         collect(path, Scope(dict(cli_args), dict(os.environ)), entities)
     except CliError as exc:  # one line on the screen; the log says it too, as launch's
@@ -915,10 +936,10 @@ def main(args) -> int:
         raise
     for line in header:
         log.say(line)
-    return supervise(entities, log)
+    return supervise(entities, log, debug=args.debug)
 
 
-def supervise(entities: list[dict], log: LaunchLog) -> int:
+def supervise(entities: list[dict], log: LaunchLog, debug: bool = False) -> int:
     """Start every process, say so as launch does, report each end when it happens; a
     stop signal ends them all (SIGINT, then SIGTERM, then SIGKILL)."""
     stop = StopFlag()
@@ -941,6 +962,11 @@ def supervise(entities: list[dict], log: LaunchLog) -> int:
         if label is None:  # (a respawned process keeps its label, as launch's)
             numbered += 1
             label = f"{ent['name']}-{numbered}"
+        if debug:
+            changed = {k: v for k, v in ent["env"].items() if os.environ.get(k) != v}
+            gone = sorted(set(os.environ) - set(ent["env"]))
+            log.say(f"[DEBUG] [{label}]: cmd {ent['cmd']!r}, cwd {ent['cwd']!r}, env set "
+                    f"{changed!r}, env unset {gone!r}")
         try:
             p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                  start_new_session=True, preexec_fn=dies_with_me(),
