@@ -99,8 +99,10 @@ launch:
 
 
 @pytest.mark.parametrize("entity, message", [
+    ("- node: {pkg: gso_controller, exec: homeokinetic, emulate_tty: 'true'}",
+     "test.launch.yaml:3: 'node' has attribute(s) emulate_tty"),
     ("- node: {pkg: gso_controller, exec: homeokinetic, sigterm_timeout: '2'}",
-     "test.launch.yaml:3: 'node' has attribute(s) sigterm_timeout"),
+     "'node' attribute 'sigterm_timeout' must be a float, got str '2'"),
     ("- node: {pkg: gso_controller, exec: homeokinetic, respawn: true}",
      "'node' attribute 'respawn' must be a string, got bool True (quote it: respawn: 'true')"),
     ("- node: {pkg: gso_controller, exec: homeokinetic, respawn_max_retries: 2.0}",

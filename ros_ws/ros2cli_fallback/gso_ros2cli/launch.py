@@ -344,7 +344,8 @@ def _ros_value(value) -> str:
 # Anything else is refused with its key and line (never silently ignored).
 COMMON = {"if", "unless", "__line__", "__xml__"}  # (__xml__: read from an XML file)
 # what becomes of a process when it ends (launch's ExecuteProcess attributes)
-LIFECYCLE = {"respawn", "respawn_delay", "respawn_max_retries", "on_exit"}
+LIFECYCLE = {"respawn", "respawn_delay", "respawn_max_retries", "on_exit", "sigterm_timeout",
+             "sigkill_timeout"}
 ENTITIES = {
     "arg": {"name", "default", "description", "choice"},
     "let": {"name", "value"},
@@ -370,7 +371,8 @@ TEXT = {"if", "unless", "name", "default", "description", "value", "namespace", 
         "respawn", "on_exit"}
 # what launch_yaml reads as a number of exactly this type (an int for a float is its
 # TypeError; XML's text is converted: launch_xml.py)
-NUMBERS = {"respawn_delay": float, "respawn_max_retries": int}
+NUMBERS = {"respawn_delay": float, "respawn_max_retries": int, "sigterm_timeout": float,
+           "sigkill_timeout": float}
 
 
 def _check(kind: str, body: dict, where: Where) -> None:
@@ -599,6 +601,27 @@ def _lifecycle(body: dict, scope: Scope, where: Where) -> dict:
         out["respawn_delay"] = float(body["respawn_delay"])
     if "respawn_max_retries" in body:
         out["respawn_max_retries"] = body["respawn_max_retries"]
+    # how it is stopped: SIGINT, SIGTERM sigterm_timeout s later, SIGKILL sigkill_timeout s
+    # after that; each the attribute, or the launch configuration of that name (an
+    # argument `sigterm_timeout:=2`), or 5 s (launch's). The texts are launch's, for its
+    # "failed to terminate '5' seconds" lines.
+    texts = {}
+    for key in ("sigterm_timeout", "sigkill_timeout"):
+        if key in body:
+            if body[key] < 0.0:
+                raise where.error(f"{key} {body[key]} is negative")
+            texts[key] = str(body[key])
+        else:
+            texts[key] = scope.configs.get(key, "5")
+        try:
+            if not float(texts[key]) >= 0.0:
+                raise ValueError
+        except ValueError:
+            raise where.error(f"{key} '{texts[key]}' is not a number of seconds >= 0") \
+                from None
+    out["stop_after"] = (texts["sigterm_timeout"], float(texts["sigterm_timeout"]),
+                         str(float(texts["sigterm_timeout"]) + float(texts["sigkill_timeout"])),
+                         float(texts["sigterm_timeout"]) + float(texts["sigkill_timeout"]))
     if "on_exit" in body:
         action = substitute(body["on_exit"], scope, where)
         if action != "shutdown":
@@ -789,7 +812,6 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
 
 
 _SCREEN_LOCK = threading.Lock()
-STOP_WAIT_S = 5.0  # after each stop signal (launch: sigterm_timeout, sigkill_timeout)
 
 
 def say(line: str) -> None:
@@ -1032,28 +1054,34 @@ def supervise(entities: list[dict], log: LaunchLog, debug: bool = False) -> int:
         name = {signal.SIGINT: "user interrupted with ctrl-c (SIGINT)"}.get(
             received[0], f"signal {signal.Signals(received[0]).name} received")
         log.say(f"[WARNING] [launch]: {name}")
-    # launch's escalation (sigterm_timeout 5, sigkill_timeout 5), with its lines
-    escalation = ((signal.SIGINT, None), (signal.SIGTERM, "'5' seconds after receiving "
-                  "'SIGINT', escalating to 'SIGTERM'"), (signal.SIGKILL, "'10.0' seconds "
-                  "after receiving 'SIGTERM', escalating to 'SIGKILL'"))
-    for sig, late in escalation:
+    # launch's escalation, with its lines: SIGINT to each (newest first), SIGTERM
+    # sigterm_timeout s later, SIGKILL sigterm_timeout + sigkill_timeout s after the SIGINT
+    report_ended()
+    stopping = [[label, p, ent["stop_after"], 0] for label, p, _, ent in reversed(procs)
+                if p.poll() is None]  # (label, process, timeouts, signals sent so far)
+    since = time.monotonic()
+    while stopping:
+        waited = time.monotonic() - since
+        for item in stopping:
+            label, p, (term_text, term_s, kill_text, kill_s), _ = item
+            while item[3] < 3 and waited >= (0.0, term_s, kill_s)[item[3]] \
+                    and p.poll() is None:
+                sig = (signal.SIGINT, signal.SIGTERM, signal.SIGKILL)[item[3]]
+                if item[3]:
+                    log.say(f"[ERROR] [{label}]: process[{label}] failed to terminate '"
+                            f"{(term_text, kill_text)[item[3] - 1]}' seconds after receiving "
+                            f"'{('SIGINT', 'SIGTERM')[item[3] - 1]}', escalating to "
+                            f"'{signal.Signals(sig).name}'")
+                log.say(f"[INFO] [{label}]: sending signal '{signal.Signals(sig).name}' to "
+                        f"process[{label}]")
+                item[3] += 1
+                try:
+                    os.killpg(p.pid, sig)
+                except ProcessLookupError:
+                    pass
+        time.sleep(0.05)
         report_ended()
-        alive = [(label, p) for label, p, _, _ in procs if p.poll() is None]
-        if not alive:
-            break
-        for label, p in reversed(alive):
-            if late:
-                log.say(f"[ERROR] [{label}]: process[{label}] failed to terminate {late}")
-            log.say(f"[INFO] [{label}]: sending signal '{signal.Signals(sig).name}' to "
-                    f"process[{label}]")
-            try:
-                os.killpg(p.pid, sig)
-            except ProcessLookupError:
-                pass
-        end = time.monotonic() + STOP_WAIT_S
-        while time.monotonic() < end and any(p.poll() is None for _, p in alive):
-            time.sleep(0.05)
-            report_ended()
+        stopping = [item for item in stopping if item[1].poll() is None]
     for _, p, _, _ in procs:
         p.wait()
     report_ended()

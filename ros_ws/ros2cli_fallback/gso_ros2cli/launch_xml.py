@@ -23,7 +23,8 @@ CHILD_LISTS = {
 }
 HOLDS_ENTITIES = {"launch", "group", "timer"}
 BOOLS = {"scoped", "forwarding"}
-NUMBERS = {"respawn_delay": float, "respawn_max_retries": int}  # (launch_xml converts them)
+NUMBERS = {"respawn_delay": float, "respawn_max_retries": int,  # (launch_xml converts them)
+           "sigterm_timeout": float, "sigkill_timeout": float}
 MAX_DEPTH = 100  # (read recursively: a deeper file is refused, not a RecursionError)
 
 

@@ -258,3 +258,25 @@
   launch: |
     launch:
     - executable: {cmd: "echo 1", on_exit: restart}
+- case: "sigterm_timeout: a process that ignores SIGINT gets SIGTERM sooner, the others as before"
+  interrupt: 1.5
+  launch: |
+    launch:
+    - executable: {cmd: "python3 -c 'import signal, time\nsignal.signal(2, signal.SIG_IGN)\nprint(\"deaf\", flush=True)\nwhile True: time.sleep(1)'", name: deaf, output: screen, sigterm_timeout: 1.0}
+    - executable: {cmd: "sleep 30", name: sl}
+- case: "sigterm_timeout and sigkill_timeout as launch arguments"
+  interrupt: 1.5
+  args: ["sigterm_timeout:=1", "sigkill_timeout:=0.5"]
+  launch: |
+    launch:
+    - executable: {cmd: "python3 -c 'import signal, time\nsignal.signal(2, signal.SIG_IGN)\nsignal.signal(15, signal.SIG_IGN)\nprint(\"stubborn\", flush=True)\nwhile True: time.sleep(1)'", name: stub, output: screen}
+- case: "sigkill_timeout an int"
+  launch: |
+    launch:
+    - executable: {cmd: "echo 1", sigkill_timeout: 1}
+- case: "xml: sigterm_timeout and sigkill_timeout"
+  interrupt: 1.5
+  xml: |
+    <launch>
+      <executable cmd="python3 -c 'import signal, time&#10;signal.signal(2, signal.SIG_IGN)&#10;signal.signal(15, signal.SIG_IGN)&#10;print(&quot;x&quot;, flush=True)&#10;while True: time.sleep(1)'" name="x" output="screen" sigterm_timeout="0.5" sigkill_timeout="0.5"/>
+    </launch>
