@@ -193,10 +193,9 @@ def pytest_configure(config):
         import tempfile
         config._gso_locks = tempfile.mkdtemp(prefix="gso-test-locks-")
         os.environ[LOCKS] = f"{token}|{config._gso_locks}"
-    # the ROS log files of everything the run starts (rcl's file per node, each launch's
-    # folder) in a folder of the run's, not the user's ~/.ros/log (some 300 files a run)
-    if not (folder and creator == parent):
-        import tempfile
+        # the ROS log files of everything the run starts (rcl's file per node, each
+        # launch's folder) in a folder of the run's, not the user's ~/.ros/log (some 300
+        # files a run); its workers write there too
         config._gso_ros_log = tempfile.mkdtemp(prefix="gso-test-ros-log-")
         os.environ["ROS_LOG_DIR"] = config._gso_ros_log
     config._gso_token = token

@@ -76,7 +76,7 @@ def test_bw_delay_and_verbose_list_measure_the_graph(graph):
                              timeout=60)
         assert res.returncode == 0, res.stdout + res.stderr
         return res.stdout
-    out = run("topic", "bw", "/cli_js", "--duration", "2.5")
+    out = run("topic", "bw", "/cli_js", "--duration", "3.5")
     assert out.startswith("Subscribed to [/cli_js]\n"), out
     found = re.findall(r"([\d.]+) (B|KB|MB)/s from (\d+) messages\n\tMessage size mean: "
                        r"([\d.]+) (B|KB|MB) min: ([\d.]+) (B|KB|MB) max: ([\d.]+) (B|KB|MB)",
@@ -88,7 +88,7 @@ def test_bw_delay_and_verbose_list_measure_the_graph(graph):
     assert 0.5 * 10 * size <= _bytes(rate, unit) <= 1.6 * 10 * size, (out, size)
 
     before = time.time()
-    out = run("topic", "delay", "/cli_js", "--duration", "2.2")
+    out = run("topic", "delay", "/cli_js", "--duration", "3.0")
     delays = [float(x) for x in re.findall(r"average delay: ([\d.]+)\n\tmin: [\d.]+s max: "
                                            r"[\d.]+s std dev: [\d.]+s window: \d+", out)]
     assert delays, out
@@ -129,7 +129,7 @@ def test_hz_counts_only_what_its_filter_passes(graph):
     rates = {}
     for expr in ("m.position[0] > 0", "m.position[0] < 0"):
         res = subprocess.run([ros2, "topic", "hz", "/cli_js", "--filter", expr, "--duration",
-                              "2.5"], env=graph, capture_output=True, text=True, timeout=60)
+                              "3.5"], env=graph, capture_output=True, text=True, timeout=60)
         assert res.returncode == 0, res.stdout + res.stderr
         rates[expr] = [float(x) for x in re.findall(r"average rate: ([\d.]+)", res.stdout)]
     assert rates["m.position[0] > 0"] and 5 <= rates["m.position[0] > 0"][-1] <= 15, rates

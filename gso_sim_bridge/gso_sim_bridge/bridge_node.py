@@ -239,7 +239,7 @@ class SimBridge(Node):
             response.success, response.message = False, "single step needs the bridge paused"
             return response
         held, self._held = self._held, None  # lock-step: the controller's answer, if it came
-        self._advance(self._motor if held is None or self.mode != "lockstep" else held)
+        self._advance(self._motor if held is None else held)
         response.success, response.message = True, f"stepped to {self.sim_ns / 1e9:.3f} s"
         return response
 

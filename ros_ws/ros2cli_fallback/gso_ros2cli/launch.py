@@ -39,6 +39,7 @@ from ament_index_python.packages import (
 from gso_msgs_py.stops import StopFlag, dies_with_me, on_stop
 
 from .errors import CliError
+from .launch_xml import NUMBERS
 
 
 def add_parser(sub):
@@ -369,10 +370,8 @@ SCALARS = (str, int, float, bool, type(None))
 TEXT = {"if", "unless", "name", "default", "description", "value", "namespace", "file",
         "pkg", "exec", "exec_name", "output", "cmd", "cwd", "message", "launch-prefix",
         "respawn", "on_exit"}
-# what launch_yaml reads as a number of exactly this type (an int for a float is its
-# TypeError; XML's text is converted: launch_xml.py)
-NUMBERS = {"respawn_delay": float, "respawn_max_retries": int, "sigterm_timeout": float,
-           "sigkill_timeout": float}
+# (NUMBERS, from launch_xml.py, which converts XML's text to them: what launch_yaml reads
+# as a number of exactly that type - an int for a float is its TypeError)
 
 
 def _check(kind: str, body: dict, where: Where) -> None:
@@ -605,7 +604,7 @@ def _lifecycle(body: dict, scope: Scope, where: Where) -> dict:
     # after that; each the attribute, or the launch configuration of that name (an
     # argument `sigterm_timeout:=2`), or 5 s (launch's). The texts are launch's, for its
     # "failed to terminate '5' seconds" lines.
-    texts = {}
+    texts, seconds = {}, {}
     for key in ("sigterm_timeout", "sigkill_timeout"):
         if key in body:
             if body[key] < 0.0:
@@ -614,14 +613,15 @@ def _lifecycle(body: dict, scope: Scope, where: Where) -> dict:
         else:
             texts[key] = scope.configs.get(key, "5")
         try:
-            if not float(texts[key]) >= 0.0:
+            seconds[key] = float(texts[key])
+            if not seconds[key] >= 0.0:
                 raise ValueError
         except ValueError:
             raise where.error(f"{key} '{texts[key]}' is not a number of seconds >= 0") \
                 from None
-    out["stop_after"] = (texts["sigterm_timeout"], float(texts["sigterm_timeout"]),
-                         str(float(texts["sigterm_timeout"]) + float(texts["sigkill_timeout"])),
-                         float(texts["sigterm_timeout"]) + float(texts["sigkill_timeout"]))
+    kill_s = seconds["sigterm_timeout"] + seconds["sigkill_timeout"]  # (after the SIGINT)
+    out["stop_after"] = (texts["sigterm_timeout"], seconds["sigterm_timeout"], str(kill_s),
+                         kill_s)
     if "on_exit" in body:
         action = substitute(body["on_exit"], scope, where)
         if action != "shutdown":

@@ -23,8 +23,10 @@ CHILD_LISTS = {
 }
 HOLDS_ENTITIES = {"launch", "group", "timer"}
 BOOLS = {"scoped", "forwarding"}
-NUMBERS = {"respawn_delay": float, "respawn_max_retries": int,  # (launch_xml converts them)
-           "sigterm_timeout": float, "sigkill_timeout": float}
+# attributes that are numbers (launch_xml converts their text; launch.py's YAML reader wants
+# exactly that type, as launch_yaml)
+NUMBERS = {"respawn_delay": float, "respawn_max_retries": int, "sigterm_timeout": float,
+           "sigkill_timeout": float}
 MAX_DEPTH = 100  # (read recursively: a deeper file is refused, not a RecursionError)
 
 

@@ -311,9 +311,20 @@ def _compile_filter(expr: str | None):
     return test
 
 
+def _mean_std(values: list) -> tuple[float, float]:
+    mean = sum(values) / len(values)
+    return mean, math.sqrt(sum((v - mean) ** 2 for v in values) / len(values))
+
+
+def _deadline(args) -> float:
+    """When --duration (counted from the command's start) ends: never without it."""
+    return time.monotonic() + (args.duration if args.duration else math.inf)
+
+
 def _hz(cli, args) -> int:
     """As ros2topic's hz: the rate over the last `window` arrivals, every second; on the
     node's clock (sim time with -s) unless --wall-time."""
+    end = _deadline(args)
     topic, cls = _resolve(cli, args)
     test = _compile_filter(args.filter_expr)
     stamps: list[float] = []
@@ -330,27 +341,24 @@ def _hz(cli, args) -> int:
             del stamps[:-args.window]
     cli.node.create_subscription(cls, topic, on_msg, qos_for_topic(cli.node, topic, depth=100))
 
-    def report() -> None:
-        window = stamps[-args.window:]
-        if len(window) < 2:
+    def report() -> None:  # (stamps: the last `window` arrivals, trimmed as they come)
+        if len(stamps) < 2:
             print("no new messages")
             return
-        gaps = [b - a for a, b in zip(window, window[1:], strict=False)]
-        mean = sum(gaps) / len(gaps)
+        gaps = [b - a for a, b in zip(stamps, stamps[1:], strict=False)]
+        mean, std = _mean_std(gaps)
         if mean <= 0:  # (sim time standing still)
             print("no new messages")
             return
-        std = math.sqrt(sum((g - mean) ** 2 for g in gaps) / len(gaps))
         print(f"average rate: {1.0 / mean:.3f}\n\tmin: {min(gaps):.3f}s max: "
-              f"{max(gaps):.3f}s std dev: {std:.5f}s window: {len(window)}", flush=True)
-    return _report_each_second(cli, args, report)
+              f"{max(gaps):.3f}s std dev: {std:.5f}s window: {len(stamps)}", flush=True)
+    return _report_each_second(cli, end, report)
 
 
-def _wait_for_type(cli, args):
+def _wait_for_type(cli, args, end: float):
     """The topic and its message class, waiting until it is published (as ros2topic's bw
-    and delay wait)."""
+    and delay wait) or `end`: then the class is None."""
     topic = _topic(args.topic_name)
-    end = time.monotonic() + (args.duration if args.duration else math.inf)
     tname = None
     while tname is None:
         tname = topic_type(cli, topic, timeout=max(0.0, min(2.0, end - time.monotonic())))
@@ -359,8 +367,7 @@ def _wait_for_type(cli, args):
     return topic, get_interface(tname)
 
 
-def _report_each_second(cli, args, report) -> int:
-    end = time.monotonic() + (args.duration if args.duration else math.inf)
+def _report_each_second(cli, end: float, report) -> int:
     next_report = time.monotonic() + 1.0
     while time.monotonic() < end:
         cli.executor.spin_once(timeout_sec=0.01)
@@ -374,7 +381,8 @@ def _bw(cli, args) -> int:
     """As ros2topic's bw: the serialized sizes of the last `window` messages, and bytes per
     second from the first of them to now, every second (B, KB or MB by the rate)."""
     from rclpy.qos import qos_profile_sensor_data
-    topic, cls = _wait_for_type(cli, args)
+    end = _deadline(args)
+    topic, cls = _wait_for_type(cli, args, end)
     if cls is None:  # (--duration passed before anyone published it)
         return 0
     seen: list[tuple[float, int]] = []
@@ -398,13 +406,14 @@ def _bw(cli, args) -> int:
         print(f"{text(rate)}/s from {len(sizes)} messages\n\tMessage size mean: "
               f"{text(sum(sizes) / len(sizes))} min: {text(min(sizes))} max: "
               f"{text(max(sizes))}", flush=True)
-    return _report_each_second(cli, args, report)
+    return _report_each_second(cli, end, report)
 
 
 def _delay(cli, args) -> int:
     """As ros2topic's delay: the node's clock (sim time with -s) minus each message's
     header stamp over the last `window` messages, every second."""
-    topic, cls = _wait_for_type(cli, args)
+    end = _deadline(args)
+    topic, cls = _wait_for_type(cli, args, end)
     if cls is None:
         return 0
     if "header" not in cls.get_fields_and_field_types():
@@ -430,12 +439,11 @@ def _delay(cli, args) -> int:
             print("no new messages", flush=True)
             return
         state["new"] = False
-        mean = sum(delays) / len(delays)
-        std = math.sqrt(sum((d - mean) ** 2 for d in delays) / len(delays))
+        mean, std = _mean_std(delays)
         print(f"average delay: {mean * 1e-9:.3f}\n\tmin: {min(delays) * 1e-9:.3f}s max: "
               f"{max(delays) * 1e-9:.3f}s std dev: {std * 1e-9:.5f}s window: "
               f"{len(delays)}", flush=True)
-    return _report_each_second(cli, args, report)
+    return _report_each_second(cli, end, report)
 
 
 def _info(cli, args) -> int:
