@@ -101,9 +101,10 @@ def test_node_list_info_topic_list_service_list_and_interface_show(ros):
 
 
 def test_launch_starts_all_nodes_and_sigint_stops_them_all(ros):
+    # (gamma in exponent form: rcl reads it as the double it is, as under the real launch)
     proc = subprocess.Popen(["ros2", "launch", "gso_experiments", "scenario.launch.yaml",
                              "scenario:=twowheeled_cross_motor", "mode:=lockstep",
-                             "gamma:=0.05"], env=ros_env(ros.domain), stdout=subprocess.PIPE,
+                             "gamma:=5e-2"], env=ros_env(ros.domain), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
     try:
         for name in ("sim_bridge", "homeokinetic", "teacher"):

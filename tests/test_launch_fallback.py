@@ -62,17 +62,17 @@ launch:
          param: [{name: tag, value: "$(var x)-$(var y)"}]}
 """
     inner, outer = resolve(tmp_path, text)
-    assert "__ns:=/robot1" in inner["cmd"] and 'tag:="inner"' in inner["cmd"]
+    assert "__ns:=/robot1" in inner["cmd"] and 'tag:=inner' in inner["cmd"]
     assert not any(a.startswith("__ns:=") for a in outer["cmd"])
-    assert 'tag:="outer-leaked"' in outer["cmd"]
+    assert 'tag:=outer-leaked' in outer["cmd"]
     # a group whose value is the plain list of its children (the Jazzy docs' form; it was
     # refused: "'group' needs attributes"): scoped, as with children:
     listed = text.replace("- group:\n    children:\n", "- group:\n")
     inner, outer = resolve(tmp_path, listed.replace(
         "- group:\n    scoped: false\n    children:\n    - let: {name: y, value: leaked}\n",
         "- let: {name: y, value: leaked}\n"))
-    assert "__ns:=/robot1" in inner["cmd"] and 'tag:="inner"' in inner["cmd"]
-    assert 'tag:="outer-leaked"' in outer["cmd"]
+    assert "__ns:=/robot1" in inner["cmd"] and 'tag:=inner' in inner["cmd"]
+    assert 'tag:=outer-leaked' in outer["cmd"]
 
 
 def test_param_types_nested_params_ros_args_env_and_output_are_honoured(tmp_path):
@@ -92,7 +92,7 @@ launch:
 """
     (node,) = resolve(tmp_path, text)
     cmd = node["cmd"]
-    assert "gamma:=1.0" in cmd and 'motor_names:=["a", "b"]' in cmd and "group.inner:=3" in cmd
+    assert "gamma:=1.0" in cmd and 'motor_names:=[a, b]' in cmd and "group.inner:=3" in cmd
     assert cmd[-2:] == ["--log-level", "debug"]
     assert node["env"]["GSO_TEST_VAR"] == "from-set-env" and node["env"]["GSO_OTHER"] == "1"
     assert node["output"] == "screen"
@@ -412,3 +412,31 @@ def test_print_shows_what_would_run_and_debug_says_each_command(tmp_path):
     assert debug == ["[DEBUG] [say-1]: cmd ['echo', 'hi'], cwd None, env set "
                      "{'GSO_DEBUG_VAR': 'on'}, env unset []"], lines
     assert "[say-1] hi" in lines
+
+
+@pytest.mark.parametrize("gamma", [
+    "x' + str(__import__('os').system('touch PWN')) + '", "0.1'", '"; touch PWN; "'])
+def test_the_scenario_file_never_runs_a_launch_argument_as_code(tmp_path, gamma):
+    """scenario.launch.yaml compares gamma as text ($(equals)); it evaluated it as Python
+    ($(eval "'$(var gamma)' != ''")), so a gamma could run code, even under -p."""
+    env = {**ros_env(1), "ROS_LOG_DIR": str(tmp_path / "logs")}
+    res = subprocess.run(["ros2", "launch", "-p", "gso_experiments", "scenario.launch.yaml",
+                          f"gamma:={gamma}"], env=env, cwd=tmp_path, capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert not (tmp_path / "PWN").exists()
+    controller = [x for x in res.stdout.splitlines() if "homeokinetic" in x]
+    assert len(controller) == 1 and "gamma:=" in controller[0], res.stdout
+
+
+def test_equals_compares_as_launch_does(tmp_path):
+    """$(equals a b) / $(not-equals a b): truth values as truth values, numbers as floats
+    (math.isclose), the rest as text (launch 3.4's EqualsSubstitution)."""
+    cases = [("true", "1", True), ("False", "0", True), ("1.0", "1", True),
+             ("1e-3", "0.001", True), ("abc", "abc", True), ("abc", "ABC", False),
+             ("gamma=", "gamma=", True), ("gamma=0.1", "gamma=", False), ("nan", "nan", False)]
+    lines = "".join(f"- executable: {{cmd: 'echo $(equals {a} {b}) $(not-equals {a} {b})', "
+                    f"name: c{k}}}\n" for k, (a, b, _) in enumerate(cases))
+    ents = resolve(tmp_path, "launch:\n" + lines)
+    got = [e["cmd"][1:] for e in ents]
+    assert got == [[str(same).lower(), str(not same).lower()] for _, _, same in cases]

@@ -31,12 +31,14 @@ launch:
     - {name: duration, value: $(var duration)}
     - {name: real_time_factor, value: $(var real_time_factor)}
     - {name: start_paused, value: $(var start_paused)}
-# the controller: one entry with gamma from the params file, one with the gamma given
+# the controller: one entry with gamma from the params file, one with the gamma given.
+# gamma is compared as text, never evaluated (its text may be anything a user types); the
+# "gamma=" prefix because launch 3.4 reads an empty quoted argument '' as the text '[]'.
 - node:
     pkg: gso_controller
     exec: homeokinetic
     name: homeokinetic
-    unless: $(eval "'$(var gamma)' != ''")
+    if: $(equals 'gamma=$(var gamma)' gamma=)
     param:
     - {from: $(var params_file)}
     - {name: mode, value: $(var mode)}
@@ -46,7 +48,7 @@ launch:
     pkg: gso_controller
     exec: homeokinetic
     name: homeokinetic
-    if: $(eval "'$(var gamma)' != ''")
+    unless: $(equals 'gamma=$(var gamma)' gamma=)
     param:
     - {from: $(var params_file)}
     - {name: mode, value: $(var mode)}

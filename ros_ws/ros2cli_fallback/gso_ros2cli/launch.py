@@ -20,6 +20,7 @@ signal and saves its state).
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import shlex
@@ -259,7 +260,7 @@ def command_line(text, scope: Scope, where: Where) -> list[str]:
 
 _ARGS = {"var": (1, 1), "env": (1, 2), "find-pkg-share": (1, 1),
          "find-pkg-prefix": (1, 1), "eval": (1, 2), "dirname": (0, 0), "filename": (0, 0),
-         "not": (1, 1), "and": (2, 2), "or": (2, 2)}
+         "not": (1, 1), "and": (2, 2), "or": (2, 2), "equals": (2, 2), "not-equals": (2, 2)}
 
 
 def _evaluate(kind: str, args: list[str], scope: Scope, where: Where) -> str:
@@ -304,12 +305,26 @@ def _evaluate(kind: str, args: list[str], scope: Scope, where: Where) -> str:
         return os.path.dirname(os.path.abspath(where.path))
     if kind == "filename":
         return os.path.basename(where.path)
+    if kind in ("equals", "not-equals"):
+        return str(_equal(*args) == (kind == "equals")).lower()
     if kind in ("not", "and", "or"):
         values = [_truth(v, where) for v in args]
         if kind == "not":
             return str(not values[0]).lower()
         return str(all(values) if kind == "and" else any(values)).lower()
     raise where.error(f"substitution $({kind} ...) is not supported by this launcher")
+
+
+def _equal(left: str, right: str) -> bool:
+    """launch's $(equals a b): two condition values compare as truth values, two numbers
+    as floats (math.isclose), anything else as text."""
+    truths = ("true", "1", "false", "0")
+    if left.lower() in truths and right.lower() in truths:
+        return (left.lower() in ("true", "1")) == (right.lower() in ("true", "1"))
+    try:
+        return math.isclose(float(left), float(right))
+    except ValueError:
+        return left == right
 
 
 def _truth(text: str, where: Where) -> bool:
@@ -333,12 +348,14 @@ def _yaml_value(text: str):
 
 
 def _ros_value(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str) or (isinstance(value, list) and value and
-                                  isinstance(value[0], str)):
-        return json.dumps(value)  # quoted: rcl reads '100' as the string it is
-    return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip()
+    """A parameter value as the node's rcl reads it from launch_ros: launch_ros writes
+    the value with PyYAML into a params file, rcl's YAML parser reads it. So a text is
+    plain where PyYAML leaves it plain and rcl types it (the text '1e-3', which PyYAML
+    does not take for a number, reaches the node as the double 0.001, as upstream), and
+    quoted where PyYAML would read it as another type ('100', 'true' stay texts)."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=float("inf"),
+                          allow_unicode=True).strip()
+    return text.removesuffix("...").strip()
 
 
 # The YAML frontend's vocabulary this launcher implements, by entity: its attributes.
