@@ -440,3 +440,19 @@ def test_equals_compares_as_launch_does(tmp_path):
     ents = resolve(tmp_path, "launch:\n" + lines)
     got = [e["cmd"][1:] for e in ents]
     assert got == [[str(same).lower(), str(not same).lower()] for _, _, same in cases]
+
+
+def test_launch_arguments_are_read_by_ros2launchs_rule(tmp_path):
+    """`name:=` alone is malformed (ros2launch refuses it; it was taken as an empty
+    value); `a:=b:=` gives a the value 'b:='."""
+    launch = tmp_path / "a.launch.yaml"
+    launch.write_text("launch:\n- arg: {name: a, default: x}\n"
+                      "- executable: {cmd: \"echo $(var a)\", name: say}\n")
+    env = {**ros_env(1), "ROS_LOG_DIR": str(tmp_path / "logs")}
+    for bad in ("a:=", ":=b", "a"):
+        res = subprocess.run(["ros2", "launch", "-p", str(launch), bad], env=env,
+                             capture_output=True, text=True, timeout=60)
+        assert res.returncode == 1 and f"malformed launch argument '{bad}'" in res.stderr, \
+            (bad, res.stdout, res.stderr)
+    (node,) = resolve(tmp_path, launch.read_text(), a="b:=")
+    assert node["cmd"] == ["echo", "b:="]

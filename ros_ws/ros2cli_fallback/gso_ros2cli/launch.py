@@ -928,8 +928,12 @@ def main(args) -> int:
         os.environ["OVERRIDE_LAUNCH_PROCESS_OUTPUT"] = "both"
     cli_args = {}
     for item in rest:
-        if ":=" not in item:
-            raise CliError(f"launch: malformed launch argument '{item}', expected name:=value")
+        # (ros2launch's rule: a ':=', not first, and not last unless there is another one;
+        # 'empty:=' is malformed, 'a:=b:=' gives a the value 'b:=')
+        count = item.count(":=")
+        if not count or item.startswith(":=") or (count == 1 and item.endswith(":=")):
+            raise CliError(f"launch: malformed launch argument '{item}', expected format "
+                           "'<name>:=<value>'")
         k, v = item.split(":=", 1)
         cli_args[k] = v
     if args.launch_prefix is not None:  # (ros2launch: as the last launch arguments)
