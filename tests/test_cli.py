@@ -392,6 +392,19 @@ def test_param_load_applies_a_params_file_and_topic_pub_delivers_a_message(ros, 
     assert res.stdout.splitlines() == ["Set parameter gamma successful"], res
     assert res.stderr.startswith("Set parameter deep.deeper.x failed"), res.stderr
     assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.3
+    # only the node's sections: another node's is never applied (it was, "successful")
+    f.write_text("/sim_bridge:\n  ros__parameters: {use_sim_time: true, gamma: 5.0}\n")
+    res = ros2(ros, "param", "load", "/homeokinetic", str(f))
+    assert res.returncode == 1 and "does not contain parameters for /homeokinetic" in \
+        res.stderr, res
+    f.write_text("/sim_bridge:\n  ros__parameters: {gamma: 5.0}\n"
+                 "/**/homeokinetic:\n  ros__parameters: {gamma: 0.4}\n"
+                 "/**:\n  ros__parameters: {gamma: 0.6, eps_a: 0.04}\n")
+    res = ros2(ros, "param", "load", "/homeokinetic", str(f))
+    assert res.stdout.splitlines() == ["Set parameter gamma successful",
+                                       "Set parameter eps_a successful"], res
+    assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.6  # (file order)
+    assert ros.probe.get_parameter("homeokinetic", "eps_a") == 0.04
     got = []
     ros.probe.node.create_subscription(JointState, "/probe_in", got.append, contract.RELIABLE)
     res = ros2(ros, "topic", "pub", "--once", "/probe_in", "sensor_msgs/msg/JointState",

@@ -191,9 +191,9 @@ def _set(cli, node, pairs) -> int:
 
 
 def _load(cli, node, path, use_wildcard: bool = True) -> int:
-    """As ros2param's load: every section of the file (and '/**' unless told not to),
-    nested names flattened to a.b.c by rclpy's own reader, set in one call, one line per
-    parameter."""
+    """As ros2param's load: the node's sections of the file (its own, and those whose
+    wildcard matches it unless told not to), nested names flattened to a.b.c by rclpy's
+    own reader, set in one call, one line per parameter."""
     from rclpy.parameter import parameter_dict_from_yaml_file
     try:
         with open(path, "rb") as f:
@@ -209,10 +209,21 @@ def _load(cli, node, path, use_wildcard: bool = True) -> int:
             for v in doc.values()):
         raise CliError(f"{path} is not a parameter file (expected a mapping "
                        "'<node>: {ros__parameters: {...}}')")
-    try:
-        params = list(parameter_dict_from_yaml_file(path, use_wildcard).values())
-    except (RuntimeError, TypeError, ValueError, AttributeError) as exc:
-        raise CliError(f"{path}: {' '.join(str(exc).split())}") from None
+    sections = _sections_for(doc, node, use_wildcard)
+    if not sections:
+        raise CliError(f"Param file does not contain parameters for {node}, only for nodes: "
+                       f"{list(doc)}")
+    merged: dict = {}
+    for key in sections:  # (the wildcard ones first: the node's own replace theirs)
+        merged.update(doc[key]["ros__parameters"])
+    import tempfile
+    with tempfile.NamedTemporaryFile("w", suffix=".yaml") as one:
+        yaml.safe_dump({node: {"ros__parameters": merged}}, one, sort_keys=False)
+        one.flush()
+        try:
+            params = list(parameter_dict_from_yaml_file(one.name).values())
+        except (RuntimeError, TypeError, ValueError, AttributeError) as exc:
+            raise CliError(f"{path}: {' '.join(str(exc).split())}") from None
     if not params:
         raise CliError(f"Param file does not contain parameters for {node}")
     res = cli.call(SetParameters, f"{node}/set_parameters",
@@ -223,6 +234,25 @@ def _load(cli, node, path, use_wildcard: bool = True) -> int:
             msg += ": " + r.reason
         print(msg, file=sys.stdout if r.successful else sys.stderr)
     return 0
+
+
+def _sections_for(doc: dict, node: str, use_wildcard: bool) -> list[str]:
+    """The file's sections that are the node's, as rcl matches a node to them: its full
+    name (with or without the leading '/'), and with use_wildcard the patterns ('/**'
+    any number of name tokens, '*' one); wildcard sections first, then its own, each in
+    file order. (ros2param of Jazzy sets every section of the file on the node, another
+    node's too: ros2cli #863; the later ros2param loads only the node's.)"""
+    own, matched = [], []
+    for key in doc:
+        name = str(key) if str(key).startswith("/") else "/" + str(key)
+        if name == node:
+            own.append(key)
+        elif use_wildcard and "*" in name:
+            pattern = "".join("(/[^/]+)*" if t == "**" else "/[^/]+" if t == "*" else
+                              "/" + re.escape(t) for t in name.strip("/").split("/"))
+            if re.fullmatch(pattern, node):
+                matched.append(key)
+    return matched + own
 
 
 def _print_descriptor(d) -> None:
