@@ -38,8 +38,8 @@ def meta_of(bag) -> dict:
     return yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
 
 
-def recorder(ros, bag, preexec=None) -> subprocess.Popen:
-    return subprocess.Popen(["ros2", "bag", "record", "-o", str(bag), "/probe_data"],
+def recorder(ros, bag, preexec=None, *flags: str) -> subprocess.Popen:
+    return subprocess.Popen(["ros2", "bag", "record", "-o", str(bag), *flags, "/probe_data"],
                             env=ros_env(ros.domain), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True,
                             preexec_fn=preexec)
@@ -125,16 +125,20 @@ def test_a_closed_terminal_finishes_the_recording_and_stops_the_player_cleanly(r
     _, err = play.communicate(timeout=30)
     assert play.returncode == 0 and "Traceback" not in err, (play.returncode, err)
 
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
 def test_a_write_error_stops_the_recording_with_one_line_and_keeps_what_was_written(
-        ros, tmp_path):
-    """(`ulimit -f` mid-recording: a traceback, no metadata, 0 readable messages.)"""
+        ros, tmp_path, storage):
+    """(`ulimit -f` mid-recording: a traceback, no metadata, 0 readable messages; sqlite3:
+    a traceback and metadata.yaml with `files: []` beside the .db3.)"""
     bag = tmp_path / "bag"
     limit = 96 * 1024
 
     def small_files():
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
-    rec = recorder(ros, bag, small_files)
-    publish(ros, 400, width=64)  # ~0.5 MB of random doubles: far beyond the limit
+    rec = recorder(ros, bag, small_files, "-s", storage)
+    # ~0.5 MB of random doubles: far beyond the limit (sqlite3: smaller messages, as its
+    # write-ahead log grows by whole pages at every commit, once a second)
+    publish(ros, 400, width=64 if storage == "mcap" else 8)
     try:
         _, err = rec.communicate(timeout=30)
     except subprocess.TimeoutExpired:
@@ -142,9 +146,15 @@ def test_a_write_error_stops_the_recording_with_one_line_and_keeps_what_was_writ
         pytest.fail("the recorder went on after the write error: " + rec.communicate()[1])
     assert rec.returncode == 1
     line = one_line(err)
-    assert "Writing" in line and "File too large" in line, line
-    kept = readable(bag / "bag_0.mcap")
+    assert "Writing" in line and ("File too large" in line or "disk I/O error" in line), line
+    if storage == "mcap":
+        kept = readable(bag / "bag_0.mcap")
+    else:
+        import sqlite3
+        with sqlite3.connect(f"file:{bag / 'bag_0.db3'}?mode=ro", uri=True) as db:
+            kept = db.execute("SELECT COUNT(*) FROM messages").fetchone()[0]
     assert kept > 0 and meta_of(bag)["message_count"] == kept
+    assert [f["path"] for f in meta_of(bag)["files"]] == [f"bag_0.{storage.replace('sqlite3', 'db3')}"]
 
 
 @pytest.fixture

@@ -106,3 +106,84 @@ def test_a_topic_without_messages_has_its_channel_in_the_mcap_file(ros, tmp_path
     assert meta["message_count"] == 0
     assert [t["topic_metadata"]["name"] for t in meta["topics_with_message_count"]] == \
         ["/probe_quiet"]
+
+
+def rosbags_sqlite3_bag(bag, n: int = 20) -> None:
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    ts = typestore()
+    text = ts.types["std_msgs/msg/String"]
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.SQLITE3) as w:
+        conn = w.add_connection("/probe_text", text.__msgtype__, typestore=ts)
+        for k in range(n):
+            w.write(conn, 10**18 + k * 20_000_000,
+                    ts.serialize_cdr(text(data=f"m{k}"), text.__msgtype__))
+
+
+@pytest.mark.light
+def test_a_sqlite3_bag_whose_path_holds_uri_characters_reads_whole(tmp_path):
+    """'#', '?' and '%' in the path: the file was opened as a URI with the path unquoted,
+    so it read nothing ("no such table: topics") and created an empty file at the cut."""
+    bag = tmp_path / "x" / "a#b?c%41d"
+    bag.parent.mkdir()
+    rosbags_sqlite3_bag(tmp_path / "plain")  # (rosbags' own writer fails at such a path)
+    (tmp_path / "plain").rename(bag)
+    res = subprocess.run(["ros2", "bag", "reindex", str(bag)], env=ros_env(1),
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0 and "20 message(s)" in res.stdout, res
+    assert "WARN" not in res.stderr, res.stderr
+    assert sorted(p.name for p in tmp_path.joinpath("x").iterdir()) == ["a#b?c%41d"]
+
+
+@pytest.mark.light
+def test_a_locked_sqlite3_bag_is_said_locked_and_its_metadata_kept(tmp_path):
+    """A .db3 another connection holds (BEGIN EXCLUSIVE) is not damaged: reindex waits
+    5 s, then says it is locked, exit 1, metadata.yaml untouched (it wrote
+    message_count 0 for a bag of 20)."""
+    import sqlite3
+    bag = tmp_path / "locked"
+    rosbags_sqlite3_bag(bag)
+    before = (bag / "metadata.yaml").read_text()
+    holder = sqlite3.connect(next(bag.glob("*.db3")), isolation_level=None)
+    holder.execute("PRAGMA journal_mode=DELETE")
+    holder.execute("BEGIN EXCLUSIVE")
+    try:
+        res = subprocess.run(["ros2", "bag", "reindex", str(bag)], env=ros_env(1),
+                             capture_output=True, text=True, timeout=60)
+    finally:
+        holder.execute("ROLLBACK")
+        holder.close()
+    assert res.returncode == 1 and "is locked by another program" in res.stderr, res
+    assert len(res.stderr.strip().splitlines()) == 1 and "Traceback" not in res.stderr
+    assert (bag / "metadata.yaml").read_text() == before
+
+
+@pytest.mark.light
+def test_an_mcap_file_whose_channel_id_means_two_topics_is_skipped_with_a_warning(tmp_path):
+    """A file whose /js channel reuses /chatter's id: its /chatter messages were read as
+    JointStates on /js, without a word."""
+    from mcap.writer import Writer
+    bag = tmp_path / "dup"
+    bag.mkdir()
+    with open(bag / "dup_0.mcap", "wb") as f:
+        w = Writer(f)
+        w.start("ros2", "test")
+        s1 = w.register_schema("std_msgs/msg/String", "ros2msg", b"string data")
+        s2 = w.register_schema("sensor_msgs/msg/JointState", "ros2msg", b"float64[] position")
+        first = w.register_channel("/chatter", "cdr", s1)
+        for k in range(5):
+            w.add_message(first, k, b"\0\1\0\0\2\0\0\0a\0", k)
+        channels = w._Writer__channels  # (crafted: the next channel gets id 1 again)
+        kept = channels.pop(first)
+        again = w.register_channel("/js", "cdr", s2)
+        channels.setdefault(first, kept)
+        assert again == first
+        for k in range(5, 8):
+            w.add_message(again, k, b"\0\1\0\0\0\0\0\0", k)
+        w.finish()
+    res = subprocess.run(["ros2", "bag", "reindex", str(bag)], env=ros_env(1),
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res
+    assert "channel id 1 is defined twice (/chatter and /js)" in res.stderr, res.stderr
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["message_count"] == 0 and not meta["topics_with_message_count"] or all(
+        t["message_count"] == 0 for t in meta["topics_with_message_count"]), meta

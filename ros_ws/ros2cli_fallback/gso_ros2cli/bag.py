@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import sqlite3
 import sys
 import threading
 import time
@@ -507,9 +508,10 @@ def record(args) -> int:
             if bag.flush_due():  # what is on disk is a bag, counted, at every second
                 write_metadata(out, bag.metadata())
         meta = bag.finish()
-    except OSError as exc:  # disk full, file too large, the folder gone
+    except (OSError, sqlite3.Error) as exc:  # disk full, file too large, the folder gone
         bag.abandon()
-        print(f"[ERROR] [{args.node_name}]: Writing '{out}' failed: {exc.strerror or exc}. "
+        why = getattr(exc, "strerror", None) or exc
+        print(f"[ERROR] [{args.node_name}]: Writing '{out}' failed: {why}. "
               f"Recording stopped; what was written up to the last second is kept "
               f"(`ros2 bag reindex {out}` counts it).", file=sys.stderr, flush=True)
         try:

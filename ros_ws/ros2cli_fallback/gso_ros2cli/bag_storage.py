@@ -17,6 +17,7 @@ import yaml
 from ament_index_python.packages import get_package_share_directory
 
 from .common import get_interface
+from .errors import CliError
 
 METADATA_VERSION = 9  # rosbag2's metadata (Jazzy), as rosbag2_storage's yaml.hpp writes it
 SEPARATOR = "=" * 80
@@ -143,6 +144,12 @@ def read_mcap(path: Path, warn) -> Iterator:
             indexed = False  # no usable index: read it as a stream
         if indexed:
             f.seek(0)
+            twice = _channel_defined_twice(f, StreamReader, Channel)
+            if twice:
+                warn(f"{path.name}: channel id {twice[0]} is defined twice ({twice[1]} and "
+                     f"{twice[2]}): which topic its messages are on cannot be told; skipped")
+                return
+            f.seek(0)
             count = 0
             try:
                 for item in make_reader(f).iter_messages(log_time_order=True):
@@ -160,6 +167,13 @@ def read_mcap(path: Path, warn) -> Iterator:
                 if isinstance(record, Schema):
                     schemas[record.id] = record
                 elif isinstance(record, Channel):
+                    known = channels.get(record.id)
+                    if known is not None and _differ(known, record):
+                        warn(f"{path.name}: channel id {record.id} is defined twice "
+                             f"({known.topic} and {record.topic}): which topic its "
+                             f"messages are on cannot be told; {count} message(s) read "
+                             "before it, the rest skipped")
+                        return
                     channels[record.id] = record
                 elif isinstance(record, Message) and record.channel_id in channels:
                     count += 1
@@ -175,6 +189,27 @@ def read_mcap(path: Path, warn) -> Iterator:
              f"{reason}): {count} message(s) read from it")
 
 
+def _differ(a, b) -> bool:
+    return (a.topic, a.schema_id, a.message_encoding) != (b.topic, b.schema_id,
+                                                          b.message_encoding)
+
+
+def _channel_defined_twice(f, StreamReader, Channel) -> tuple | None:
+    """(id, first topic, second topic) of a channel id that two different channel records
+    use, anywhere in the file (an index reader keeps the last one, and the messages of the
+    first would be read as the second's); None when each id has one meaning."""
+    seen = {}
+    try:
+        for record in StreamReader(f, record_size_limit=1 << 30).records:
+            if isinstance(record, Channel):
+                known = seen.setdefault(record.id, record)
+                if _differ(known, record):
+                    return record.id, known.topic, record.topic
+    except Exception:  # noqa: BLE001 - a damaged part: the indexed read says so
+        pass
+    return None
+
+
 def read_db3(path: Path, warn) -> Iterator:
     """Every readable message of one rosbag2 sqlite3 file (tables topics and messages, as
     rosbag2_storage_default_plugins and rosbags write them), in timestamp order; a file
@@ -185,7 +220,10 @@ def read_db3(path: Path, warn) -> Iterator:
         return
     count = 0
     try:
-        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        # (as a URI, read only: the path percent-encoded, or '#', '?', '%' in it cut it
+        # short); a file another connection holds locked is waited for, LOCK_WAIT s at most
+        db = sqlite3.connect(f"{path.absolute().as_uri()}?mode=ro", uri=True,
+                             timeout=LOCK_WAIT)
     except sqlite3.Error as exc:
         warn(f"{path.name}: {exc}; skipped")
         return
@@ -204,11 +242,25 @@ def read_db3(path: Path, warn) -> Iterator:
                 count += 1
                 schema, channel = topics[topic_id]
                 yield schema, channel, SimpleNamespace(log_time=stamp, data=data)
+    except sqlite3.OperationalError as exc:
+        if "locked" not in str(exc) and "busy" not in str(exc):
+            warn(f"{path.name} is damaged or not a rosbag2 sqlite3 file ({exc}): {count} "
+                 "message(s) read from it")
+        else:  # not damage: another program holds it; nothing is decided from a part
+            raise BagLocked(f"{path} is locked by another program (waited {LOCK_WAIT:g} s; "
+                            f"{count} message(s) read): try again when it lets go") from None
     except sqlite3.DatabaseError as exc:
         warn(f"{path.name} is damaged or not a rosbag2 sqlite3 file ({exc}): {count} "
              "message(s) read from it")
     finally:
         db.close()
+
+
+LOCK_WAIT = 5.0  # s a reader waits for a .db3 that another connection has locked
+
+
+class BagLocked(CliError):
+    """A storage file another program holds locked: one line, exit 1, nothing written."""
 
 
 class SplitWriter:
