@@ -103,6 +103,13 @@ launch:
      "test.launch.yaml:3: 'node' has attribute(s) emulate_tty"),
     ("- node: {pkg: gso_controller, exec: homeokinetic, sigterm_timeout: '2'}",
      "'node' attribute 'sigterm_timeout' must be a float, got str '2'"),
+    # (launch takes .inf, and the launch can then be stopped only by SIGKILL, the node
+    # orphaned)
+    ("- node: {pkg: gso_controller, exec: homeokinetic, sigterm_timeout: .inf}",
+     "sigterm_timeout 'inf' is not a finite number of seconds >= 0"),
+    ("- let: {name: sigkill_timeout, value: inf}\n"
+     "- node: {pkg: gso_controller, exec: homeokinetic}",
+     "sigkill_timeout 'inf' is not a finite number of seconds >= 0"),
     ("- node: {pkg: gso_controller, exec: homeokinetic, respawn: true}",
      "'node' attribute 'respawn' must be a string, got bool True (quote it: respawn: 'true')"),
     ("- node: {pkg: gso_controller, exec: homeokinetic, respawn_max_retries: 2.0}",

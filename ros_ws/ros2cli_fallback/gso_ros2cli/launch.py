@@ -631,11 +631,13 @@ def _lifecycle(body: dict, scope: Scope, where: Where) -> dict:
             texts[key] = scope.configs.get(key, "5")
         try:
             seconds[key] = float(texts[key])
-            if not seconds[key] >= 0.0:
+            if not 0.0 <= seconds[key] < math.inf:
                 raise ValueError
         except ValueError:
-            raise where.error(f"{key} '{texts[key]}' is not a number of seconds >= 0") \
-                from None
+            # (launch takes .inf: the process is then stopped by nothing but a SIGKILL of
+            # the launcher, which leaves it orphaned)
+            raise where.error(f"{key} '{texts[key]}' is not a finite number of seconds "
+                              ">= 0") from None
     kill_s = seconds["sigterm_timeout"] + seconds["sigkill_timeout"]  # (after the SIGINT)
     out["stop_after"] = (texts["sigterm_timeout"], seconds["sigterm_timeout"], str(kill_s),
                          kill_s)
