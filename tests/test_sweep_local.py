@@ -71,7 +71,16 @@ def test_a_file_is_written_whole_or_not_at_all(tmp_path):
     with atomic_file(target, "w") as f:
         f.write("new\n")
     assert target.read_text() == "new\n" and len(list(tmp_path.iterdir())) == 1
-    assert target.stat().st_mode & 0o777 == 0o644  # readable as any file (not mkstemp's 0600)
+    # the mode a new file gets (not mkstemp's 0600): 0666 less the umask (it was always
+    # 0644, also under umask 077, while the .mcap, .db3 and logs respected it)
+    for mask, mode in ((0o022, 0o644), (0o077, 0o600), (0o002, 0o664)):
+        old = os.umask(mask)
+        try:
+            with atomic_file(target, "w") as f:
+                f.write("new\n")
+        finally:
+            os.umask(old)
+        assert target.stat().st_mode & 0o777 == mode, (oct(mask), oct(target.stat().st_mode))
 
 
 def test_a_sweep_killed_by_sigkill_takes_its_workers_with_it(tmp_path):

@@ -19,7 +19,8 @@ _RANDOM = set(string.ascii_lowercase + string.digits + "_")  # (what mkstemp's n
 def atomic_file(path: str | os.PathLike, mode: str = "wb", follow_symlinks: bool = True):
     """A file that appears at `path` whole or not at all, yielded open for writing: it is
     written to a temporary file in the target's folder (`<name>.<8 random>.tmp`, see
-    clean_temps), synced, made 0644 and renamed over the target at the end. A symlink at
+    clean_temps), synced, given the mode a new file gets (0666 less the umask: 0644 under
+    umask 022, 0600 under 077) and renamed over the target at the end. A symlink at
     `path` is followed (its target replaced: a state file the user linked) or, with
     follow_symlinks=False, replaced itself (a file of ours: nothing outside is written
     through a link we did not make). An error or Ctrl-C mid-write leaves the old file (if
@@ -37,11 +38,25 @@ def atomic_file(path: str | os.PathLike, mode: str = "wb", follow_symlinks: bool
             yield f
             f.flush()
             os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
+        os.chmod(tmp, 0o666 & ~umask())
         os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def umask() -> int:
+    """The process's umask, read without changing it (/proc; else set and put back)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    old = os.umask(0o022)
+    os.umask(old)
+    return old
 
 
 def is_temp_of(candidate: Path, target: Path) -> bool:
