@@ -154,7 +154,8 @@ def test_a_write_error_stops_the_recording_with_one_line_and_keeps_what_was_writ
         with sqlite3.connect(f"file:{bag / 'bag_0.db3'}?mode=ro", uri=True) as db:
             kept = db.execute("SELECT COUNT(*) FROM messages").fetchone()[0]
     assert kept > 0 and meta_of(bag)["message_count"] == kept
-    assert [f["path"] for f in meta_of(bag)["files"]] == [f"bag_0.{storage.replace('sqlite3', 'db3')}"]
+    suffix = {"mcap": "mcap", "sqlite3": "db3"}[storage]
+    assert [f["path"] for f in meta_of(bag)["files"]] == [f"bag_0.{suffix}"]
 
 
 @pytest.fixture

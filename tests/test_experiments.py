@@ -145,7 +145,12 @@ def test_bad_runner_and_sweep_input_is_one_clear_error_never_a_run(argv, word, c
 @pytest.mark.parametrize("text, word", [
     ("", "not a ROS parameter file"),
     ("- 1\n- 2\n", "not a ROS parameter file"),
-    ("a: [unclosed\n", "cannot read it as YAML"),
+    ("a: [unclosed\n", "not valid YAML"),
+    # what the nodes' rcl cannot read (anchors: an RCLError traceback in the node, while
+    # the runner ran the file; deep nesting: a RecursionError in both)
+    ("/**/homeokinetic:\n  ros__parameters: &p {gamma: 0.5}\n/**/teacher:\n"
+     "  ros__parameters: *p\n", "anchors and aliases"),
+    ("a: " + "[" * 5000 + "]" * 5000 + "\n", "nested more than 64 levels"),
     ("/**/sim_bridge:\n  ros__parameters: {robot: spherical}\n"
      "/**/homeokinetic:\n  ros__parameters: {gama: 0.5}\n", "did you mean 'gamma'"),
     ("/**/sim_bridge:\n  ros__parameters: {robot: spherical}\n"

@@ -64,7 +64,10 @@ def test_a_params_file_for_every_node_and_ros_own_parameters_are_accepted():
 @pytest.mark.parametrize("content, says", [(None, "No such file or directory"),
                                            (b"\x7fELF\x02\x01\x00\xff\xfe", "not a text"),
                                            (b"- a\n- b\n", "not a ROS parameter file"),
-                                           (b"a: [1, 2\n", "not valid YAML")])
+                                           (b"a: [1, 2\n", "not valid YAML"),
+                                           (b"/**:\n  ros__parameters: &p {gamma: 0.5}\n"
+                                            b"x: {ros__parameters: *p}\n", "anchors"),
+                                           (b"a: " + b"[" * 5000 + b"]" * 5000, "nested")])
 def test_an_unusable_params_file_is_one_line_exit_2(tmp_path, content, says):
     f = tmp_path / "params.yaml"
     if content is not None:

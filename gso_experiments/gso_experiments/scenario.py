@@ -11,8 +11,6 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
 from gso_controller import teachers
 
 # What a scenario's figure may show (its params file: scenario: figure: [...]): a panel per
@@ -236,9 +234,12 @@ def _similar(a: str, b: str) -> bool:
 def read_params_file(path: Path) -> dict[str, dict]:
     """{node: parameters} of a ROS params file, every key checked (see _sections); any
     file: a scenario, or one that only changes some parameters of one (given after it)."""
+    from gso_msgs_py.params_yaml import ParamsFileError, load_params_text
     try:
-        doc = yaml.safe_load(Path(path).read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        doc = load_params_text(Path(path).read_text())
+    except ParamsFileError as exc:  # (what the nodes' rcl would refuse too)
+        raise ValueError(f"{path}: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: cannot read it as YAML: {' '.join(str(exc).split())}") \
             from None
     return _sections(doc, Path(path))

@@ -75,20 +75,20 @@ def by_mode(nodes: list) -> str:
 
 def check_params_files(args) -> None:
     """StartupError (one line) for a --params-file that rcl could not use: missing,
-    unreadable, binary, not a mapping of node names (rcl's own refusal is a traceback)."""
-    import yaml
+    unreadable, binary, anchors or aliases, nested too deep, not a mapping of node names
+    (rcl's own refusal is a traceback)."""
+    from .params_yaml import ParamsFileError, load_params_text
     for path in params_files(args):
         try:
             with open(path, "rb") as f:
                 raw = f.read(1 << 24)
-            doc = yaml.safe_load(raw.decode("utf-8"))
+            doc = load_params_text(raw.decode("utf-8"))
         except OSError as exc:
             raise StartupError(f"--params-file {path}: {exc.strerror}") from None
         except UnicodeDecodeError:
             raise StartupError(f"--params-file {path}: not a text (YAML) file") from None
-        except yaml.YAMLError as exc:
-            raise StartupError(f"--params-file {path}: not valid YAML "
-                               f"({' '.join(str(exc).split())[:200]})") from None
+        except ParamsFileError as exc:
+            raise StartupError(f"--params-file {path}: {exc}") from None
         if not isinstance(doc, dict) or not all(isinstance(v, dict) for v in doc.values()):
             raise StartupError(f"--params-file {path}: not a ROS parameter file (expected "
                                f"'<node>: {{ros__parameters: {{...}}}}')")

@@ -19,7 +19,6 @@ signal and saves its state).
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
