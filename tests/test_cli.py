@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 from conftest import REPO
-from rosproc import ros_env
+from rosproc import fresh_domain, ros_env
 from sensor_msgs.msg import JointState
 
 import gso_msgs_py as contract
@@ -405,6 +405,13 @@ def test_param_load_applies_a_params_file_and_topic_pub_delivers_a_message(ros, 
                                        "Set parameter eps_a successful"], res
     assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.6  # (file order)
     assert ros.probe.get_parameter("homeokinetic", "eps_a") == 0.04
+    # values YAML reads as no parameter type are the text, refused by the node's type
+    # check (they were TypeError tracebacks in the request)
+    for text in ("{}", "!!binary AA==", "a: b: c"):
+        res = ros2(ros, "param", "set", "/homeokinetic", "gamma", text)
+        assert res.returncode == 0 and "Traceback" not in res.stderr, res
+        assert "Setting parameter failed: Wrong parameter type" in res.stderr, res
+    assert ros.probe.get_parameter("homeokinetic", "gamma") == 0.6
     got = []
     ros.probe.node.create_subscription(JointState, "/probe_in", got.append, contract.RELIABLE)
     res = ros2(ros, "topic", "pub", "--once", "/probe_in", "sensor_msgs/msg/JointState",
@@ -726,3 +733,20 @@ def test_ros2_in_a_shell_that_did_not_source_activate_is_one_line_naming_it():
         assert res.stderr.splitlines() == [
             "ros2: this shell has no ROS 2 environment (AMENT_PREFIX_PATH is not set): run "
             f"'source {REPO / 'ros_ws' / 'activate'}' first"], (args, res.stderr)
+
+
+@pytest.mark.light
+@pytest.mark.parametrize("argv, says", [
+    (["bag", "record", "-o", "B", "/a//b"], "Invalid topic name '/a//b': topic name must not "
+     "contain repeated '/'"),
+    (["bag", "record", "-o", "B", "/../x"], "Invalid topic name '/../x'"),
+    (["bag", "record", "-o", "a" * 300, "/x"], "File name too long"),
+    (["run", "gso_controller", "homeokinetic", "--ros-args", "-r", "__node:=a-b"],
+     "--ros-args: Couldn't parse remap rule: '-r __node:=a-b'"),
+])
+def test_hostile_command_lines_are_one_line_not_a_traceback(tmp_path, argv, says):
+    """(Each was a traceback, or - /a//b - accepted with nothing ever recorded.)"""
+    res = subprocess.run(["ros2", *argv], env=ros_env(fresh_domain()), cwd=tmp_path,
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode in (1, 2) and says in res.stderr, res
+    assert "Traceback" not in res.stderr and not (tmp_path / "B").exists(), res.stderr

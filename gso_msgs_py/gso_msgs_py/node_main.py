@@ -10,11 +10,14 @@ from collections.abc import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _impl
 from rclpy.signals import SignalHandlerOptions
 
 from .dds import use_loopback_profile
 from .node_params import NothingToRun, StartupError, params_files
 from .stops import on_stop
+
+_RCLError = _impl.RCLError
 
 
 class _Stop:
@@ -117,7 +120,12 @@ def run(factory: Callable[[], object], args=None,
     # (the terminal closed) = Ctrl-C.
     use_loopback_profile()
     checked_args(args)
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except _RCLError as exc:  # (a bad --ros-args: rcl's reason, one line)
+        why = str(exc).split(", at /")[0].removeprefix("failed to initialize rcl: ")
+        print(f"[ERROR] --ros-args: {why}", file=sys.stderr)
+        sys.exit(2)
     stop = _Stop()
     on_stop(stop)
     nodes, executor = [], None

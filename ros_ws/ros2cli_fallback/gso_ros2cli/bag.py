@@ -444,14 +444,28 @@ def recordable(topic: str, args, publishers: int, type_name: str = "") -> bool:
 _HIDDEN_SAID: list = []
 
 
+def _check_topic_name(topic: str) -> None:
+    """A topic name rcl would refuse ('/a//b', '/../x', 'a b') is one line, exit 1, as
+    rosbag2 refuses it (it was accepted, and nothing was ever recorded)."""
+    from rclpy.validate_full_topic_name import validate_full_topic_name
+    full = topic if topic.startswith("/") else "/" + topic
+    try:
+        validate_full_topic_name(full)
+    except Exception as exc:  # noqa: BLE001 - rclpy's InvalidTopicNameException
+        reason = str(exc).splitlines()[0].split(": ", 1)[-1].rstrip(":")
+        raise CliError(f"Invalid topic name '{topic}': {reason}") from None
+
+
 def record(args) -> int:
     if not (args.all or args.all_topics or args.topics or args.topics_positional or args.regex):
         raise CliError("Need to specify at least one option out of --all, --all-topics, "
                        "--regex, topics")
+    for topic in args.topics + args.topics_positional:
+        _check_topic_name(topic)
     out = Path(args.output or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
-    if out.exists():
-        raise CliError(f"Output folder '{out}' already exists.")
     try:
+        if out.exists():
+            raise CliError(f"Output folder '{out}' already exists.")
         out.mkdir(parents=True)
     except OSError as exc:
         raise CliError(f"Cannot create the output folder '{out}': "

@@ -177,7 +177,7 @@ def main(args) -> int:
 
 
 def _set(cli, node, pairs) -> int:
-    params = [Parameter(name=n, value=get_parameter_value(string_value=v)) for n, v in pairs]
+    params = [Parameter(name=n, value=_parameter_value(v)) for n, v in pairs]
     res = cli.call(SetParameters, f"{node}/set_parameters", SetParameters.Request(
         parameters=params))
     multi = len(pairs) > 1
@@ -188,6 +188,22 @@ def _set(cli, node, pairs) -> int:
         line = f"{name}: {msg}" if multi else msg
         print(line, file=sys.stdout if r.successful else sys.stderr)
     return 0
+
+
+def _parameter_value(text: str):
+    """ros2param's reading of a value (rclpy's get_parameter_value: the text as YAML,
+    typed); what that leaves as no parameter type (a mapping '{}', '!!binary AA==', a YAML
+    error other than a parse error) is the string as typed, as the function means to do
+    (it put the mapping itself there, and the request failed with a TypeError traceback)."""
+    try:
+        value = get_parameter_value(string_value=text)
+    except yaml.YAMLError:
+        value = None
+    if value is None or (value.type == ParameterType.PARAMETER_STRING
+                         and not isinstance(value.string_value, str)):
+        value = get_parameter_value(string_value=yaml.safe_dump(text))  # (quoted)
+        value.string_value = text
+    return value
 
 
 def _load(cli, node, path, use_wildcard: bool = True) -> int:
