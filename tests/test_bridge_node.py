@@ -8,7 +8,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -64,6 +64,8 @@ class LockstepDriver:
 
     def on_sensors(self, msg):
         stamp = contract.stamp_ns(msg.header.stamp)
+        if self.sensors and stamp < self.sensors[-1][0]:
+            self.answered.clear()  # (the bridge was reset: its time starts again)
         if stamp in self.answered:
             return
         self.answered.add(stamp)
@@ -232,3 +234,42 @@ def test_a_mujoco_bridge_loads_no_numba():
                           "print(sorted(m for m in ('numba', 'llvmlite') if m in sys.modules))"],
                          capture_output=True, text=True, timeout=60)
     assert res.stdout.strip() == "[]", res.stdout + res.stderr
+
+
+@pytest.mark.parametrize("choice", ["pause", "reset"])
+def test_a_diverged_world_is_said_and_paused_or_reset_as_chosen(ros, choice):
+    """Within the allowed ranges a world can still explode (a 20 ms step, motor_power 1000,
+    bang-bang motors: the ball at 100+ m/s within steps; an ODE step of 1 s put it at 5e6 m
+    with every value finite, and the bridge published it). Found at the step it happens,
+    never published; pause (until ~/reset) or reset, in the log and /diagnostics."""
+    host_bridge(ros, {"robot": "spherical", "mode": "lockstep", "control_period": 0.02,
+                      "physics_substeps": 1, "motor_power": 1000.0, "pendular_range": 0.4,
+                      "on_divergence": choice})
+    drv = LockstepDriver(ros, lambda k: [1.0, -1.0, 1.0] if (k // 3) % 2 else
+                         [-1.0, 1.0, -1.0], 3)
+    diags = []
+    ros.probe.node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+
+    def status():
+        for msg in reversed(diags):
+            for s in msg.status:
+                if s.name == "sim_bridge":
+                    return s
+        return None
+    assert ros.probe.spin_until(lambda: status() is not None and int(
+        {kv.key: kv.value for kv in status().values}["divergences"]) >= 1, 30), \
+        len(drv.sensors)
+    s = status()
+    assert s.level == DiagnosticStatus.ERROR, s
+    assert "world diverged" in s.message and choice in s.message, s.message
+    assert all(max(abs(v) for v in x) < 100 for _, x in drv.sensors)  # none published
+    n = len(drv.sensors)
+    ros.probe.spin_for(1.5)
+    if choice == "pause":  # nothing more until ~/reset
+        assert len(drv.sensors) <= n + 1, (n, len(drv.sensors))
+        client = ros.probe.node.create_client(Trigger, "/sim_bridge/reset")
+        assert client.wait_for_service(timeout_sec=10)
+        fut = client.call_async(Trigger.Request())
+        assert ros.probe.spin_until(lambda: fut.done(), 10) and fut.result().success
+    else:  # started again at once: the steps go on (and it diverges again, counted)
+        assert len(drv.sensors) > n + 20, (n, len(drv.sensors))

@@ -354,3 +354,21 @@ def test_coloured_noise_drawn_in_blocks_equals_one_draw_per_step():
         assert np.array_equal(noise.sample(), state)
     noise.reset(11)
     assert np.array_equal(noise.sample(), ColouredNoise(3, 0.05, seed=11).sample())
+
+
+@pytest.mark.parametrize("physics", ENGINES)
+def test_a_world_that_diverges_is_found_at_the_step_and_a_1_s_step_is_refused(physics):
+    """(ODE, control_period 1 s in one physics step, motor_power 1000, bang-bang: the
+    ball at abs z = 4.96e6 m after 600 steps, every value finite, published as physics.)"""
+    from gso_sim_bridge.errors import PhysicsDiverged
+    with pytest.raises(ValueError, match="longer than 0.02 s.*physics_substeps to >= 50"):
+        make_robot("spherical", physics=physics, control_period=1.0, physics_substeps=1)
+    r = make_robot("spherical", physics=physics, control_period=0.02, physics_substeps=1,
+                   motor_power=1000.0, pendular_range=0.4)
+    with pytest.raises(PhysicsDiverged, match=f"the {physics} world diverged at t = "):
+        for k in range(3000):
+            r.step(np.array([1.0, -1.0, 1.0]) * (1 if (k // 3) % 2 else -1))
+    steps = r.steps
+    r.reset()
+    assert r.steps == 0 and steps < 3000
+    r.step(np.zeros(3))  # after a reset, physics again

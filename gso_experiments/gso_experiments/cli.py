@@ -17,6 +17,7 @@ from pathlib import Path
 
 from gso_msgs_py.stops import on_stop, raise_interrupt
 from gso_sim_bridge import ode_lib
+from gso_sim_bridge.errors import PhysicsDiverged
 from gso_sim_bridge.ode_lib import OdeUnavailable
 
 from .scenario import check_overrides, load_scenario, scenario_names
@@ -46,7 +47,7 @@ def experiment_main(argv=None) -> int:
         sc = load_scenario(a.scenario).with_overrides(gamma=a.gamma, minutes=a.minutes,
                                                       seed=a.seed, physics=a.physics)
         res = run(sc, record=False)
-    except (FileNotFoundError, ValueError, OdeUnavailable) as exc:
+    except (FileNotFoundError, ValueError, OdeUnavailable, PhysicsDiverged) as exc:
         print(f"experiment: {exc}", file=sys.stderr)
         return 2
     path = a.out / f"{sc.name}_{run_id(res.gamma, res.seed)}.json"

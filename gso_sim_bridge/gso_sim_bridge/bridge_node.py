@@ -28,14 +28,14 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 import gso_msgs_py as contract
-from gso_msgs_py.diagnostics import OK, WARN, publish_status
+from gso_msgs_py.diagnostics import ERROR, OK, WARN, publish_status
 from gso_msgs_py.graph_watch import GraphWatch
 from gso_msgs_py.node_main import run
 from gso_msgs_py.node_params import StartupError, check_overrides, declare
 
 from . import scene
 from .bridge_params import PARAMS
-from .errors import OdeUnavailable
+from .errors import OdeUnavailable, PhysicsDiverged
 from .robots import robot_from_params
 
 
@@ -73,7 +73,8 @@ class SimBridge(Node):
         self.throttled = contract.Throttled(self.get_logger())
         self.paused = bool(cfg["start_paused"])
         self.counters = {"steps": 0, "rejected_motor_messages": 0, "republished": 0,
-                         "stale_motor_periods": 0}
+                         "stale_motor_periods": 0, "divergences": 0}
+        self.divergence = ""  # the last divergence, until ~/reset
         self._motor = np.zeros(self.robot.m)
         self._motor_wall = -1e9  # wall time of the newest motor command
         self._held = None  # lock-step: the answer to the current state that came while paused
@@ -106,12 +107,30 @@ class SimBridge(Node):
         return d > 0 and self.sim_ns >= round(d * contract.NS_PER_S)
 
     def _advance(self, y: np.ndarray) -> None:
-        self._x = self.robot.step(y)
+        try:
+            self._x = self.robot.step(y)
+        except PhysicsDiverged as exc:  # its state is not published: pause or start again
+            self._diverged(str(exc))
+            return
         self.counters["steps"] += 1
         self._publish_state()
         if self._duration_reached() and not self.paused:
             self.paused = True
             self.get_logger().info(f"duration {self.cfg['duration']} s reached: paused")
+
+    def _diverged(self, why: str) -> None:
+        self.counters["divergences"] += 1
+        if self.cfg["on_divergence"] == "reset":
+            self.divergence = f"{why}; reset (on_divergence: reset)"
+            self.get_logger().error(self.divergence)
+            self._x = self.robot.reset(seed=self.cfg["seed"])
+            self._motor[:] = 0.0
+            self._held = None
+            self._publish_state()
+        else:
+            self.divergence = f"{why}; paused until ~/reset (on_divergence: pause)"
+            self.get_logger().error(self.divergence)
+            self.paused = True
 
     def _publish_state(self) -> None:
         """Sensors and odometry of the current state, then the clock tick."""
@@ -216,6 +235,7 @@ class SimBridge(Node):
 
     # ----------------------------------------------------------- services
     def _srv_reset(self, request, response):
+        self.divergence = ""
         self._x = self.robot.reset(seed=self.cfg["seed"])
         self._motor[:] = 0.0
         self._held = None
@@ -250,8 +270,10 @@ class SimBridge(Node):
                   "real_time_factor_achieved": f"{self.sim_ns / 1e9 / max(wall, 1e-9):.2f}"}
         publish_status(self, self.pub_diag, "sim_bridge",
                        f"{self.cfg['robot']} ({self.cfg['physics']})",
+                       ERROR if self.divergence else
                        WARN if self.counters["rejected_motor_messages"] else OK,
-                       "paused" if self.paused else f"running ({self.mode})", values,
+                       self.divergence or ("paused" if self.paused else f"running ({self.mode})"),
+                       values,
                        self.watch)
 
 

@@ -47,6 +47,10 @@ PARAMS = (
           "to zero", 0.01, 60.0),
     Param("lockstep_timeout", 0.5, "lockstep: re-publish x_t when no answer within this "
           "(wall s)", 0.01, 60.0),
+    Param("on_divergence", "pause", "when the world diverges (a position, speed or spin "
+          "beyond what the body reaches, a value not finite): pause (until ~/reset) | reset "
+          "(start again at once); either way said in the log and /diagnostics",
+          choices=("pause", "reset")),
     Param("duration", 0.0, "pause when sim time reaches this, s (0: run forever)", 0.0, 1e9),
     Param("start_paused", False, "start paused (use ~/pause and ~/step)", read_only=True),
     Param("odom_frame", "odom", "frame_id of odometry and of the markers", read_only=True),

@@ -71,6 +71,17 @@ class MujocoRobot(Robot):
     def _reset_physics(self) -> None:
         mujoco.mj_resetData(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
+        self._bad_steps = 0
+        self._badqacc = self.data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]
+
+    def _unstable(self) -> bool:
+        """MuJoCo found the acceleration not finite and reset the state itself (its
+        BADQACC warning): the robot is back at the start, which is not physics either."""
+        bad = self._badqacc.number
+        if bad == self._bad_steps:
+            return False
+        self._bad_steps = bad
+        return True
 
     def _advance(self, motors: np.ndarray) -> None:
         np.multiply(motors, self.ctrl_scale, out=self.data.ctrl)

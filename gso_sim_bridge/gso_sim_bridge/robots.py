@@ -24,11 +24,20 @@ from typing import NamedTuple
 import numpy as np
 
 from . import scene
+from .errors import PhysicsDiverged
 
 ARENAS = ("none", "walls", "cluttered")
 ARENA_SIZE_RANGE = (2.5, 100.0)  # m, half side length
 PHYSICS = ("mujoco", "ode")
 SUBSTANCES = ("plastic", "foam")
+# A world beyond these has diverged (Robot.step): no robot here gets 10 km from its start,
+# to 100 m/s, or spins at 1000 rad/s (16 000 rpm). An ODE step of a second with bang-bang
+# motors put the ball at 5e6 m with every value finite.
+DIVERGED_POSITION = 1e4  # m
+DIVERGED_SPEED = 100.0  # m/s
+DIVERGED_SPIN = 1e3  # rad/s
+_POSITION2, _SPEED2, _SPIN2 = DIVERGED_POSITION ** 2, DIVERGED_SPEED ** 2, DIVERGED_SPIN ** 2
+MAX_PHYSICS_STEP = 0.02  # s: ODE's LpzRobots step is 10 ms, MuJoCo's model step 2.5 ms
 WALL_RGBA = (0.55, 0.45, 0.35, 1.0)
 OBSTACLE_RGBA = (0.45, 0.55, 0.65, 1.0)
 
@@ -188,6 +197,14 @@ class RobotConfig:
         if int(self.physics_substeps) < 0:
             raise ValueError(f"physics_substeps must be >= 1 (0: the engine's step), got "
                              f"{self.physics_substeps}")
+        if self.physics_substeps and \
+                self.control_period / self.physics_substeps > MAX_PHYSICS_STEP:
+            raise ValueError(
+                f"a physics step of control_period / physics_substeps = "
+                f"{self.control_period / self.physics_substeps:g} s is longer than "
+                f"{MAX_PHYSICS_STEP:g} s: no robot here is stable at it (raise "
+                f"physics_substeps to >= {math.ceil(self.control_period / MAX_PHYSICS_STEP)}, "
+                "or 0: the engine's step)")
         if not (math.isfinite(self.sensor_noise) and self.sensor_noise >= 0):
             raise ValueError(f"sensor_noise must be >= 0, got {self.sensor_noise}")
         if not (0 < self.noise_tau <= 1):
@@ -254,6 +271,17 @@ class Robot:
             raise ValueError(f"motor vector must be finite, got {ya.tolist()}")
         self._motors = np.minimum(np.maximum(ya, -1.0), 1.0)  # = np.clip, without its wrapper
         self._advance(self._motors)
+        xpos, _, _, qvel = self.body_views
+        # (NaN fails every comparison: a non-finite state is caught by the same test;
+        # plain floats: 0.4 us a step, NumPy's dot products 3 us)
+        p, v = xpos.tolist(), qvel.tolist()
+        if not (p[0] * p[0] + p[1] * p[1] + p[2] * p[2] < _POSITION2
+                and v[0] * v[0] + v[1] * v[1] + v[2] * v[2] < _SPEED2
+                and v[3] * v[3] + v[4] * v[4] + v[5] * v[5] < _SPIN2) or self._unstable():
+            raise PhysicsDiverged(
+                f"the {self.physics} world diverged at t = {self.time:.2f} s (position "
+                f"{np.round(xpos, 1).tolist()} m, speed {np.linalg.norm(qvel[:3]):.3g} m/s, "
+                f"spin {np.linalg.norm(qvel[3:]):.3g} rad/s): beyond what the body can reach")
         self.steps += 1
         return self.sensors()
 
@@ -318,6 +346,10 @@ class Robot:
 
     def _moving_shapes(self) -> list[scene.Shape]:
         raise NotImplementedError
+
+    def _unstable(self) -> bool:
+        """The engine's own finding that the last step was not physics (MuJoCo's)."""
+        return False
 
     def clean_sensors(self) -> np.ndarray:
         raise NotImplementedError
