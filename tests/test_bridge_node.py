@@ -273,3 +273,29 @@ def test_a_diverged_world_is_said_and_paused_or_reset_as_chosen(ros, choice):
         assert ros.probe.spin_until(lambda: fut.done(), 10) and fut.result().success
     else:  # started again at once: the steps go on (and it diverges again, counted)
         assert len(drv.sensors) > n + 20, (n, len(drv.sensors))
+
+
+def test_a_paused_bridge_answers_every_step_call_of_many_in_flight(ros):
+    """(1000 ~/step calls, 20 in flight: ~8 answered a second, the rest waiting for their
+    retries: the services' request queue was rclpy's default, 10 deep.) Every call of
+    400, 40 in flight, is answered, each with its own step."""
+    ros.start("gso_sim_bridge", "sim_bridge", {"robot": "spherical", "mode": "lockstep",
+                                               "start_paused": True})
+    client = ros.probe.node.create_client(Trigger, "/sim_bridge/step",
+                                          qos_profile=contract.SERVICE_QOS)
+    assert client.wait_for_service(timeout_sec=30)
+    # (one call first: a request sent before the answer's way back is matched is lost
+    # in DDS, whatever the queue - the caller's first calls then hang for good)
+    first = client.call_async(Trigger.Request())
+    assert ros.probe.spin_until(first.done, 30)
+    answers, pending, sent = [first.result().message], [], 1
+    while len(answers) < 400:
+        while sent < 400 and len(pending) < 40:
+            pending.append(client.call_async(Trigger.Request()))
+            sent += 1
+        assert ros.probe.spin_until(lambda: any(f.done() for f in pending), 30), \
+            f"{len(answers)} answered, then none for 30 s"
+        done = [f for f in pending if f.done()]
+        answers += [f.result().message for f in done]
+        pending = [f for f in pending if f not in done]
+    assert sorted(answers) == sorted(f"stepped to {k / 100:.3f} s" for k in range(1, 401))

@@ -115,8 +115,10 @@ class HomeokineticNode(Node):
             self.create_subscription(JointState, topic,
                                      lambda data, k=kind: self._on_teaching(k, data),
                                      contract.TEACHING_QOS, raw=True)
-        self.create_service(Trigger, "~/save", self._srv_save)
-        self.create_service(Trigger, "~/reset", self._srv_reset)
+        self.create_service(Trigger, "~/save", self._srv_save,
+                            qos_profile=contract.SERVICE_QOS)
+        self.create_service(Trigger, "~/reset", self._srv_reset,
+                            qos_profile=contract.SERVICE_QOS)
 
         warm_up()  # compile (or load) the kernels now, not inside the first step
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)

@@ -71,6 +71,10 @@ RELIABLE = keep_last(1000)
 # flood of (large) teaching messages cannot pile up in the reader's history
 TEACHING_QOS = keep_last(10)
 MONITOR_QOS = RELIABLE
+# the nodes' services (~/step, ~/pause, ~/reset, ~/save): rclpy's default request queue
+# is 10 deep, and of 20 calls in flight the rest waited for the caller's retry (a paused
+# bridge answered ~8 ~/step calls a second); a queue as deep as the streams'
+SERVICE_QOS = keep_last(1000)
 # state that changes rarely (e.g. which guidance is active): late joiners get the last value
 LATCHED_QOS = keep_last(1, latched=True)
 # the controller's own reader of `sensors` in real time: best effort like the stream, but

@@ -65,9 +65,12 @@ class SimBridge(Node):
         self._next_marker_ns = 0
         self.create_subscription(JointState, contract.MOTORS, self._on_motors, qos,
                                  event_callbacks=self.watch.events("motors", False))
-        self.create_service(Trigger, "~/reset", self._srv_reset)
-        self.create_service(SetBool, "~/pause", self._srv_pause)
-        self.create_service(Trigger, "~/step", self._srv_step)
+        self.create_service(Trigger, "~/reset", self._srv_reset,
+                            qos_profile=contract.SERVICE_QOS)
+        self.create_service(SetBool, "~/pause", self._srv_pause,
+                            qos_profile=contract.SERVICE_QOS)
+        self.create_service(Trigger, "~/step", self._srv_step,
+                            qos_profile=contract.SERVICE_QOS)
 
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.throttled = contract.Throttled(self.get_logger())
