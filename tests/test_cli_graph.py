@@ -122,3 +122,43 @@ def test_commands_started_at_once_share_one_daemon_that_ends_when_idle():
         time.sleep(0.5)
     assert not daemons(domain)
     assert os.path.exists("/proc")
+
+
+def test_a_daemon_whose_socket_was_deleted_serves_again_and_is_never_doubled():
+    """(A socket deleted from /tmp: every `ros2 node list` then took 11.7 s, for as long as
+    the old daemon lived; the lock deleted too, a second daemon started for the domain and
+    `daemon stop` stopped only the new one.)"""
+    import os
+    import time
+
+    from gso_ros2cli.daemon import socket_path
+    domain = fresh_domain()
+    env = dict(ros_env(domain), GSO_ROS2CLI_DAEMON_IDLE="30")
+    path = socket_path(env)
+    try:
+        subprocess.run(["ros2", "daemon", "start"], env=env, capture_output=True, timeout=30)
+        (first,) = daemons(domain)
+        os.unlink(path)
+        time.sleep(1.5)  # (the daemon looks at its socket every second)
+        assert os.path.exists(path), "the daemon did not bind its socket again"
+        assert subprocess.run(["ros2", "daemon", "status"], env=env, capture_output=True,
+                              text=True, timeout=30).stdout.strip() == "The daemon is running"
+        assert daemons(domain) == [first]
+        # socket and lock gone: a new daemon starts (unless the old one has bound its
+        # socket again first); the old one, finding its socket replaced, ends: one remains
+        os.unlink(path)
+        os.unlink(path + ".lock")
+        subprocess.run(["ros2", "daemon", "start"], env=env, capture_output=True, timeout=30)
+        deadline = time.monotonic() + 10
+        while len(daemons(domain)) != 1 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        time.sleep(1.5)  # (and stays one)
+        assert len(daemons(domain)) == 1, daemons(domain)
+        assert subprocess.run(["ros2", "daemon", "status"], env=env, capture_output=True,
+                              text=True, timeout=30).stdout.strip() == "The daemon is running"
+    finally:
+        subprocess.run(["ros2", "daemon", "stop"], env=env, capture_output=True, timeout=30)
+    deadline = time.monotonic() + 10
+    while daemons(domain) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not daemons(domain)

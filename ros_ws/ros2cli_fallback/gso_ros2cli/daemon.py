@@ -132,6 +132,19 @@ def add_parser(sub) -> None:
     p.set_defaults(func=main)
 
 
+def _listen(path: str) -> tuple[socket.socket, int]:
+    """A listening socket bound at path (what was there removed) and its inode."""
+    server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        pass
+    server.bind(path)
+    server.listen(16)
+    server.settimeout(0.02)
+    return server, os.stat(path).st_ino
+
+
 def serve() -> None:
     """The daemon: a hidden node that spins, and answers graph queries."""
     import rclpy
@@ -156,25 +169,28 @@ def serve() -> None:
             if time.monotonic() > deadline or ask({"call": "graph"}, 0.5) is not None:
                 return
             time.sleep(0.1)
-    server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    try:
-        os.unlink(path)
-    except FileNotFoundError:
-        pass
-    server.bind(path)
-    server.listen(16)
-    server.settimeout(0.02)
+    server, bound = _listen(path)
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     stop = []
     on_stop(lambda *_: stop.append(1))
     node = rclpy.create_node(f"_ros2cli_daemon_{os.getpid()}", start_parameter_services=False)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    started = changed = last_request = time.monotonic()
+    started = changed = last_request = next_check = time.monotonic()
     seen = None
     try:
         while not stop and time.monotonic() - last_request < IDLE_TIMEOUT:
             executor.spin_once(timeout_sec=0.02)
+            if time.monotonic() >= next_check:  # is the socket still ours?
+                next_check = time.monotonic() + 1.0
+                try:
+                    ours = os.stat(path).st_ino == bound
+                except FileNotFoundError:  # deleted (a clean-up of /tmp): bind it again
+                    server.close()
+                    server, bound = _listen(path)
+                    ours = True
+                if not ours:  # another daemon serves the domain now (its lock deleted too)
+                    break
             # hidden nodes (every command's own, other daemons) come and go with each
             # command: they do not make the graph unsettled, or commands in a row would
             # each wait STABLE s for the one before
@@ -215,7 +231,8 @@ def serve() -> None:
     finally:
         server.close()
         try:
-            os.unlink(path)
+            if os.stat(path).st_ino == bound:  # (never another daemon's socket)
+                os.unlink(path)
         except FileNotFoundError:
             pass
         lock.close()  # (the lock goes with it)
