@@ -293,7 +293,7 @@ def test_a_paused_bridge_answers_every_step_call_of_many_in_flight(ros):
         while sent < 400 and len(pending) < 40:
             pending.append(client.call_async(Trigger.Request()))
             sent += 1
-        assert ros.probe.spin_until(lambda: any(f.done() for f in pending), 30), \
+        assert ros.probe.spin_until(lambda p=pending: any(f.done() for f in p), 30), \
             f"{len(answers)} answered, then none for 30 s"
         done = [f for f in pending if f.done()]
         answers += [f.result().message for f in done]

@@ -120,3 +120,35 @@ def test_the_lockstep_join_waits_bounded_from_first_sight_then_steps_without_wai
     join.seen(6 * S, wall=107.2)  # answered already: answer again, never step twice
     assert join.decide((X, 6 * S), 6 * S, 107.2, True, wait=5.0) == "again"
     assert c["duplicate_sensor_messages"] == 1
+
+
+def test_the_direct_cdr_reader_agrees_with_deserialize_and_never_crashes():
+    """contract._cdr_positions (a flood of bad readings is read at its rate: 3 us against
+    deserialize_message's 12-17 us) gives what deserialize_message gives, for any header,
+    names and fields; cut or damaged bytes are None or values, never an exception."""
+    import numpy as np
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import JointState
+
+    import gso_msgs_py as contract
+    from gso_msgs_py.contract import _cdr_positions
+    rng = np.random.default_rng(0)
+    for _ in range(3000):
+        m = JointState()
+        m.header.stamp.sec = int(rng.integers(0, 2**31 - 1))
+        m.header.stamp.nanosec = int(rng.integers(0, 10**9))
+        m.header.frame_id = "f" * int(rng.integers(0, 9))
+        m.name = ["j" * int(rng.integers(0, 7)) for _ in range(int(rng.integers(0, 5)))]
+        m.position = rng.standard_normal(int(rng.integers(0, 7))).tolist()
+        m.velocity = rng.standard_normal(int(rng.integers(0, 3))).tolist()
+        data = serialize_message(m)
+        values, stamp = _cdr_positions(data)
+        ref = deserialize_message(data, JointState)
+        assert np.array_equal(values, np.array(ref.position))
+        assert stamp == contract.stamp_ns(ref.header.stamp)
+        cut = data[:int(rng.integers(0, len(data)))]
+        junk = bytearray(data)
+        junk[int(rng.integers(0, len(data)))] = int(rng.integers(0, 256))
+        for damaged in (bytes(cut), bytes(junk)):
+            got = _cdr_positions(damaged)
+            assert got is None or got[0].dtype == np.float64
