@@ -152,3 +152,26 @@ def test_the_direct_cdr_reader_agrees_with_deserialize_and_never_crashes():
         for damaged in (bytes(cut), bytes(junk)):
             got = _cdr_positions(damaged)
             assert got is None or got[0].dtype == np.float64
+
+
+def test_a_robot_whose_time_starts_again_is_taken_as_restarted_after_a_run_of_readings():
+    """(After the robot's clock jumped back, every reading was refused as old until the
+    node's clock caught up - for ever, with a robot that restarts at 0.) A few late
+    copies are refused; RESTART_RUN distinct readings in a row behind: its restart."""
+    from gso_controller.intake import RESTART_RUN
+    p, board, c, log = policy()
+    p.admit(X, 100 * S, now=100 * S)
+    p.last_stamp = 100 * S  # stepped on
+    for k in range(3):  # late copies of older readings, then the robot goes on
+        with pytest.raises(Refused):
+            p.admit(X, (99 - k) * S, now=100 * S)
+    p.admit(X, 101 * S, now=101 * S)
+    p.last_stamp = 101 * S
+    assert c["old_stamps"] == 3 and c["clock_resets"] == 0
+    for k in range(1, RESTART_RUN):  # the robot restarted: its time from 0 again
+        with pytest.raises(Refused):
+            p.admit(X, k * S // 100, now=102 * S)
+    assert c["clock_resets"] == 0
+    assert p.admit(X, RESTART_RUN * S // 100, now=102 * S)[1] == RESTART_RUN * S // 100
+    assert c["clock_resets"] == 1 and p.reset_pending and p.last_stamp == -1
+    assert sum("taken as its restart" in text for _, text in log.lines) == 1

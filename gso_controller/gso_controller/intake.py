@@ -14,6 +14,10 @@ import numpy as np
 
 NS_PER_S = 1_000_000_000
 Reading = tuple[np.ndarray, int]  # (x, stamp ns)
+# Real time: this many distinct readings in a row stamped before the last one used are the
+# robot's time started again (a restart), not late copies: taken as a reset. Fewer are
+# refused as old (ROS's clock-jump callbacks are the node clock's, not the robot's).
+RESTART_RUN = 20
 
 
 @dataclasses.dataclass
@@ -36,7 +40,8 @@ class Refused(Exception):
 class StampPolicy:
     """The sensor stream's stamps. Real time: a reading older than the last one used is
     refused unless the clock went back too; more than `tolerance_s` ahead of the clock is
-    refused; a robot that never stamps (always 0) is stepped on arrival time. Lock-step: a
+    refused; a robot that never stamps (always 0) is stepped on arrival time; RESTART_RUN
+    distinct readings in a row behind the last one used are the robot's restart. Lock-step: a
     lower stamp is the bridge's reset. A reset is documented: counted, the next step acts
     without learning, `on_reset()` drops what was waiting for the old episode."""
 
@@ -48,6 +53,7 @@ class StampPolicy:
         self.reset_pending = False
         self.unstamped = False  # said once
         self.last_rejection = ""
+        self._behind: set[int] = set()  # distinct stamps refused as old since the last use
 
     def admit(self, x: np.ndarray, stamp: int, now: int) -> Reading:
         """The reading (x, stamp) as a step may use it, or Refused."""
@@ -67,15 +73,24 @@ class StampPolicy:
             # realtime: an old reading unless the clock went back too. Lock-step: the bridge
             # is the only source of readings and a lower stamp is its reset or restart
             if self.mode == "realtime" and now >= self.last_stamp:
-                self.counters["old_stamps"] += 1
-                raise Refused(f"sensor message stamped {stamp / 1e9:.3f} s, older than the "
-                              f"last one used ({self.last_stamp / 1e9:.3f} s)", counter=None)
+                self._behind.add(stamp)
+                if len(self._behind) < RESTART_RUN:
+                    self.counters["old_stamps"] += 1
+                    raise Refused(f"sensor message stamped {stamp / 1e9:.3f} s, older than "
+                                  f"the last one used ({self.last_stamp / 1e9:.3f} s)",
+                                  counter=None)
+                # RESTART_RUN distinct readings in a row behind the last one used: not a
+                # few late copies but the robot's own time started again (its restart)
+                self.log.info(f"{RESTART_RUN} readings in a row stamped before the last one "
+                              f"used ({self.last_stamp / 1e9:.3f} s): the robot's time "
+                              f"started again at {stamp / 1e9:.3f} s, taken as its restart")
             self.counters["clock_resets"] += 1  # a new episode, not a transition to learn
             self.log.info(f"time went back to {stamp / 1e9:.3f} s: reset, the next step does "
                           "not learn")
             self.last_stamp = -1
             self.reset_pending = True
             self.on_reset()
+        self._behind.clear()
         return x, stamp
 
     def duplicate(self, stamp: int) -> None:
