@@ -77,13 +77,21 @@ def test_of_two_readings_with_one_stamp_the_first_is_used(rig):
     """(A copy with the robot's stamp and other values, sent right after the robot's
     reading, was used instead of it: the newest was taken.)"""
     now = rig.ctl.get_clock().now().nanoseconds
+    c0 = None
     for k in range(20):
         stamp = now + k * 10_000_000
+        if k == 1:
+            c0 = rig.ctl.ctl.C.copy()  # (the controller exists from the first reading on)
         rig.send([0.1, 0.2], stamp)  # the robot's
         rig.send([0.9, -0.9], stamp)  # the impostor, same stamp, at once
         assert rig.spin_until(lambda s=stamp: rig.answer(s) is not None, 5)
         np.testing.assert_allclose(rig.answer(stamp), np.tanh([0.1, 0.2]), atol=0.05)
     assert rig.ctl.counters["duplicate_sensor_messages"] >= 20
+    # which of the two is the robot's cannot be told: nothing is learned while they
+    # disagree (665 impostor copies moved max abs C from 1.0 to 2.7), acted on all the same
+    assert rig.ctl.counters["contested_readings"] >= 20
+    assert np.array_equal(rig.ctl.ctl.C, c0) and rig.ctl.counters["steps"] >= 20, \
+        rig.ctl.counters
 
 
 def test_an_unstamped_robot_is_stepped_on_arrival_time_and_said_once(rig):

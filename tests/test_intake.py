@@ -27,6 +27,7 @@ class Log:
 
 def counters():
     return dict.fromkeys(("old_stamps", "clock_resets", "duplicate_sensor_messages",
+                          "contested_readings",
                           "superseded_sensor_messages", "teaching_timeouts"), 0)
 
 

@@ -79,7 +79,8 @@ class HomeokineticNode(Node):
         self.counters = {"steps": 0, "rejected_sensor_messages": 0, "old_stamps": 0,
                          "clock_resets": 0, "rejected_teaching_messages": 0, "saves": 0,
                          "save_failures": 0, "stale_events": 0,
-                         "duplicate_sensor_messages": 0, "teaching_timeouts": 0,
+                         "duplicate_sensor_messages": 0, "contested_readings": 0,
+                         "teaching_timeouts": 0,
                          "ticks_without_reading": 0, "superseded_sensor_messages": 0}
         self._sensor_wall = time.monotonic()  # newest usable reading
         self._arrival_wall = -1e9  # newest sensor message of any kind
@@ -389,7 +390,8 @@ class HomeokineticNode(Node):
             except ValueError as exc:
                 self.counters["rejected_teaching_messages"] += 1
                 self.throttled.warning("teaching", f"teaching not applied: {exc}")
-        if self.readings.reset_pending:  # first reading after a clock reset: act, not learn
+        learns = self.readings.learns()  # (not while two publishers' readings disagree)
+        if self.readings.reset_pending or not learns:  # after a clock reset: act, not learn
             self.readings.reset_pending = False
             y = ctl.step_no_learning(x)
         else:

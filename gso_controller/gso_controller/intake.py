@@ -18,6 +18,7 @@ Reading = tuple[np.ndarray, int]  # (x, stamp ns)
 # robot's time started again (a restart), not late copies: taken as a reset. Fewer are
 # refused as old (ROS's clock-jump callbacks are the node clock's, not the robot's).
 RESTART_RUN = 20
+CONTEST_HOLD = 100  # steps without learning after two readings of one stamp disagreed
 
 
 @dataclasses.dataclass
@@ -54,6 +55,7 @@ class StampPolicy:
         self.unstamped = False  # said once
         self.last_rejection = ""
         self._behind: set[int] = set()  # distinct stamps refused as old since the last use
+        self.hold = 0  # steps left without learning: readings contested (see _compare)
 
     def admit(self, x: np.ndarray, stamp: int, now: int) -> Reading:
         """The reading (x, stamp) as a step may use it, or Refused."""
@@ -111,6 +113,8 @@ class StampPolicy:
                 continue
             if reading[1] == self.last_stamp:
                 self.duplicate(reading[1])
+                if self.current is not None and self.current[1] == reading[1]:
+                    self._compare(self.current[0], reading[0], reading[1])
                 if chosen is None:
                     continue
                 break
@@ -121,10 +125,33 @@ class StampPolicy:
             if reading[1] != chosen[1]:
                 break  # older: superseded
             self.duplicate(chosen[1])  # the same stamp received earlier: that one wins
+            self._compare(chosen[0], reading[0], chosen[1])
             chosen, chosen_i = reading, i
         if chosen is not None:
             self.counters["superseded_sensor_messages"] += chosen_i
         return chosen
+
+    def _compare(self, a: np.ndarray, b: np.ndarray, stamp: int) -> None:
+        """Two readings of one stamp with other values: someone else publishes on the
+        robot's topic (an impostor, a second robot). Which is the robot's cannot be told
+        (rclpy gives no publisher identity), so nothing is learned for CONTEST_HOLD steps
+        after the last such pair; the controller acts on the first received meanwhile."""
+        if np.array_equal(a, b):
+            return  # (a copy: harmless)
+        self.counters["contested_readings"] += 1
+        if self.hold == 0:
+            self.log.warning(f"two readings stamped {stamp / 1e9:.3f} s with other values: "
+                             f"another publisher on the sensor topic? no learning until "
+                             f"{CONTEST_HOLD} steps pass without such a pair")
+        self.hold = CONTEST_HOLD
+
+    def learns(self) -> bool:
+        """May the step about to be taken learn? (Not while readings are contested; each
+        call is one step.)"""
+        if self.hold:
+            self.hold -= 1
+            return False
+        return True
 
     def fresh(self) -> bool:
         """A usable reading not yet stepped on?"""
