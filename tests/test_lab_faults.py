@@ -27,7 +27,8 @@ from gso_controller.homeokinesis import Homeokinetic
 # teachers' pairing is also checked bit for bit in test_equivalence.py)
 SCENARIO_RUNS = [("spherical_free", "realtime"), ("spherical_distal", "lockstep"),
                  ("spherical_reward_speed", "realtime"), ("spherical_reward_spin", "lockstep"),
-                 ("twowheeled_motor_teaching", "lockstep"), ("twowheeled_cross_motor", "realtime")]
+                 ("twowheeled_motor_teaching", "lockstep"), ("twowheeled_cross_motor", "realtime"),
+                 ("ant_free", "realtime")]  # (a guest: robot mjcf, sized by its model)
 PERIOD = 10_000_000
 
 
@@ -125,7 +126,7 @@ def exits_with_one_line(proc, timeout=40.0) -> tuple[int, str]:
 @pytest.mark.parametrize("name, mode", SCENARIO_RUNS)
 def test_every_scenario_launches_and_sim_time_advances(ros, name, mode):
     # gamma:=1 (an integer for a double, as users type it) where guidance runs in real time
-    extra = ["gamma:=1"] if mode == "realtime" and name != "spherical_free" else []
+    extra = ["gamma:=1"] if mode == "realtime" and not name.endswith("_free") else []
     proc = launch(ros, "scenario.launch.yaml", f"scenario:={name}", f"mode:={mode}", *extra)
     watch = Watch(ros)
     try:

@@ -149,6 +149,7 @@ PANELS = {
     "mean_abs_omega_z": _simple("mean_abs_omega_z", "<|ω_z|> (rad/s)"),
     "spin_share": _simple("spin_share", "share of time spinning (|ω_z| ≥ 1 rad/s)"),
     "distance_m": _simple("distance_m", "distance travelled (m)"),
+    "mean_abs_y": _simple("mean_abs_y", "activity <|y|>"),
 }
 TRAJECTORIES = "trajectories"
 if set(PANELS) | {TRAJECTORIES} != set(FIGURE_ITEMS):  # (the names params files use)

@@ -156,3 +156,21 @@ def teaching_error(targets: np.ndarray, outputs: np.ndarray) -> float | None:
     if not mask.any():
         return None
     return float(np.mean(np.sum((targets[mask] - outputs[mask]) ** 2, axis=1)))
+
+
+def pair_correlation(y: np.ndarray, permutation, signs) -> float:
+    """Mean over the motors i that another motor teaches (permutation[i] != i) of the
+    correlation of y_i with signs[i] * y_permutation[i] over time: 1 when every motor
+    follows its teacher as cross-motor teaching asks, 0 when they are unrelated, nan with
+    no such motor or a motor that does not move."""
+    pairs = [(i, int(p), float(sg)) for i, (p, sg) in enumerate(zip(permutation, signs,
+                                                                     strict=True)) if p != i]
+    if not pairs or len(y) < 2:
+        return math.nan
+    values = []
+    for i, p, sg in pairs:
+        a, b = y[:, i], sg * y[:, p]
+        sa, sb = a.std(), b.std()
+        values.append(float(np.mean((a - a.mean()) * (b - b.mean())) / (sa * sb))
+                      if sa > 0 and sb > 0 else math.nan)
+    return float(np.mean(values))

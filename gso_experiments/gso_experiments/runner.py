@@ -212,6 +212,9 @@ def summarize(scenario: Scenario, rec: Trajectory, measures: tuple[str, ...] = (
                                    rec.angular_velocity[sl].astype(np.float64)))
     out["spin_share"] = metrics.spin_share(rec.angular_velocity[sl].astype(np.float64), rec.dt)
     out["mean_abs_y"] = float(np.mean(np.abs(rec.y[sl])))
+    # activity in time: a posture held (a frozen controller's feedback) has a mean |y| but
+    # no motor_std; what the body does when homeokinesis explores it has both
+    out["motor_std"] = float(np.mean(np.std(rec.y[sl], axis=0))) if len(rec.y) > k0 else 0.0
     out["teaching_error"] = metrics.teaching_error(rec.target[sl].astype(np.float64),
                                                    rec.y[sl].astype(np.float64))
     if "rolling_axis" in measures:  # the robot says which measures fit it
@@ -225,6 +228,12 @@ def summarize(scenario: Scenario, rec: Trajectory, measures: tuple[str, ...] = (
         out["coverage_sensitivity"] = metrics.coverage_sensitivity(xy, rec.dt)
     out["distance_m"] = float(np.sum(np.linalg.norm(np.diff(rec.position[sl, :2], axis=0),
                                                     axis=1))) if len(rec.x) > k0 + 1 else 0.0
+    out["forward_speed"] = float(np.mean(rec.linear_velocity[sl, 0])) if len(rec.x) > k0 \
+        else 0.0  # m/s along the world's x (where a body's front points at its start)
+    if scenario.teacher == "cross_motor_teacher":  # how far the taught pairing holds
+        out["pair_correlation"] = metrics.pair_correlation(
+            rec.y[sl].astype(np.float64), scenario.teacher_params.get("permutation", [1, 0]),
+            scenario.teacher_params.get("signs", [1.0, 1.0]))
     for key, value in list(out.items()):
         if isinstance(value, float) and not math.isfinite(value):
             out[key] = None

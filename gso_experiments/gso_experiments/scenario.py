@@ -16,7 +16,8 @@ from gso_controller import teachers
 # What a scenario's figure may show (its params file: scenario: figure: [...]): a panel per
 # measure of metrics.py (figures.PANELS draws them), `trajectories` a row of seed-0 paths
 FIGURE_ITEMS = ("axis_shares", "behaviour_changes", "teaching_error", "coverage",
-                "mean_abs_v", "mean_abs_omega_z", "spin_share", "distance_m", "trajectories")
+                "mean_abs_v", "mean_abs_omega_z", "spin_share", "distance_m", "mean_abs_y",
+                "trajectories")
 DEFAULT_FIGURE = ("mean_abs_v", "mean_abs_omega_z", "spin_share")
 
 

@@ -8,7 +8,7 @@
 # checks that they agree with the parameter tables). Another scenario value (a teacher
 # parameter, the robot) is changed in a copy of the params file (params_file:=mine.yaml).
 launch:
-- arg: {name: scenario, default: "spherical_distal", description: "params/<scenario>.yaml: spherical_free | spherical_distal | spherical_reward_speed | spherical_reward_spin | twowheeled_motor_teaching | twowheeled_cross_motor"}
+- arg: {name: scenario, default: "spherical_distal", description: "params/<scenario>.yaml: spherical_free | spherical_distal | spherical_reward_speed | spherical_reward_spin | twowheeled_motor_teaching | twowheeled_cross_motor; Gymnasium's bodies (robot mjcf): ant_free | half_cheetah_free | hopper_free | walker2d_free | swimmer_free | humanoid_free | ant_cross_motor | half_cheetah_cross_motor"}
 - arg: {name: params_file, default: "$(find-pkg-share gso_experiments)/params/$(var scenario).yaml", description: "the scenario's params file (default: the one named by scenario)"}
 - arg: {name: gamma, default: "", description: "guidance factor gamma (>= 0); empty: the params file's"}
 - arg: {name: mode, default: "realtime", description: "realtime | lockstep"}

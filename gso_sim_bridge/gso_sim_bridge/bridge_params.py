@@ -12,6 +12,9 @@ from .robots import ARENA_SIZE_RANGE, ARENAS, BRIDGE_DEFAULTS, PHYSICS, ROBOTS, 
 D = BRIDGE_DEFAULTS  # the physics core owns the defaults
 PARAMS = (
     Param("robot", D["robot"], "robot model", choices=tuple(ROBOTS), read_only=True),
+    Param("model", D["model"], "robot mjcf: the MJCF file, a path or PACKAGE:PATH in an "
+          "installed Python package (gymnasium:envs/mujoco/assets/ant.xml); motors: its "
+          "actuators as position servos, sensors: their joints' positions", read_only=True),
     Param("physics", D["physics"], "physics engine: mujoco | ode (libode, LpzRobots' engine, "
           "its robots built as LpzRobots builds them)", choices=PHYSICS, read_only=True),
     Param("arena", D["arena"], "arena: none | walls | cluttered", choices=ARENAS,

@@ -183,8 +183,11 @@ class RobotConfig:
     pendular_range: float = 0.2
     motor_power: float = 100.0
     substance: str = "plastic"
+    model: str = ""  # robot mjcf: the MJCF file (a path, or PACKAGE:PATH in a package)
 
     def __post_init__(self):
+        if self.robot == "mjcf" and self.physics != "mujoco":
+            raise ValueError("robot mjcf (a model file of your own) runs on physics mujoco")
         if self.robot not in ROBOT_KINDS:
             raise ValueError(f"robot must be one of {sorted(ROBOT_KINDS)}, got {self.robot!r}")
         if self.physics not in PHYSICS:
@@ -392,13 +395,17 @@ class TwoWheeledRobot(Robot):
         raise NotImplementedError
 
 
-ROBOT_KINDS = {"spherical": SphericalRobot, "twowheeled": TwoWheeledRobot}
+ROBOT_KINDS = {"spherical": SphericalRobot, "twowheeled": TwoWheeledRobot,
+               "mjcf": None}  # (mjcf: any MJCF model, mjcf_robot.MjcfRobot; MuJoCo only)
 ROBOTS = ROBOT_KINDS  # (the kinds, by name)
 
 
 def robot_class(kind: str, physics: str) -> type[Robot]:
     """The class of a robot kind on an engine; ODE's raises ode_lib.OdeUnavailable (one
     line naming the package to install) where libode is missing."""
+    if kind == "mjcf":
+        from .mjcf_robot import MjcfRobot
+        return MjcfRobot
     if physics == "ode":
         from . import ode_robots
         return ode_robots.ROBOTS[kind]
@@ -424,7 +431,7 @@ BRIDGE_DEFAULTS = {
     "control_period": _D.control_period, "physics_substeps": _D.physics_substeps,
     "sensor_noise": _D.sensor_noise, "noise_tau": _D.noise_tau,
     "pendular_range": _D.pendular_range, "motor_power": _D.motor_power,
-    "substance": _D.substance,
+    "substance": _D.substance, "model": _D.model,
 }
 
 
@@ -439,7 +446,8 @@ def config_from_params(cfg: dict, seed: int | None = None) -> RobotConfig:
                        control_period=c["control_period"],
                        physics_substeps=c["physics_substeps"], sensor_noise=c["sensor_noise"],
                        noise_tau=c["noise_tau"], pendular_range=c["pendular_range"],
-                       motor_power=c["motor_power"], substance=c["substance"])
+                       motor_power=c["motor_power"], substance=c["substance"],
+                       model=c["model"])
 
 
 def robot_from_params(cfg: dict, seed: int | None = None) -> Robot:
