@@ -6,7 +6,7 @@
 /**/scenario:
   ros__parameters:
     title: "half_cheetah: cross-motor teaching"
-    figure: [mean_abs_y, distance_m, mean_abs_v]  # panels: gso_experiments.scenario.FIGURE_ITEMS
+    figure: [pair_correlation, mean_abs_y, displacement_m]  # panels: gso_experiments.scenario.FIGURE_ITEMS
     duration: 600.0
     measure_from: 60.0
 /**/sim_bridge:

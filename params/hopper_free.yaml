@@ -5,7 +5,7 @@
 /**/scenario:
   ros__parameters:
     title: "Hopper (Gymnasium): planar one-legged hopper, 3 hinge motors, no guidance"
-    figure: [mean_abs_y, distance_m, mean_abs_v]  # panels: gso_experiments.scenario.FIGURE_ITEMS
+    figure: [mean_abs_y, displacement_m, mean_abs_v]  # panels: gso_experiments.scenario.FIGURE_ITEMS
     duration: 600.0          # s of simulated time
 /**/sim_bridge:
   ros__parameters:

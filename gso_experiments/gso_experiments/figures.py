@@ -150,6 +150,8 @@ PANELS = {
     "spin_share": _simple("spin_share", "share of time spinning (|ω_z| ≥ 1 rad/s)"),
     "distance_m": _simple("distance_m", "distance travelled (m)"),
     "mean_abs_y": _simple("mean_abs_y", "activity <|y|>"),
+    "displacement_m": _simple("displacement_m", "displacement, start to end (m)"),
+    "pair_correlation": _simple("pair_correlation", "correlation of the taught pairs"),
 }
 TRAJECTORIES = "trajectories"
 if set(PANELS) | {TRAJECTORIES} != set(FIGURE_ITEMS):  # (the names params files use)

@@ -228,6 +228,9 @@ def summarize(scenario: Scenario, rec: Trajectory, measures: tuple[str, ...] = (
         out["coverage_sensitivity"] = metrics.coverage_sensitivity(xy, rec.dt)
     out["distance_m"] = float(np.sum(np.linalg.norm(np.diff(rec.position[sl, :2], axis=0),
                                                     axis=1))) if len(rec.x) > k0 + 1 else 0.0
+    # where it got to (start to end of the measured part): distance_m also sums jitter
+    out["displacement_m"] = float(np.linalg.norm(rec.position[-1, :2] - rec.position[k0, :2])) \
+        if len(rec.x) > k0 else 0.0
     out["forward_speed"] = float(np.mean(rec.linear_velocity[sl, 0])) if len(rec.x) > k0 \
         else 0.0  # m/s along the world's x (where a body's front points at its start)
     if scenario.teacher == "cross_motor_teacher":  # how far the taught pairing holds

@@ -17,7 +17,7 @@ from gso_controller import teachers
 # measure of metrics.py (figures.PANELS draws them), `trajectories` a row of seed-0 paths
 FIGURE_ITEMS = ("axis_shares", "behaviour_changes", "teaching_error", "coverage",
                 "mean_abs_v", "mean_abs_omega_z", "spin_share", "distance_m", "mean_abs_y",
-                "trajectories")
+                "displacement_m", "pair_correlation", "trajectories")
 DEFAULT_FIGURE = ("mean_abs_v", "mean_abs_omega_z", "spin_share")
 
 
