@@ -96,6 +96,9 @@ def test_node_list_info_topic_list_service_list_and_interface_show(ros):
     assert "/homeokinetic/save" in ros2(ros, "service", "list").stdout.split()
     call = ros2(ros, "service", "call", "/homeokinetic/save", "std_srvs/srv/Trigger").stdout
     assert "response:" in call and "no state_file set" in call
+    info = ros2(ros, "service", "info", "/homeokinetic/save").stdout  # (it was refused)
+    assert info.splitlines() == ["Type: std_srvs/srv/Trigger", "Clients count: 0",
+                                 "Services count: 1"], info
     show = ros2(ros, "interface", "show", "sensor_msgs/msg/JointState").stdout
     assert "float64[] position" in show
 
@@ -750,3 +753,24 @@ def test_hostile_command_lines_are_one_line_not_a_traceback(tmp_path, argv, says
                          capture_output=True, text=True, timeout=60)
     assert res.returncode in (1, 2) and says in res.stderr, res
     assert "Traceback" not in res.stderr and not (tmp_path / "B").exists(), res.stderr
+
+
+@pytest.mark.light
+def test_pkg_xml_and_interface_packages_answer_as_ros2cli():
+    """(Both verbs were refused.) The manifest or one tag's text; the packages with
+    interfaces, by name, or those with services."""
+    env = ros_env(fresh_domain())
+
+    def run(*argv):
+        return subprocess.run(["ros2", *argv], env=env, capture_output=True, text=True,
+                              timeout=60)
+    assert run("pkg", "xml", "gso_controller", "-t", "name").stdout == "gso_controller\n"
+    xml = run("pkg", "xml", "gso_controller").stdout
+    assert xml.startswith('<package format="3">') and xml.rstrip().endswith("</package>")
+    res = run("pkg", "xml", "no_such_pkg")
+    assert res.returncode == 1 and res.stderr.strip() == "Package not found"
+    packages = run("interface", "packages").stdout.split()
+    assert packages == sorted(packages) and {"std_msgs", "sensor_msgs", "std_srvs"} <= \
+        set(packages)
+    with_services = run("interface", "packages", "-s").stdout.split()
+    assert "std_srvs" in with_services and "std_msgs" not in with_services

@@ -55,6 +55,12 @@ def add_parsers(sub):
     v.add_argument("--include-hidden-services", action="store_true",
                    help="Consider hidden services as well")
     add_strategy_args(v)
+    v = verbs.add_parser("info", help="Print information about a service")
+    v.add_argument("service_name", help="Name of the ROS service to get info (e.g. "
+                   "'/add_two_ints')")
+    v.add_argument("--include-hidden-services", action="store_true",
+                   help="Consider hidden services as well")
+    add_strategy_args(v)
     v = verbs.add_parser("call")
     v.add_argument("service_name")
     v.add_argument("service_type")
@@ -84,6 +90,9 @@ def add_parsers(sub):
     v.add_argument("package_name")
     for flag, name in (("-m", "--only-msgs"), ("-s", "--only-srvs"), ("-a", "--only-actions")):
         v.add_argument(flag, name, action="store_true")
+    v = verbs.add_parser("packages", help="Output a list of packages that provide interfaces")
+    for flag, name in (("-m", "--only-msgs"), ("-s", "--only-srvs"), ("-a", "--only-actions")):
+        v.add_argument(flag, name, action="store_true")
     p.set_defaults(func=interface_main)
     p = sub.add_parser("pkg", help="Various package related sub-commands")
     verbs = p.add_subparsers(dest="verb", required=True)
@@ -92,6 +101,10 @@ def add_parsers(sub):
     v.add_argument("package_name", nargs="?")
     v.add_argument("--full-path", action="store_true")
     verbs.add_parser("prefix").add_argument("package_name")
+    v = verbs.add_parser("xml", help="Output the XML of the package manifest or a specific "
+                         "tag")
+    v.add_argument("package_name", help="The package name")
+    v.add_argument("-t", "--tag", help="The XML tag to output (e.g. 'version')")
     p.set_defaults(func=pkg_main)
 
 
@@ -139,7 +152,7 @@ def node_main(args) -> int:
 
 def service_main(args) -> int:
     with CliNode("service", args) as cli:
-        cli.discover(own=args.verb == "call")
+        cli.discover(own=args.verb in ("call", "info"))
         if args.verb == "type":
             name = args.service_name if args.service_name.startswith("/") else \
                 "/" + args.service_name
@@ -147,6 +160,14 @@ def service_main(args) -> int:
             if not types:
                 raise CliError(f"Unknown service '{name}'")
             print("\n".join(types))
+            return 0
+        if args.verb == "info":  # (hidden ones are found when asked for by name)
+            types = dict(cli.service_names_and_types()).get(args.service_name)
+            if not types:
+                raise CliError(f"Unknown service '{args.service_name}'")
+            print(f"Type: {types[0] if len(types) == 1 else types}")
+            print(f"Clients count: {cli.node.count_clients(args.service_name)}")
+            print(f"Services count: {cli.node.count_services(args.service_name)}")
             return 0
         if args.verb in ("list", "find"):
             found = [(name, types) for name, types in sorted(cli.service_names_and_types())
@@ -207,6 +228,13 @@ def interface_main(args) -> int:
                                    ("action", args.only_actions)) if flag]
         print("\n".join(i for i in _interfaces(args.package_name)
                         if not kinds or i.split("/")[1] in kinds))
+        return 0
+    if args.verb == "packages":  # the packages with interfaces (of a kind), by name
+        kinds = [k for k, flag in (("msg", args.only_msgs), ("srv", args.only_srvs),
+                                   ("action", args.only_actions)) if flag][:1]
+        print("\n".join(p for p in sorted(get_resources("rosidl_interfaces"))
+                        if not kinds or any(i.split("/")[1] == kinds[0]
+                                            for i in _interfaces(p))))
         return 0
     if args.verb == "list":  # as ros2interface list prints it
         every = [i for p in sorted(get_resources("rosidl_interfaces")) for i in _interfaces(p)]
@@ -320,6 +348,8 @@ def pkg_main(args) -> int:
             raise CliError("Package not found")
         print(get_package_prefix(args.package_name))
         return 0
+    if args.verb == "xml":
+        return _package_xml(args.package_name, args.tag, packages)
     names = [args.package_name] if args.package_name else sorted(packages)
     if args.package_name and args.package_name not in packages:
         raise CliError("Package not found")
@@ -331,4 +361,28 @@ def pkg_main(args) -> int:
             path = os.path.join(folder, exe)
             if os.path.isfile(path) and os.access(path, os.X_OK):
                 print(path if args.full_path else f"{pkg} {exe}")
+    return 0
+
+
+def _package_xml(package: str, tag: str | None, packages) -> int:
+    """ros2pkg's xml: the manifest as its XML parser serializes it (no declaration, no
+    comments), or the text of each element `tag` names."""
+    import xml.etree.ElementTree as ET
+
+    from ament_index_python.packages import get_package_share_directory
+    if package not in packages:
+        raise CliError("Package not found")
+    path = os.path.join(get_package_share_directory(package), "package.xml")
+    if not os.path.isfile(path):
+        raise CliError("Package XML manifest not found")
+    root = ET.parse(path).getroot()
+    if tag is None:
+        text = ET.tostring(root, encoding="unicode")
+        sys.stdout.write(text if text.endswith("\n") else text + "\n")
+        return 0
+    found = root.findall(tag)
+    if not found:
+        raise CliError("XML tag not found")
+    for element in found:
+        print(element.text)
     return 0
