@@ -2,14 +2,16 @@
 # The 2007 protocol (LpzRobots simulations/reinforcement): the controller InvertMotorNStep
 # (eps_C = eps_A = 0.1, root error, the sensors' derivatives in the model), control every
 # second physics step (50 Hz), sensor noise 0.05 with tau 0.25, pendularrange 0.15,
-# motorpowerfactor 150, a foam shell; gamma 0.99 as in 2007 (the controller's update is
-# scaled by 1 - 0.99 tanh r); guidance from minute 5, measured from minute 5.
+# motorpowerfactor 150, a foam shell; gamma 0.99 as in 2007 (the controller's C and h
+# updates scaled by clip(1 - 0.99 tanh r, 0.01, 2)); the reward from the first step, as
+# LpzRobots' main.cpp sets it; reported for minutes 0-5 and 5-30 and in 5-min windows.
 /**/scenario:
   ros__parameters:
     title: "SPHERICAL, speed reward (2007)"
     figure: [mean_abs_v, mean_abs_omega_z, spin_share]  # panels: gso_experiments.scenario.FIGURE_ITEMS
     duration: 1800.0
-    measure_from: 300.0
+    measure_from: 0.0
+    windows: [0.0, 300.0, 600.0, 900.0, 1200.0, 1500.0, 1800.0]
 /**/sim_bridge:
   ros__parameters:
     robot: spherical
@@ -31,7 +33,7 @@
     eps_c: 0.1
     eps_a: 0.1
     gamma: 0.99
-    guidance_start: 300.0
+    guidance_start: 0.0
     wait_for_teaching: true
 /**/teacher:
   ros__parameters:

@@ -41,7 +41,7 @@ def main() -> None:
     args = a.parse_args()
     pictures = ROOT / "docs" / "results" / "guests"
     pictures.mkdir(parents=True, exist_ok=True)
-    print(f"| body | n × m | " + " | ".join(f"{m} (frozen)" for m in MEASURES)
+    print("| body | n × m | " + " | ".join(f"{m} (frozen)" for m in MEASURES)
           + " | finite |")
     print("|---" * (len(MEASURES) + 3) + "|")
     for body in [*BODIES, "quadruped8"]:

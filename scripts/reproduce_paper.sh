@@ -19,9 +19,10 @@ for physics in ${PHYSICS:-ode mujoco}; do
     # Fig. 4c: TwoWheeled, motor teaching, 5 runs x 5 min per gamma
     run twowheeled_motor_teaching --gammas 0.001 0.003 0.01 0.03 0.1 0.3 1 3 --seeds 5 \
         --out "$OUT/$physics/fig4c"
-    # Martius, Herrmann & Der 2007: SPHERICAL, reward = speed and reward = spin, the 2007
-    # protocol, 10 runs x 30 min per gamma, guidance from minute 5, measured from minute 5
-    for reward in speed spin; do
+    # Martius, Herrmann & Der 2007: SPHERICAL, reward = speed, spin, and (ours) rolling about
+    # axis 1, the 2007 protocol, 10 runs x 30 min per gamma, the reward from the first step;
+    # each gamma > 0 with its control runs (unrewarded, eps_C x the mean reward factor)
+    for reward in speed spin axis; do
         run "spherical_reward_$reward" --gammas 0 0.3 0.6 0.99 --seeds 10 \
             --out "$OUT/$physics/reward_$reward"
     done

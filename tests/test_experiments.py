@@ -1,6 +1,7 @@
 """Scenarios, the in-process runner and sweeps that lose nothing."""
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -9,8 +10,10 @@ import pytest
 from gso_experiments import sweep as sweep_mod
 from gso_experiments.runner import run
 from gso_experiments.scenario import load_scenario, scenario_names
+from gso_sim_bridge import ode_lib
 from gso_sim_bridge.robots import make_robot
 
+ODE = ode_lib.available()
 pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
 
 
@@ -242,3 +245,61 @@ def test_spin_share_counts_smoothed_turning_above_the_threshold():
     share = spin_share(w, dt)
     assert 0.45 < share < 0.5  # the half, less the smoothing's rise time (~0.7 s)
     assert spin_share(w * 0.4, dt) == 0.0  # 0.8 rad/s: under the threshold
+
+
+def test_the_reward_runs_report_windows_and_the_factor_the_controller_was_scaled_by():
+    """The 2007 runs reward from the first step (as LpzRobots' main.cpp), report minutes
+    0-5 and 5-30 and 5-min windows, and the mean reward factor rho = clip(1 - gamma tanh r,
+    0.01, 2) over the run - computed by the teacher's own reward function from the
+    recorded velocities."""
+    from gso_controller.guidance import RewardFunction
+    sc = load_scenario("spherical_reward_speed")
+    assert sc.controller["guidance_start"] == 0.0 and sc.windows[:2] == (0.0, 300.0)
+    res = run(sc.with_overrides(minutes=3, physics="ode" if ODE else "mujoco"))
+    s = res.summary
+    for tag in ("@0-0.5min", "@0.5-1min", "@0.5-3min"):
+        assert s["mean_abs_v" + tag] > 0 and 0.01 <= s["reward_factor" + tag] <= 2.0, s
+    rec, f = res.trajectory, RewardFunction("speed")
+    r = f.rewards(f.measure_of_run(rec.linear_velocity, rec.angular_velocity,
+                                   rec.angular_velocity_body))
+    assert s["reward_factor"] == pytest.approx(float(np.mean(f.factor(r, 0.99))))
+    assert s["mean_reward"] < 0  # (slower than the neutral 4 m/s: punished)
+
+
+def test_the_axis_reward_is_the_same_per_step_and_over_a_record():
+    from gso_controller.guidance import RewardFunction
+    f = RewardFunction("axis", axis=2)
+    rng = np.random.default_rng(0)
+    w = rng.standard_normal((200, 3))
+    per_step = [f.reward_from_odometry((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), tuple(v))
+                for v in w]
+    batch = f.rewards(f.measure_of_run(np.zeros((200, 3)), w, w))
+    assert np.array_equal(np.array(per_step), batch)
+    assert set(batch) == {1.0, -1.0} and np.array_equal(batch == 1.0,
+                                                        np.argmax(np.abs(w), 1) == 1)
+    with pytest.raises(ValueError, match="axis must be 1, 2 or 3"):
+        RewardFunction("axis", axis=4)
+
+
+def test_a_control_learns_on_the_rewarded_runs_schedule_without_the_reward():
+    """A reward sweep's control: no teacher, eps_C times the rewarded runs' mean factor
+    per report window (their schedule); the schedule changes eps_C at its times."""
+    from gso_experiments.sweep import control_scenario
+    sc = load_scenario("spherical_reward_speed")
+    per = {"reward_factor": {"mean": 1.3, "std": 0.1}}
+    for a, b in zip(sc.windows, sc.windows[1:], strict=False):
+        per[f"reward_factor@{a / 60:g}-{b / 60:g}min"] = {"mean": 1.0 + a / 3600, "std": 0}
+    ctl = control_scenario(sc, {"per_gamma": {"0.99": per}}, 0.99)
+    assert ctl.teacher == "none" and ctl.controller["gamma"] == 0.0
+    assert ctl.eps_c_schedule[0] == (0.0, pytest.approx(0.1))
+    assert ctl.eps_c_schedule[1] == (300.0, pytest.approx(0.1 * (1 + 300 / 3600)))
+    assert ctl.fingerprint() != sc.fingerprint()
+    short = dataclasses.replace(sc, teacher="none", teacher_params={}).with_overrides(
+        minutes=2, physics="ode" if ODE else "mujoco")
+    same = run(dataclasses.replace(short, eps_c_schedule=((0.0, 0.1),)))
+    changed = run(dataclasses.replace(short, eps_c_schedule=((0.0, 0.1), (60.0, 0.5))))
+    plain = run(short)
+    assert np.array_equal(plain.trajectory.x, same.trajectory.x)
+    k = int(60 / plain.trajectory.dt)
+    assert np.array_equal(plain.trajectory.x[:k], changed.trajectory.x[:k])
+    assert not np.array_equal(plain.trajectory.x[k:], changed.trajectory.x[k:])

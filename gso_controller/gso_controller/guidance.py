@@ -157,7 +157,7 @@ class MotorPattern:
         return self.amplitude * (np.where(s >= 0, 1.0, -1.0) if square else s)
 
 
-REWARDS = ("speed", "spin")
+REWARDS = ("speed", "spin", "axis")
 
 
 @dataclass(frozen=True)
@@ -168,7 +168,10 @@ class RewardFunction:
     speed: r = tanh(|v| / speed_reference - 1), |v| the 3-D speed in m/s: -0.76 at
         rest, 0 (neutral) at speed_reference (4 m/s in 2007), towards 1 above;
     spin:  r = |w_z| / spin_reference - 1, w_z the turning rate about the world
-        vertical in rad/s: -1 without turning, 0 (neutral) at spin_reference (3 rad/s).
+        vertical in rad/s: -1 without turning, 0 (neutral) at spin_reference (3 rad/s);
+    axis:  r = +1 while body axis `axis` is the one the ball rotates about most (the
+        largest |w_i| of the body-frame angular velocity), -1 otherwise: a reward for
+        holding a behaviour (rolling about that axis), not for a speed.
     The controller scales its update by rho = clip(1 - gamma tanh(r), 0.01, 2): a
     positive r slows change (the behaviour persists), a negative one speeds it up."""
 
@@ -176,6 +179,7 @@ class RewardFunction:
     speed_reference: float = 4.0  # m/s
     spin_reference: float = 3.0  # rad/s
     scale: float = 1.0
+    axis: int = 1  # axis: the body axis (1-3) whose rolling is rewarded
 
     def __post_init__(self):
         if self.kind not in REWARDS:
@@ -186,6 +190,8 @@ class RewardFunction:
                 raise ValueError(f"{name} must be > 0, got {value}")
         if not math.isfinite(self.scale):
             raise ValueError(f"reward scale must be finite, got {self.scale}")
+        if self.axis not in (1, 2, 3):
+            raise ValueError(f"reward axis must be 1, 2 or 3, got {self.axis!r}")
 
     def reward(self, linear_velocity_world: np.ndarray,
                angular_velocity_world: np.ndarray) -> float:
@@ -196,13 +202,36 @@ class RewardFunction:
         return self._from_measure(float(angular_velocity_world[2]))
 
     def _from_measure(self, value: float) -> float:
-        """r from the one number this kind rewards: the speed, or the turning rate about
-        the world vertical."""
+        """r from the one number this kind rewards: the speed, the turning rate about
+        the world vertical, or the index (0-2) of the body axis rotated about most."""
+        return self._formula(value, math.tanh, abs)
+
+    def rewards(self, values: np.ndarray) -> np.ndarray:
+        """The same r for many samples of the measure at once (a run's record)."""
+        return self._formula(np.asarray(values, dtype=np.float64), np.tanh, np.abs)
+
+    def _formula(self, value, tanh, absolute):
         if self.kind == "speed":
-            r = math.tanh(value / self.speed_reference - 1.0)
-        else:
-            r = abs(value) / self.spin_reference - 1.0
+            r = tanh(value / self.speed_reference - 1.0)
+        elif self.kind == "spin":
+            r = absolute(value) / self.spin_reference - 1.0
+        else:  # axis: +1 while the rewarded axis is the major axis of rotation, else -1
+            r = 2.0 * (value == self.axis - 1) - 1.0
         return self.scale * r
+
+    def measure_of_run(self, linear_velocity, angular_velocity_world,
+                       angular_velocity_body) -> np.ndarray:
+        """The measure this kind rewards, per sample of a run (velocities (T, 3))."""
+        if self.kind == "speed":
+            return np.linalg.norm(np.asarray(linear_velocity, dtype=np.float64), axis=1)
+        if self.kind == "spin":
+            return np.asarray(angular_velocity_world, dtype=np.float64)[:, 2]
+        return np.argmax(np.abs(np.asarray(angular_velocity_body)), axis=1).astype(np.float64)
+
+    def factor(self, r: np.ndarray, gamma: float) -> np.ndarray:
+        """rho = clip(1 - gamma tanh r, 0.01, 2): what the controller's C and h updates are
+        scaled by at each step (the kernels' LpzRobots setReinforcement)."""
+        return np.clip(1.0 - gamma * np.tanh(r), 0.01, 2.0)
 
     def reward_from_odometry(self, quaternion_wxyz, linear_body, angular_body) -> float:
         """The same reward from odometry as published (pose quaternion w, x, y, z; twist
@@ -217,6 +246,9 @@ class RewardFunction:
             wx, wy, wz = angular_body
             if self.kind == "speed":
                 value = math.hypot(vx, vy, vz)  # (no overflow of the squares)
+            elif self.kind == "axis":
+                a = (abs(wx), abs(wy), abs(wz))
+                value = float(a.index(max(a)))
             else:
                 value = (2.0 * (qx * qz - qw * qy) * wx + 2.0 * (qy * qz + qw * qx) * wy
                          + (1.0 - 2.0 * (qx * qx + qy * qy)) * wz)

@@ -199,7 +199,8 @@ class RewardTeacher(Teacher):
     produces = "reward"
     params = (
         ParamSpec("reward", "speed", None, None, "speed: r = tanh(|v|/speed_reference - 1); "
-                  "spin: r = |w_z|/spin_reference - 1 (w_z about the world vertical). r = 0 "
+                  "spin: r = |w_z|/spin_reference - 1 (w_z about the world vertical); axis: "
+                  "+1 while `axis` is the major rotation axis, else -1. r = 0 "
                   "is neutral; the controller's update is scaled by clip(1 - gamma tanh r, "
                   "0.01, 2)", choices=REWARDS),
         ParamSpec("speed_reference", 4.0, 1e-3, 1e3, "speed reward: the neutral speed, m/s "
@@ -207,13 +208,16 @@ class RewardTeacher(Teacher):
         ParamSpec("spin_reference", 3.0, 1e-3, 1e3, "spin reward: the neutral turning rate, "
                   "rad/s (2007: 3)"),
         ParamSpec("scale", 1.0, -1e3, 1e3, "r is multiplied by this (-1: punish instead)"),
+        ParamSpec("axis", 1, 1, 3, "axis reward: the body axis whose rolling is rewarded "
+                  "(r = +1 while it is the major axis of rotation, -1 otherwise)"),
     )
 
     def __init__(self, cfg=None):
         super().__init__(cfg)
         c = self.cfg
         self.reward = RewardFunction(c["reward"], float(c["speed_reference"]),
-                                     float(c["spin_reference"]), float(c["scale"]))
+                                     float(c["spin_reference"]), float(c["scale"]),
+                                     int(c["axis"]))
 
     def teach(self, inp: StepInput) -> float:
         o = inp.odometry

@@ -73,9 +73,14 @@ def sweep_main(argv=None) -> int:
                    help="local: a process pool here (default); ray: tasks on a Ray cluster")
     p.add_argument("--address", help="Ray cluster to join (e.g. auto, ray://head:10001); "
                    "default: start a local Ray instance with --workers CPUs")
+    p.add_argument("--no-control", action="store_true",
+                   help="reward scenarios: do not run the control (for each gamma > 0 "
+                   "unrewarded runs, same seeds, eps_C times the rewarded runs' mean reward "
+                   "factor: what the reward does beyond learning faster or slower), written "
+                   "to <out>/control_g<gamma>")
     a = p.parse_args(argv)
     from .figures import plot_sweep
-    from .sweep import sweep
+    from .sweep import control_scenario, sweep
     try:
         if a.seeds < 1 or (a.workers is not None and a.workers < 1):
             raise ValueError(f"--seeds and --workers must be >= 1, got {a.seeds}, {a.workers}")
@@ -103,6 +108,17 @@ def sweep_main(argv=None) -> int:
         doc = sweep(sc, a.gammas, a.seeds, out, workers=a.workers, backend=a.backend,
                     address=a.address)
         figure = plot_sweep(out, sc)
+        controls = []
+        if sc.teacher == "reward_teacher" and not a.no_control:
+            for g in sorted({float(g) for g in a.gammas if g > 0}):
+                ctl_sc = control_scenario(sc, doc, g)
+                ctl_out = out / f"control_g{g:g}"
+                ctl_doc = sweep(ctl_sc, [0.0], a.seeds, ctl_out, workers=a.workers,
+                                backend=a.backend, address=a.address)
+                plot_sweep(ctl_out, ctl_sc)
+                doc["failed"] += ctl_doc["failed"]
+                controls.append(f"{ctl_out} (eps_c " + ", ".join(
+                    f"{e:.4g}" for _, e in ctl_sc.eps_c_schedule) + ")")
     except ValueError as exc:
         print(f"sweep: {exc}", file=sys.stderr)
         return 2
@@ -116,6 +132,8 @@ def sweep_main(argv=None) -> int:
         return 130
     print(f"{doc['total_runs']} runs ({doc['simulated_hours']:.1f} simulated h) in {out}; "
           f"table {out / 'runs.csv'}, summary {out / 'sweep.json'}, figure {figure}")
+    for line in controls:
+        print(f"control runs: {line}")
     for f in doc["failed"]:
         print(f"FAILED {f['run']}: {f['error']}", file=sys.stderr)
     return 1 if doc["failed"] else 0

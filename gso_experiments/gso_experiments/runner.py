@@ -11,6 +11,7 @@ steps the physics to x_(k+1).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import os
@@ -162,7 +163,14 @@ def run(scenario: Scenario, record: bool = True, progress=None,
     body_state = np.empty((steps, 18))  # position (3), free joint velocity (6), rotation (9)
     trace = np.empty((steps, n + 2 * m))  # x, y, motor target: written by the step itself
     ctl.record_into(trace)
-    episode.advance(steps, body_state.reshape(-1), progress, steps)
+    # in pieces where eps_c changes on a schedule (a control run), else in one
+    starts = [(min(int(round(t / period)), steps), e) for t, e in scenario.eps_c_schedule]
+    bounds = [k for k, _ in starts if 0 < k < steps]
+    for a, b in zip([0, *bounds], [*bounds, steps], strict=True):
+        for k, eps in starts:
+            if k == a:
+                ctl.update_params(eps_c=eps)
+        episode.advance(b - a, body_state[a:b].reshape(-1), progress, steps)
     ctl.record_into(None)
     pos, vel, rot = body_state[:, 0:3], body_state[:, 3:9], body_state[:, 9:18]
     omega_body = vel[:, 3:6]
@@ -203,6 +211,44 @@ def _body_copier():
     return _copy_body.compile((vec, numba.intp, vec, vec, vec))
 
 
+WINDOW_MEASURES = ("mean_abs_v", "mean_abs_omega_z", "spin_share", "behaviour_changes",
+                   "reward_factor")
+
+
+def _window(scenario: Scenario, rec: Trajectory, measures, a: float, b: float) -> dict:
+    """The main measures over [a, b) s, named `<measure>@<a>-<b>min`."""
+    k0, k1 = int(round(a / rec.dt)), min(int(round(b / rec.dt)), len(rec.x))
+    if k1 - k0 < 2:
+        return {}
+    part = Trajectory(rec.dt, *(getattr(rec, f.name)[k0:k1] for f in
+                                dataclasses.fields(Trajectory) if f.name != "dt"))
+    inner = summarize(dataclasses.replace(scenario, measure_from=0.0, windows=(), controller={
+        **scenario.controller, "guidance_start": 0.0}), part, measures)
+    tag = f"@{a / 60:g}-{b / 60:g}min"
+    out = {k + tag: inner[k] for k in WINDOW_MEASURES if k in inner}
+    for i, share in enumerate(inner.get("share_per_axis", ())):
+        out[f"share_axis{i + 1}{tag}"] = share
+    return out
+
+
+def _reward_measures(scenario: Scenario, rec: Trajectory) -> dict:
+    """The reward r the teacher gave at each step (the same function, from the recorded
+    velocities) and the factor rho the controller's C and h updates were scaled by, mean
+    over the guided steps (what the control runs' learning rate follows)."""
+    from gso_controller.guidance import RewardFunction
+    p = scenario.teacher_params
+    reward = RewardFunction(p.get("reward", "speed"), float(p.get("speed_reference", 4.0)),
+                            float(p.get("spin_reference", 3.0)), float(p.get("scale", 1.0)),
+                            int(p.get("axis", 1)))
+    k0 = int(round(float(scenario.controller.get("guidance_start", 0.0)) / rec.dt))
+    r = reward.rewards(reward.measure_of_run(rec.linear_velocity[k0:],
+                                             rec.angular_velocity[k0:],
+                                             rec.angular_velocity_body[k0:]))
+    gamma = float(scenario.controller.get("gamma", 0.0))
+    return {"mean_reward": float(np.mean(r)) if len(r) else math.nan,
+            "reward_factor": float(np.mean(reward.factor(r, gamma))) if len(r) else math.nan}
+
+
 def summarize(scenario: Scenario, rec: Trajectory, measures: tuple[str, ...] = ()) -> dict:
     """All measures over the measured part of the run (t >= measure_from)."""
     k0 = int(round(scenario.measure_from / rec.dt))
@@ -237,6 +283,12 @@ def summarize(scenario: Scenario, rec: Trajectory, measures: tuple[str, ...] = (
         out["pair_correlation"] = metrics.pair_correlation(
             rec.y[sl].astype(np.float64), scenario.teacher_params.get("permutation", [1, 0]),
             scenario.teacher_params.get("signs", [1.0, 1.0]))
+    if scenario.teacher == "reward_teacher":
+        out.update(_reward_measures(scenario, rec))
+    for a, b in zip(scenario.windows, scenario.windows[1:], strict=False):
+        out.update(_window(scenario, rec, measures, a, b))
+    if len(scenario.windows) > 2:  # and from the first boundary on, as one
+        out.update(_window(scenario, rec, measures, scenario.windows[1], scenario.windows[-1]))
     for key, value in list(out.items()):
         if isinstance(value, float) and not math.isfinite(value):
             out[key] = None

@@ -48,6 +48,12 @@ class Scenario:
     measure_from: float = 0.0  # s
     title: str = ""  # the figure's title ("": the name)
     figure: tuple[str, ...] = DEFAULT_FIGURE  # its panels (FIGURE_ITEMS)
+    # s: boundaries of the windows the summary also reports its main measures for (e.g.
+    # [0, 300, 1800]: minutes 0-5 and 5-30), besides the whole measured part
+    windows: tuple[float, ...] = ()
+    # ((start s, eps_c), ...): eps_c from each start on (a reward sweep's control runs,
+    # whose learning rate follows the rewarded runs' mean reward factor; sweep.py)
+    eps_c_schedule: tuple[tuple[float, float], ...] = ()
 
     @property
     def robot(self) -> str:
@@ -61,6 +67,10 @@ class Scenario:
                "controller": {k: v for k, v in self.controller.items() if k != "gamma"},
                "teacher": self.teacher, "teacher_params": self.teacher_params,
                "duration": self.duration, "measure_from": self.measure_from}
+        if self.windows:  # (only then: the fingerprints of the scenarios without stay)
+            doc["windows"] = list(self.windows)
+        if self.eps_c_schedule:
+            doc["eps_c_schedule"] = [list(p) for p in self.eps_c_schedule]
         text = json.dumps(doc, sort_keys=True, default=repr)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -87,6 +97,8 @@ class Scenario:
             s.duration = 60.0 * minutes
             # keep the protocol's proportions (e.g. the 10 of 60 min without guidance)
             s.measure_from *= scale
+            s.windows = tuple(w * scale for w in s.windows)
+            s.eps_c_schedule = tuple((t * scale, e) for t, e in s.eps_c_schedule)
             if "guidance_start" in s.controller:
                 s.controller["guidance_start"] *= scale
         if seed is not None:
@@ -131,7 +143,8 @@ def node_parameters(sections: dict | None = None) -> dict[str, dict]:
     return {node: {p.name: p for p in table} for node, table in tables.items()}
 
 
-SCENARIO_KEYS = {"duration": float, "measure_from": float, "title": str, "figure": list}
+SCENARIO_KEYS = {"duration": float, "measure_from": float, "title": str, "figure": list,
+                 "windows": "seconds"}
 ROS_OWN = {"use_sim_time"}  # declared by rclpy itself on every node
 
 
@@ -221,6 +234,11 @@ def _check_scenario_key(where: str, name: str, value) -> None:
         raise ValueError(f"{where}: {name} must be a finite number >= 0, got {value!r}")
     if kind is str and not isinstance(value, str):
         raise ValueError(f"{where}: {name} must be a string, got {value!r}")
+    if kind == "seconds" and not (isinstance(value, list) and len(value) >= 2 and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in value) and list(value) == sorted(set(value)) and value[0] >= 0):
+        raise ValueError(f"{where}: {name} must be a list of two or more increasing times "
+                         f">= 0, s; got {value!r}")
     if kind is list and not (isinstance(value, list) and value and all(
             v in FIGURE_ITEMS for v in value)):
         raise ValueError(f"{where}: {name} must be a list of "
@@ -271,4 +289,5 @@ def load_scenario(name_or_path: str) -> Scenario:
                     controller=sections.get("homeokinetic", {}), teacher=teacher,
                     teacher_params=taught, duration=duration, measure_from=measure_from,
                     title=meta.get("title", ""),
-                    figure=tuple(meta.get("figure", DEFAULT_FIGURE)))
+                    figure=tuple(meta.get("figure", DEFAULT_FIGURE)),
+                    windows=tuple(float(w) for w in meta.get("windows", ())))

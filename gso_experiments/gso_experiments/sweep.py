@@ -21,6 +21,7 @@ folder (other sweeps' runs, forged or broken files) is left alone and reported.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import multiprocessing as mp
 import os
@@ -133,6 +134,33 @@ def usable_cores() -> int:
 
 
 OUTPUTS = ("sweep.json", "runs.csv", "figure.png")  # what a sweep writes beside runs/
+
+
+def control_scenario(scenario: Scenario, doc: dict, gamma: float) -> Scenario:
+    """The control of a reward sweep's runs at `gamma`: no reward, and eps_C (the rate of
+    the C and h updates, which the reward scales by rho = clip(1 - gamma tanh r, 0.01, 2)
+    at every step) following the rewarded runs' mean rho: over the seeds, per report
+    window of the scenario (its `windows`; without: one mean over the run). It learns as
+    much faster or slower as the rewarded runs did, when they did, without the reward
+    choosing when; what the reward does beyond that is its own effect."""
+    per = next((v for k, v in doc["per_gamma"].items() if float(k) == gamma), None)
+    if per is None or "reward_factor" not in per:
+        raise ValueError(f"{scenario.name}: no rewarded runs at gamma {gamma:g} with a "
+                         "reward_factor to make the control from")
+    eps_c = float(scenario.controller.get("eps_c", 0.1))
+    w = scenario.windows
+    keys = [(a, f"reward_factor@{a / 60:g}-{b / 60:g}min") for a, b in zip(w, w[1:],
+                                                                          strict=False)]
+    if keys and all(k in per for _, k in keys):
+        schedule = tuple((a, eps_c * float(per[k]["mean"])) for a, k in keys)
+    else:
+        schedule = ((0.0, eps_c * float(per["reward_factor"]["mean"])),)
+    factors = ", ".join(f"{e / eps_c:.2f}" for _, e in schedule)
+    return dataclasses.replace(
+        scenario, name=f"{scenario.name}_control", teacher="none", teacher_params={},
+        title=f"{scenario.title or scenario.name}: control of gamma {gamma:g} (no reward; "
+        f"eps_C x {factors})", eps_c_schedule=schedule,
+        controller={**scenario.controller, "eps_c": schedule[0][1], "gamma": 0.0})
 
 
 def sweep(scenario: Scenario, gammas: list[float], seeds: int, out: Path,
