@@ -30,10 +30,11 @@ ARENAS = ("none", "walls", "cluttered")
 ARENA_SIZE_RANGE = (2.5, 100.0)  # m, half side length
 PHYSICS = ("mujoco", "ode")
 SUBSTANCES = ("plastic", "foam")
-# A world beyond these has diverged (Robot.step): no robot here gets 10 km from its start,
-# to 100 m/s, or spins at 1000 rad/s (16 000 rpm). An ODE step of a second with bang-bang
-# motors put the ball at 5e6 m with every value finite.
-DIVERGED_POSITION = 1e4  # m
+# A world beyond these has diverged (Robot.step): no robot here gets 1000 km from its start
+# (the 2007 ball rolls at up to ~9 m/s: 10 km in 20 min, 300 km in a 10-hour soak; a limit
+# of 10 km ended such runs), goes 100 m/s, or spins at 1000 rad/s (16 000 rpm). An ODE step
+# of a second with bang-bang motors put the ball at 5e6 m with every value finite.
+DIVERGED_POSITION = 1e6  # m
 DIVERGED_SPEED = 100.0  # m/s
 DIVERGED_SPIN = 1e3  # rad/s
 _POSITION2, _SPEED2, _SPIN2 = DIVERGED_POSITION ** 2, DIVERGED_SPEED ** 2, DIVERGED_SPIN ** 2
