@@ -16,9 +16,13 @@ for physics in ${PHYSICS:-ode mujoco}; do
     # Fig. 6: TwoWheeled, cluttered arena, cross-motor teaching, 5 runs x 20 min per gamma
     run twowheeled_cross_motor --gammas 0 0.001 0.01 0.03 0.1 0.3 1 --seeds 5 \
         --out "$OUT/$physics/fig6"
-    # Fig. 4c: TwoWheeled, motor teaching, 5 runs x 5 min per gamma
-    run twowheeled_motor_teaching --gammas 0.001 0.003 0.01 0.03 0.1 0.3 1 3 --seeds 5 \
+    # Fig. 4c: TwoWheeled, motor teaching of a sine (the paper's Fig. 4c: "five experiments
+    # each 5 min long"), 5 runs x 5 min per gamma; the sine + square-wave schedule of Fig.
+    # 4a/b the same way, as fig4ab
+    run twowheeled_motor_teaching_sine --gammas 0.001 0.003 0.01 0.03 0.1 0.3 1 3 --seeds 5 \
         --out "$OUT/$physics/fig4c"
+    run twowheeled_motor_teaching --gammas 0.001 0.003 0.01 0.03 0.1 0.3 1 3 --seeds 5 \
+        --out "$OUT/$physics/fig4ab"
     # Martius, Herrmann & Der 2007: SPHERICAL, reward = speed, spin, and (ours) rolling about
     # axis 1, the 2007 protocol, 10 runs x 30 min per gamma, the reward from the first step;
     # each gamma > 0 with its control runs (unrewarded, eps_C x the mean reward factor)

@@ -68,3 +68,12 @@ def test_every_file_the_docs_link_to_exists():
             if not (doc.parent / target).exists():
                 missing.append(f"{doc.name}: {target}")
     assert not missing, missing
+
+
+def test_the_claims_table_is_what_the_committed_sweep_data_gives():
+    """docs/results.md's claims table is scripts/claims.py's verdicts over the sweep data
+    in docs/results/<engine>/ (a changed sweep or predicate makes it stale)."""
+    import runpy
+    claims = runpy.run_path(str(REPO / "scripts" / "claims.py"))
+    assert claims["current"]() == claims["render"](), \
+        "docs/results.md claims table is stale: python scripts/claims.py"
