@@ -93,7 +93,8 @@ launch:
     (node,) = resolve(tmp_path, text)
     cmd = node["cmd"]
     assert "gamma:=1.0" in cmd and 'motor_names:=[a, b]' in cmd and "group.inner:=3" in cmd
-    assert cmd[-2:] == ["--log-level", "debug"]
+    i = cmd.index("--ros-args")  # (ros_args first, as launch_ros: rcl's first rule wins)
+    assert cmd[i + 1:i + 3] == ["--log-level", "debug"]
     assert node["env"]["GSO_TEST_VAR"] == "from-set-env" and node["env"]["GSO_OTHER"] == "1"
     assert node["output"] == "screen"
 
@@ -463,3 +464,50 @@ def test_launch_arguments_are_read_by_ros2launchs_rule(tmp_path):
             (bad, res.stdout, res.stderr)
     (node,) = resolve(tmp_path, launch.read_text(), a="b:=")
     assert node["cmd"] == ["echo", "b:="]
+
+
+def test_a_group_that_does_not_forward_starts_from_the_launchs_own_environment(tmp_path):
+    """(launch's GroupAction, forwarding false: the launch configurations reset - the
+    pushed ROS namespace with them - and the environment back to the launch's own; ours
+    kept both.) ros_args come first, so their `__node` wins over `name`."""
+    text = """
+launch:
+- set_env: {name: GSO_OUTER, value: outer}
+- push-ros-namespace: {namespace: robot1}
+- group:
+    scoped: true
+    forwarding: false
+    keep: [{name: who, value: kept}]
+    children:
+    - node: {pkg: gso_controller, exec: homeokinetic, name: inside,
+             param: [{name: tag, value: "$(var who)"}]}
+- node: {pkg: gso_controller, exec: homeokinetic, name: outside, ros_args: "-r __node:=mine"}
+"""
+    inside, outside = resolve(tmp_path, text)
+    assert "GSO_OUTER" not in inside["env"] and outside["env"]["GSO_OUTER"] == "outer"
+    assert not any(a.startswith("__ns:=") for a in inside["cmd"]), inside["cmd"]
+    assert "tag:=kept" in inside["cmd"] and "__ns:=/robot1" in outside["cmd"]
+    rules = [a for a in outside["cmd"] if a.startswith("__node:=")]
+    assert rules == ["__node:=mine", "__node:=outside"], outside["cmd"]
+
+
+def test_a_params_file_with_allow_substs_is_substituted_before_the_node_reads_it(tmp_path):
+    """(launch_ros' ParameterFile(allow_substs=True): $(var ...) and $(env ...) inside the
+    file are substituted - 42 reaches the node as an integer; ours passed the literal.)"""
+    params = tmp_path / "p.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    answer: $(var answer)\n"
+                      "    home: $(env GSO_TEST_HOME nowhere)\n")
+    text = f"""
+launch:
+- arg: {{name: answer, default: "42"}}
+- node: {{pkg: gso_controller, exec: homeokinetic, name: a,
+          param: [{{from: "{params}", allow_substs: true}}]}}
+- node: {{pkg: gso_controller, exec: homeokinetic, name: b, param: [{{from: "{params}"}}]}}
+"""
+    a, b = resolve(tmp_path, text)
+    given = a["cmd"][a["cmd"].index("--params-file") + 1]
+    assert given != str(params)
+    assert open(given).read() == ("/**:\n  ros__parameters:\n    answer: 42\n"
+                                  "    home: nowhere\n")
+    assert b["cmd"][b["cmd"].index("--params-file") + 1] == str(params)
+    os.unlink(given)

@@ -87,16 +87,25 @@ class Scope:
     configurations in launch_ros: a group that does not forward drops them too)."""
 
     def __init__(self, configs: dict, env: dict, namespace: str = "", delay: float = 0.0,
-                 params: list | None = None, remaps: list | None = None):
+                 params: list | None = None, remaps: list | None = None,
+                 origin_env: dict | None = None):
         self.configs, self.env, self.namespace = configs, env, namespace
+        # the environment the launch started with: what a group that does not forward
+        # starts from (launch's ResetEnvironment), whatever set_env did outside it
+        self.origin_env = dict(env) if origin_env is None else origin_env
         self.delay = delay  # s after the start that a process here starts (timer)
         self.params = [] if params is None else params  # ["-p", "name:=value", ...]
         self.remaps = [] if remaps is None else remaps  # ["-r", "from:=to", ...]
 
     def child(self, forwarding: bool = True) -> Scope:
-        return Scope(dict(self.configs) if forwarding else {}, dict(self.env), self.namespace,
-                     self.delay, list(self.params) if forwarding else [],
-                     list(self.remaps) if forwarding else [])
+        """The scope inside a scoped group. Not forwarding (launch's GroupAction): the
+        launch configurations reset (the pushed ROS namespace is one of them in
+        launch_ros), the environment back to the launch's own, set_parameter / set_remap
+        dropped."""
+        if forwarding:
+            return Scope(dict(self.configs), dict(self.env), self.namespace, self.delay,
+                         list(self.params), list(self.remaps), self.origin_env)
+        return Scope({}, dict(self.origin_env), "", self.delay, [], [], self.origin_env)
 
 
 class Where:
@@ -565,7 +574,7 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
                 raise where.error(f"timer period {seconds} must be >= 0 s")
             # (not scoped: its children act in the same configurations, later)
             inner = Scope(scope.configs, scope.env, scope.namespace, scope.delay + seconds,
-                          scope.params, scope.remaps)
+                          scope.params, scope.remaps, scope.origin_env)
             _entities(body.get("children") or [], path, inner, entities, shown, including)
         elif kind == "include":
             # (not scoped, as in launch: what the included file declares stays visible)
@@ -701,7 +710,11 @@ def _param_args(params: list, scope: Scope, where: Where, prefix: str = "") -> l
         if "from" in p:
             if prefix or "name" in p:
                 raise where.error("param 'from' cannot be nested or have a name")
-            out += ["--params-file", substitute(p["from"], scope, where)]
+            path = substitute(p["from"], scope, where)
+            substs = p.get("allow_substs", False)
+            if isinstance(substs, str):
+                substs = _truth(substitute(substs, scope, where), where)
+            out += ["--params-file", _substituted_file(path, scope, where) if substs else path]
             continue
         name = prefix + substitute(p["name"], scope, where)
         if "param" in p:
@@ -714,6 +727,23 @@ def _param_args(params: list, scope: Scope, where: Where, prefix: str = "") -> l
             raw = raw.split(p["value-sep"]) if raw else []
         value = _param_value(raw, p.get("type"), scope, where, name, as_text)
         out += ["-p", f"{name}:={_ros_value(value)}"]
+    return out
+
+
+def _substituted_file(path: str, scope: Scope, where: Where) -> str:
+    """`from: FILE` with `allow_substs: true` (launch_ros' ParameterFile): the file's text
+    with its $(...) substituted, written to a file of its own that the node reads (rcl
+    then types `$(var x)` = 42 as the integer it reads)."""
+    import tempfile
+    try:
+        with open(path, encoding="utf-8") as f:
+            text = f.read(1 << 24)
+    except (OSError, UnicodeDecodeError) as exc:
+        raise where.error(f"parameter file {path}: {getattr(exc, 'strerror', None) or exc}") \
+            from None
+    fd, out = tempfile.mkstemp(prefix="launch_params_", suffix=".yaml")
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
+        f.write(substitute(text, scope, Where(path, None)))
     return out
 
 
@@ -807,6 +837,9 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
                               "program on PATH)")
         exe = os.path.basename(path)
     cmd = [path, *command_line(body.get("args", ""), scope, where), "--ros-args"]
+    # ros_args first, as launch_ros puts them: rcl takes the first of two rules for one name,
+    # so `ros_args: "-r __node:=x"` wins over `name` (it was appended last, and lost)
+    cmd += command_line(body.get("ros_args", ""), scope, where)
     if "name" in body:
         cmd += ["-r", f"__node:={substitute(body['name'], scope, where)}"]
     cmd = _prefixed(cmd, body, scope, where)
@@ -823,7 +856,6 @@ def _node(body: dict, scope: Scope, where: Where) -> dict:
     cmd += scope.params + _param_args(body.get("param", []), scope, where) + scope.remaps
     for r in body.get("remap", []):
         cmd += ["-r", f"{substitute(r['from'], scope, where)}:={substitute(r['to'], scope, where)}"]
-    cmd += command_line(body.get("ros_args", ""), scope, where)
     return {"name": label, "cmd": cmd, "output": _output(body, scope, where),
             "env": _process_env(body, scope, where), "cwd": None,
             **_lifecycle(body, scope, where)}
