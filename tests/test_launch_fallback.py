@@ -511,3 +511,22 @@ launch:
                                   "    home: nowhere\n")
     assert b["cmd"][b["cmd"].index("--params-file") + 1] == str(params)
     os.unlink(given)
+
+
+def test_var_with_a_default_if_find_exec_and_file_content_substitute_as_launch_does(tmp_path):
+    """launch 3.4's `$(var name default)`, `$(if cond then else)`, `$(find-exec name)` and
+    `$(file-content path)` (each was refused as unsupported)."""
+    import shutil
+    content = tmp_path / "word.txt"
+    content.write_text("hello")
+    cmd = ("echo $(var missing fallback) $(if $(var enabled) yes no) x$(if false a) "
+           f"[$(file-content {content})] $(find-exec sh)")
+    text = f"launch:\n- arg: {{name: enabled, default: 'true'}}\n" \
+        f"- executable: {{cmd: \"{cmd}\", name: e}}\n"
+    (e,) = resolve(tmp_path, text)
+    assert e["cmd"][1:] == ["fallback", "yes", "x", "[hello]", shutil.which("sh")], e["cmd"]
+    for bad, says in (("$(if maybe a b)", "condition value 'maybe'"),
+                      ("$(find-exec no_such_program_zz)", "not found on the PATH"),
+                      (f"$(file-content {tmp_path / 'none'})", "File not found")):
+        with pytest.raises(CliError, match=says.replace("(", r"\(").replace(")", r"\)")):
+            resolve(tmp_path, f"launch:\n- executable: {{cmd: \"echo {bad}\", name: e}}\n")

@@ -266,7 +266,8 @@ def command_line(text, scope: Scope, where: Where) -> list[str]:
     return ["".join(a) for a in args]
 
 
-_ARGS = {"var": (1, 1), "env": (1, 2), "find-pkg-share": (1, 1),
+_ARGS = {"var": (1, 2), "if": (2, 3), "find-exec": (1, 1), "file-content": (1, 1),
+         "env": (1, 2), "find-pkg-share": (1, 1),
          "find-pkg-prefix": (1, 1), "eval": (1, 2), "dirname": (0, 0), "filename": (0, 0),
          "not": (1, 1), "and": (2, 2), "or": (2, 2), "equals": (2, 2), "not-equals": (2, 2)}
 
@@ -279,10 +280,29 @@ def _evaluate(kind: str, args: list[str], scope: Scope, where: Where) -> str:
         count = f"{low}" if low == high else f"{low} or {high}"
         raise where.error(f"$({kind} ...) takes {count} argument{'s' * (high != 1)}, got "
                           f"{len(args)}: {' '.join(args)!r}")
-    if kind == "var":
+    if kind == "var":  # (a second argument: the value when it is not set)
         if args[0] not in scope.configs:
+            if len(args) == 2:
+                return args[1]
             raise where.error(f"launch configuration '{args[0]}' does not exist")
         return str(scope.configs[args[0]])
+    if kind == "if":  # $(if COND THEN [ELSE]): COND a truth value; no ELSE: ''
+        return args[1] if _truth(args[0], where) else (args[2] if len(args) == 3 else "")
+    if kind == "find-exec":
+        import shutil
+        found = shutil.which(args[0], path=scope.env.get("PATH"))
+        if found is None:
+            raise where.error(f"executable '{args[0]}' not found on the PATH")
+        return found
+    if kind == "file-content":
+        try:
+            with open(args[0], encoding="utf-8") as f:
+                return f.read(1 << 24)
+        except FileNotFoundError:
+            raise where.error(f"File not found: {args[0]}") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            why = getattr(exc, "strerror", None) or exc
+            raise where.error(f"$(file-content {args[0]}): {why}") from None
     if kind == "env":
         if args[0] in scope.env:
             return scope.env[args[0]]
