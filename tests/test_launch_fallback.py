@@ -117,8 +117,6 @@ launch:
      "'node' attribute 'respawn_max_retries' must be an int, got float 2.0"),
     ("- set_remap: {from: a, to: b, where: c}",
      "test.launch.yaml:3: 'set_remap' has attribute(s) where"),
-    ("- set_parameters_from_file: {filename: a.yaml}",
-     "test.launch.yaml:3: entity 'set_parameters_from_file' is not supported"),
     ("- set_parameter: {name: a, value: '[1, 2]'}",
      "launch passes a list to the node as the text '(1, 2)'"),
     ("- set_parameter: {name: a, value: ''}", "is not a parameter value"),
@@ -530,3 +528,26 @@ def test_var_with_a_default_if_find_exec_and_file_content_substitute_as_launch_d
                       (f"$(file-content {tmp_path / 'none'})", "File not found")):
         with pytest.raises(CliError, match=says.replace("(", r"\(").replace(")", r"\)")):
             resolve(tmp_path, f"launch:\n- executable: {{cmd: \"echo {bad}\", name: e}}\n")
+
+
+def test_append_env_reset_env_and_set_parameters_from_file_act_as_launch_does(tmp_path):
+    """(All three were refused.) append_env adds with the path separator (or prepends, or
+    another separator); reset_env brings back the launch's own environment;
+    set_parameters_from_file gives every later node in scope the file, before its own."""
+    text = f"""
+launch:
+- set_env: {{name: GSO_P, value: a}}
+- append_env: {{name: GSO_P, value: b}}
+- append_env: {{name: GSO_P, value: z, prepend: true, separator: ';'}}
+- append_env: {{name: GSO_NEW, value: only}}
+- executable: {{cmd: "echo one", name: one}}
+- reset_env:
+- set_parameters_from_file: {{filename: {tmp_path / 'p.yaml'}}}
+- node: {{pkg: gso_controller, exec: homeokinetic, name: two, param: [{{name: gamma, value: 0.1}}]}}
+"""
+    one, two = resolve(tmp_path, text)
+    assert one["env"]["GSO_P"] == f"z;a{os.pathsep}b" and one["env"]["GSO_NEW"] == "only"
+    assert "GSO_P" not in two["env"] and "GSO_NEW" not in two["env"]
+    cmd = two["cmd"]
+    assert cmd.index("--params-file") < cmd.index("gamma:=0.1")
+    assert cmd[cmd.index("--params-file") + 1] == str(tmp_path / "p.yaml")

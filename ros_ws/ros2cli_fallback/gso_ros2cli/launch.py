@@ -4,11 +4,13 @@ The ROS 2 YAML launch frontend's common vocabulary, read as launch/launch_ros (J
 read it: `arg` (name, default, description, choice), `let`, `group` (scoped, forwarding,
 keep, children), `timer` (period, children), `push-ros-namespace`, `include` (file, arg;
 not scoped), `node` (pkg, exec, exec_name, name, namespace, output, args, ros_args,
-param with name/value/type, nested params and `from:` files, remap, env), `executable`
-(cmd, cwd, name, output, env, shell), `set_env`, `unset_env`, `log` (message); `if` /
-`unless` on every entity (true/false/1/0); substitutions $(var), $(env NAME [default]),
-$(find-pkg-share), $(find-pkg-prefix), $(eval), $(dirname), $(filename), $(not/and/or),
-nested. Anything else is refused with the file, the line and the key - never silently
+param with name/value/type, nested params and `from:` files (allow_substs), remap, env),
+`executable` (cmd, cwd, name, output, env, shell), `set_env`, `unset_env`, `append_env`,
+`reset_env`, `set_parameter`, `set_remap`, `set_parameters_from_file`, `log` (message);
+`if` / `unless` on every entity (true/false/1/0); substitutions $(var NAME [default]),
+$(env NAME [default]), $(find-pkg-share), $(find-pkg-prefix), $(eval), $(dirname),
+$(filename), $(not/and/or), $(equals), $(not-equals), $(if), $(find-exec),
+$(file-content), nested. Anything else is refused with the file, the line and the key - never silently
 ignored. `output`: screen (stdout and stderr to the screen), log (the default, as in
 launch: stdout to the launch log file, stderr to the screen and the log), both. Each
 process's output is prefixed with its name; SIGINT, SIGTERM or SIGHUP stops every
@@ -404,7 +406,9 @@ ENTITIES = {
     "executable": {"cmd", "cwd", "name", "output", "env", "shell", "launch-prefix",
                    *LIFECYCLE},
     "set_env": {"name", "value"}, "unset_env": {"name"},
+    "append_env": {"name", "value", "prepend", "separator"}, "reset_env": set(),
     "set_parameter": {"name", "value"}, "set_remap": {"from", "to"},
+    "set_parameters_from_file": {"filename"},
     "log": {"message"},
 }
 OUTPUTS = ("log", "screen", "both")
@@ -529,6 +533,8 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
         kind, body = keys[0], item[keys[0]]
         if kind in ("group", "timer") and isinstance(body, list):  # a list: its children
             body = {"children": body}
+        if kind == "reset_env" and body is None:  # (`- reset_env:`: no attributes)
+            body = {}
         _check(kind, body, where)
         where = Where(path, body.get("__line__", where.line))
         if not _applies(body, scope, where):
@@ -562,6 +568,23 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
                 scope.env[name] = substitute(str(body["value"]), scope, where)
             else:
                 scope.env.pop(name, None)
+        elif kind == "append_env":  # launch's AppendEnvironmentVariable
+            name = substitute(body["name"], scope, where)
+            value = substitute(str(body["value"]), scope, where)
+            prepend = body.get("prepend", False)
+            if isinstance(prepend, str):
+                prepend = _truth(substitute(prepend, scope, where), where)
+            sep = substitute(str(body.get("separator", os.pathsep)), scope, where)
+            if name in scope.env:  # (an empty value is there too: ':value')
+                old = scope.env[name]
+                scope.env[name] = value + sep + old if prepend else old + sep + value
+            else:
+                scope.env[name] = value
+        elif kind == "reset_env":  # launch's ResetEnvironment: the launch's own again
+            scope.env.clear()
+            scope.env.update(scope.origin_env)
+        elif kind == "set_parameters_from_file":  # launch_ros': every node after it in scope
+            scope.params += ["--params-file", substitute(body["filename"], scope, where)]
         elif kind == "set_parameter":
             name = substitute(body["name"], scope, where)
             scope.params += ["-p", f"{name}:={_global_param(body['value'], scope, where)}"]
