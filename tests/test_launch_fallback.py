@@ -126,7 +126,7 @@ launch:
     ("- timer: {period: soon, children: []}", "timer period 'soon' is not a number"),
     ("- node: {pkg: gso_controller, exec: homeokinetic, output: loud}",
      "test.launch.yaml:3: output 'loud'"),
-    ("- executable: {cmd: \"echo $(command ls)\"}", "substitution $(command ...)"),
+    ("- executable: {cmd: \"echo $(anon ls)\"}", "substitution $(anon ...)"),
     ("- executable: {cmd: \"echo $(var nowhere)\"}", "'nowhere' does not exist"),
     ("- arg: {name: mode, default: fast, choice: [{value: slow}, {value: medium}]}",
      "not one of"),
@@ -551,3 +551,24 @@ launch:
     cmd = two["cmd"]
     assert cmd.index("--params-file") < cmd.index("gamma:=0.1")
     assert cmd[cmd.index("--params-file") + 1] == str(tmp_path / "p.yaml")
+
+
+def test_command_substitutes_its_output_and_fails_or_warns_on_stderr_as_launch(tmp_path):
+    """launch's $(command CMD [on_stderr]) (it was refused): the command's stdout; a
+    non-zero exit or (by default) any stderr ends the launch with one line; warn: the
+    output with a warning; capture: stderr in the output."""
+    ok = "launch:\n- executable: {cmd: \"echo [$(command 'printf hi')]\", name: e}\n"
+    (e,) = resolve(tmp_path, ok)
+    assert e["cmd"] == ["echo", "[hi]"]
+    noisy = "sh -c 'printf out; printf oops >&2'"
+    for mode, expect in (("warn", "[out]"), ("ignore", "[out]"), ("capture", "[outoops]")):
+        sub = f'$(command \\"{noisy}\\" {mode})'
+        text = f"launch:\n- executable: {{cmd: \"echo [{sub}]\", name: e}}\n"
+        (e,) = resolve(tmp_path, text)
+        assert e["cmd"] == ["echo", expect], (mode, e["cmd"])
+    for bad, says in ((f"$(command \\\"{noisy}\\\")", "showed stderr output"),
+                      ("$(command false)", "executed command failed. Command: false"),
+                      ("$(command no_such_program_zz)", "file not found"),
+                      ("$(command true loud)", "expected 'on_stderr'")):
+        with pytest.raises(CliError, match=says):
+            resolve(tmp_path, f"launch:\n- executable: {{cmd: \"echo {bad}\", name: e}}\n")

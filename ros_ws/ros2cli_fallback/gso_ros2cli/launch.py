@@ -10,10 +10,10 @@ param with name/value/type, nested params and `from:` files (allow_substs), rema
 `if` / `unless` on every entity (true/false/1/0); substitutions $(var NAME [default]),
 $(env NAME [default]), $(find-pkg-share), $(find-pkg-prefix), $(eval), $(dirname),
 $(filename), $(not/and/or), $(equals), $(not-equals), $(if), $(find-exec),
-$(file-content), nested. Anything else is refused with the file, the line and the key - never silently
-ignored. `output`: screen (stdout and stderr to the screen), log (the default, as in
-launch: stdout to the launch log file, stderr to the screen and the log), both. Each
-process's output is prefixed with its name; SIGINT, SIGTERM or SIGHUP stops every
+$(file-content), $(command), nested. Anything else is refused with the file, the line and
+the key - never silently ignored. `output`: screen (stdout and stderr to the screen), log
+(the default, as in launch: stdout to the launch log file, stderr to the screen and the
+log), both. Each process's output is prefixed with its name; SIGINT, SIGTERM or SIGHUP stops every
 process (SIGINT, then SIGTERM, then SIGKILL) and leaves no orphan; a launcher killed
 outright (SIGKILL) takes its nodes with it (each gets SIGTERM through the parent-death
 signal and saves its state).
@@ -269,6 +269,7 @@ def command_line(text, scope: Scope, where: Where) -> list[str]:
 
 
 _ARGS = {"var": (1, 2), "if": (2, 3), "find-exec": (1, 1), "file-content": (1, 1),
+         "command": (1, 2),
          "env": (1, 2), "find-pkg-share": (1, 1),
          "find-pkg-prefix": (1, 1), "eval": (1, 2), "dirname": (0, 0), "filename": (0, 0),
          "not": (1, 1), "and": (2, 2), "or": (2, 2), "equals": (2, 2), "not-equals": (2, 2)}
@@ -290,6 +291,8 @@ def _evaluate(kind: str, args: list[str], scope: Scope, where: Where) -> str:
         return str(scope.configs[args[0]])
     if kind == "if":  # $(if COND THEN [ELSE]): COND a truth value; no ELSE: ''
         return args[1] if _truth(args[0], where) else (args[2] if len(args) == 3 else "")
+    if kind == "command":
+        return _command(args[0], args[1] if len(args) == 2 else "fail", where)
     if kind == "find-exec":
         import shutil
         found = shutil.which(args[0], path=scope.env.get("PATH"))
@@ -343,6 +346,43 @@ def _evaluate(kind: str, args: list[str], scope: Scope, where: Where) -> str:
             return str(not values[0]).lower()
         return str(all(values) if kind == "and" else any(values)).lower()
     raise where.error(f"substitution $({kind} ...) is not supported by this launcher")
+
+
+COMMAND_TIMEOUT = 60.0  # s a $(command) may take (launch waits for ever)
+
+
+def _command(text: str, on_stderr: str, where: Where) -> str:
+    """launch's $(command CMD [on_stderr]): CMD split as a shell would (no shell), run in
+    the launcher's environment; its standard output. Its stderr: fail (the default: the
+    launch ends), warn (a warning, the output used), ignore, capture (stderr is part of the
+    output); a non-zero exit fails. Ours stops a command after COMMAND_TIMEOUT s."""
+    if on_stderr not in ("fail", "ignore", "warn", "capture"):
+        raise where.error("expected 'on_stderr' to be one of: 'fail', 'ignore', 'warn' or "
+                          "'capture'")
+    try:
+        argv = shlex.split(text)
+        done = subprocess.run(argv, stdout=subprocess.PIPE, text=True, timeout=COMMAND_TIMEOUT,
+                              stderr=subprocess.STDOUT if on_stderr == "capture"
+                              else subprocess.PIPE, stdin=subprocess.DEVNULL)
+    except ValueError as exc:
+        raise where.error(f"$(command {text!r}): cannot split it: {exc}") from None
+    except FileNotFoundError as exc:
+        raise where.error(f"$(command {text!r}): file not found: {exc}") from None
+    except subprocess.TimeoutExpired:
+        raise where.error(f"$(command {text!r}) did not end within {COMMAND_TIMEOUT:g} s") \
+            from None
+    except OSError as exc:
+        raise where.error(f"$(command {text!r}): {exc.strerror or exc}") from None
+    if done.returncode != 0:
+        err = f"; its stderr: {' '.join(done.stderr.split())}" if done.stderr else ""
+        raise where.error(f"executed command failed. Command: {text}{err}")
+    if done.stderr and on_stderr == "fail":
+        raise where.error(f"executed command showed stderr output. Command: {text}; its "
+                          f"stderr: {' '.join(done.stderr.split())}")
+    if done.stderr and on_stderr == "warn":
+        print(f"[WARNING] [launch]: executed command showed stderr output. Command: {text}\n"
+              f"Captured stderr output:\n{done.stderr}", file=sys.stderr, flush=True)
+    return done.stdout
 
 
 def _equal(left: str, right: str) -> bool:
