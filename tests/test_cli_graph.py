@@ -139,7 +139,9 @@ def test_a_daemon_whose_socket_was_deleted_serves_again_and_is_never_doubled():
         subprocess.run(["ros2", "daemon", "start"], env=env, capture_output=True, timeout=30)
         (first,) = daemons(domain)
         os.unlink(path)
-        time.sleep(1.5)  # (the daemon looks at its socket every second)
+        deadline = time.monotonic() + 15  # (it looks every second; a loaded machine: later)
+        while not os.path.exists(path) and time.monotonic() < deadline:
+            time.sleep(0.1)
         assert os.path.exists(path), "the daemon did not bind its socket again"
         assert subprocess.run(["ros2", "daemon", "status"], env=env, capture_output=True,
                               text=True, timeout=30).stdout.strip() == "The daemon is running"
