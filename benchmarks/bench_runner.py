@@ -5,7 +5,7 @@ throughput of a small sweep on all cores.
 
 Run: make bench   (or: source ros_ws/activate && python benchmarks/bench_runner.py [NAME ...]:
 only the scenarios named, without the sweep)
-Targets (issue 14): runner <= 1.3x physics per control step, every scenario; a 60-min
+Targets (issue 31): runner <= 1.15x physics per control step on MuJoCo, <= 1.4x on ODE; a 60-min
 SPHERICAL run in <= 20 s on one core. Prints numbers only; nothing is asserted.
 """
 import os
@@ -19,6 +19,7 @@ import numpy as np
 from gso_experiments.runner import run
 from gso_experiments.scenario import load_scenario, scenario_names
 from gso_experiments.sweep import sweep
+from gso_sim_bridge import ode_lib
 from gso_sim_bridge.robots import robot_from_params
 
 MINUTES = 2.0
@@ -40,19 +41,26 @@ if __name__ == "__main__":
           f"{MINUTES:g} simulated min each, alternated; physics: Robot.step replaying the "
           "run's own motor commands; guidance from the start)")
     chosen = sys.argv[1:]
+    engines = ("mujoco", "ode") if ode_lib.available() else ("mujoco",)
+    targets = {"mujoco": 1.15, "ode": 1.4}  # (issue 31: the floor is physics + kernel)
     for name in chosen or scenario_names():
-        sc = load_scenario(name).with_overrides(minutes=MINUTES)
-        sc.controller["guidance_start"] = 0.0  # guided from the first step: the stricter case
-        motors = run(sc, dtype=np.float64).trajectory.y  # (also the warm-up)
-        steps = len(motors)  # control steps (a 2007 reward run steps every 20 ms)
-        period_us = MINUTES * 60 / steps * 1e6
-        runner, physics = [], []
-        for _ in range(REPEATS):
-            runner.append(run(sc, record=False).wall_seconds / steps * 1e6)
-            physics.append(physics_us(sc, motors))
-        r, p = min(runner), min(physics)
-        print(f"  {name:28s}: runner {r:6.1f} us  physics {p:6.1f} us  ratio {r / p:4.2f}x "
-              f"(target <= 1.3x)  real-time factor {period_us / r:5.0f}x")
+        for physics_name in engines:
+            sc = load_scenario(name)
+            if sc.robot == "mjcf" and physics_name != "mujoco":
+                continue  # (a model file of one's own runs on MuJoCo only)
+            sc = sc.with_overrides(minutes=MINUTES, physics=physics_name)
+            sc.controller["guidance_start"] = 0.0  # guided from the first step: the stricter
+            motors = run(sc, dtype=np.float64).trajectory.y  # (also the warm-up)
+            steps = len(motors)  # control steps (a 2007 reward run steps every 20 ms)
+            period_us = MINUTES * 60 / steps * 1e6
+            runner, physics = [], []
+            for _ in range(REPEATS):
+                runner.append(run(sc, record=False).wall_seconds / steps * 1e6)
+                physics.append(physics_us(sc, motors))
+            r, p = min(runner), min(physics)
+            print(f"  {name:26s} {physics_name:6s}: runner {r:6.1f} us  physics {p:6.1f} us  "
+                  f"ratio {r / p:4.2f}x (target <= {targets[physics_name]}x)  real-time "
+                  f"factor {period_us / r:5.0f}x")
     if chosen:
         sys.exit(0)
     workers = os.cpu_count() or 1
