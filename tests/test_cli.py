@@ -519,6 +519,44 @@ def test_bag_play_replays_latched_topics_latched_and_plays_a_window(ros, tmp_pat
     assert proc.returncode == 0 and got and 10 <= got[0] <= 22 and 4 <= len(got) <= 12, \
         (got, out)
     assert got == [float(k) for k in range(int(got[0]), int(got[0]) + len(got))]
+    # --playback-until-nsec: the messages logged up to that time since epoch (was refused)
+    from mcap.reader import make_reader
+    with open(next(bag.glob("*.mcap")), "rb") as f:
+        times = sorted(m.log_time for _, c, m in make_reader(f).iter_messages()
+                       if c.topic == "/probe_data")
+    until = times[len(times) // 3]
+    got.clear()
+    proc = play(ros, bag, "--remap", "/probe_data:=/replayed", "--topics", "/probe_data",
+                "--playback-until-nsec", str(until), "--wait-for-all-acked", "10000")
+    out, _ = proc.communicate(timeout=30)
+    ros.probe.spin_for(0.3)
+    assert proc.returncode == 0 and len(got) == sum(t <= until for t in times), (got, out)
+
+
+def test_bag_record_splits_by_size_and_records_by_type(ros, tmp_path):
+    """`-b BYTES` (files of at most that many bytes of messages) and `--topic-types`
+    (every topic of a type), as rosbag2 records (both were refused)."""
+    bag = tmp_path / "bag"
+    sent = [[float(k), 0.0, 0.0] for k in range(60)]
+    res = record_joint_states(ros, bag, sent, "-b", "1500", "--topic-types",
+                              "sensor_msgs/msg/JointState")
+    assert res.returncode == 0, res.stdout
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    files = meta["files"]
+    assert len(files) >= 3 and sum(f["message_count"] for f in files) == \
+        meta["message_count"] >= 59, meta
+    sizes = [f["message_count"] for f in files[:-1]]
+    assert max(sizes) - min(sizes) <= 1, sizes  # (equal messages: equal files)
+    # --topic-types alone selects by type (the recorder's own filter, as rosbag2's)
+    import argparse
+
+    from gso_ros2cli.bag import recordable
+    args = argparse.Namespace(all=False, all_topics=False, topics=[], topics_positional=[],
+                              regex="", exclude_topics=[], exclude_regex="",
+                              include_hidden_topics=False, include_unpublished_topics=False,
+                              all_services=False, topic_types=["sensor_msgs/msg/JointState"])
+    assert recordable("/a", args, 1, "sensor_msgs/msg/JointState")
+    assert not recordable("/b", args, 1, "std_msgs/msg/String")
 
 
 def test_bag_play_start_paused_waits_for_resume_and_loop_plays_again(ros, tmp_path):

@@ -58,6 +58,11 @@ def add_parser(sub):
                         "written before the first /clock message")
     v.add_argument("-d", "--max-bag-duration", type=int, default=0,
                    help="split the bag into files of at most this many seconds (0: one file)")
+    v.add_argument("-b", "--max-bag-size", type=int, default=0,
+                   help="split the bag into files of at most this many bytes of messages "
+                   "(0: no limit)")
+    v.add_argument("--topic-types", nargs="+", default=[], metavar="TopicType",
+                   help="also record every topic of these types")
     v.add_argument("--node-name", default="rosbag2_recorder")
     v.add_argument("-o", "--output")
     v.add_argument("-s", "--storage", default="mcap", choices=sorted(SUFFIX))
@@ -87,6 +92,13 @@ def add_parser(sub):
     v.add_argument("--playback-duration", type=float, default=-1.0,
                    help="Playback duration, in seconds. Negative durations mark an "
                    "infinite playback. Default is -1.0.")
+    until = v.add_mutually_exclusive_group()
+    until.add_argument("--playback-until-sec", type=float, default=-1.0,
+                       help="Playback until timestamp, expressed in seconds since epoch. "
+                       "Negative: no limit (the default)")
+    until.add_argument("--playback-until-nsec", type=int, default=-1,
+                       help="Playback until timestamp, expressed in nanoseconds since "
+                       "epoch. Negative: no limit (the default)")
     v.add_argument("-p", "--start-paused", action="store_true")
     v.add_argument("--publish-service-requests", action="store_true",
                    help="also play the recorded service events (/<service>/_service_event)")
@@ -251,6 +263,8 @@ def recorded_qos(profiles: list) -> QoSProfile:
 def play(args) -> int:
     """The bag's messages with their recorded spacing (log time) / rate, in log-time order,
     the recorded bytes as they are, on topics offering the recorded QoS."""
+    args.playback_until_ns = args.playback_until_nsec if args.playback_until_nsec >= 0 else (
+        round(args.playback_until_sec * NS_PER_S) if args.playback_until_sec >= 0 else -1)
     import re
 
     import rclpy
@@ -394,7 +408,8 @@ def _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn) -> No
                 t0, wall0 = message.log_time + offset, time.monotonic()
             if message.log_time < t0:
                 continue
-            if 0 <= args.playback_duration < (message.log_time - t0) / 1e9:
+            if 0 <= args.playback_duration < (message.log_time - t0) / 1e9 or (
+                    args.playback_until_ns >= 0 and message.log_time > args.playback_until_ns):
                 return
             due = wall0 + (message.log_time - t0) / 1e9 / args.rate
             while not stop.is_set():
@@ -426,7 +441,7 @@ def recordable(topic: str, args, publishers: int, type_name: str = "") -> bool:
         return args.all_services
     named = {t if t.startswith("/") else "/" + t for t in args.topics + args.topics_positional}
     if not (args.all or args.all_topics) and topic not in named and not (
-            args.regex and re.search(args.regex, topic)):
+            args.regex and re.search(args.regex, topic)) and type_name not in args.topic_types:
         return False
     if topic in {t if t.startswith("/") else "/" + t for t in args.exclude_topics}:
         return False
@@ -457,9 +472,12 @@ def _check_topic_name(topic: str) -> None:
 
 
 def record(args) -> int:
-    if not (args.all or args.all_topics or args.topics or args.topics_positional or args.regex):
+    if not (args.all or args.all_topics or args.topics or args.topics_positional or args.regex
+            or args.topic_types):
         raise CliError("Need to specify at least one option out of --all, --all-topics, "
-                       "--regex, topics")
+                       "--topic-types, --regex, topics")
+    if args.max_bag_size < 0 or args.max_bag_duration < 0:
+        raise CliError("--max-bag-size and --max-bag-duration must be >= 0 (0: no split)")
     for topic in args.topics + args.topics_positional:
         _check_topic_name(topic)
     out = Path(args.output or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
@@ -470,7 +488,7 @@ def record(args) -> int:
     except OSError as exc:
         raise CliError(f"Cannot create the output folder '{out}': "
                        f"{exc.strerror or exc}") from None
-    bag = WRITERS[args.storage](out, args.max_bag_duration * NS_PER_S)
+    bag = WRITERS[args.storage](out, args.max_bag_duration * NS_PER_S, args.max_bag_size)
     stop = StopFlag()  # (a signal handler takes no lock: see StopFlag)
     by_sub: dict = {}
     cli = CliNode("bag")

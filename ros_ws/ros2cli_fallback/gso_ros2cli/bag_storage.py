@@ -264,7 +264,8 @@ class BagLocked(CliError):
 
 
 class SplitWriter:
-    """Storage files of at most `max_ns` each (0: one file), as rosbag2 names them
+    """Storage files of at most `max_ns` each, or `max_bytes` of messages each (0: no
+    limit; the message that goes over a limit starts the next file), as rosbag2 names them
     (<bag>_0.mcap, <bag>_1.mcap, ...): each file holds every topic known when it is
     opened or added later (a topic without messages has its channel and schema, as
     rosbag2 creates them with the topic) and its own rosbag2 metadata record."""
@@ -272,8 +273,8 @@ class SplitWriter:
     FLUSH_S = 1.0  # what is written is flushed this often: a kill loses at most that
     storage = "mcap"
 
-    def __init__(self, out: Path, max_ns: int):
-        self.out, self.max_ns = out, max_ns
+    def __init__(self, out: Path, max_ns: int, max_bytes: int = 0):
+        self.out, self.max_ns, self.max_bytes = out, max_ns, max_bytes
         self.files: list[dict] = []  # path, start (None: no message yet), end, count
         self.channels: dict[str, dict] = {}  # topic -> type, qos, hash, count
         self.file = None  # the storage file open now
@@ -319,6 +320,7 @@ class SplitWriter:
         name = f"{self.out.name}_{len(self.files)}{SUFFIX[self.storage]}"
         self._open_file(self.out / name)
         self._file_counts: dict[str, int] = {}  # topic -> messages in this file
+        self._file_bytes = 0  # of the messages written into it
         self.files.append({"path": name, "start": None, "end": 0, "count": 0})
         for topic in self.channels:
             self._add_topic(topic)
@@ -341,12 +343,14 @@ class SplitWriter:
 
     def write(self, topic: str, data: bytes, log_time: int) -> None:
         f = self.files[-1] if self.files else None
-        if self.file is None or (self.max_ns and f["start"] is not None
-                                 and log_time - f["start"] >= self.max_ns):
+        if self.file is None or (f["start"] is not None and (
+                (self.max_ns and log_time - f["start"] >= self.max_ns)
+                or (self.max_bytes and self._file_bytes + len(data) > self.max_bytes))):
             self._close()
             self._open()
             f = self.files[-1]
         self._add_message(topic, data, log_time)
+        self._file_bytes += len(data)
         f["start"] = log_time if f["start"] is None else f["start"]
         f["end"], f["count"] = log_time, f["count"] + 1
         self.channels[topic]["count"] += 1
