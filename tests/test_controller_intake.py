@@ -76,6 +76,9 @@ def rig():
 def test_of_two_readings_with_one_stamp_the_first_is_used(rig):
     """(A copy with the robot's stamp and other values, sent right after the robot's
     reading, was used instead of it: the newest was taken.)"""
+    impostor = rig.probe.create_publisher(JointState, "sensors",
+                                          contract.stream_qos("realtime"))
+    assert rig.spin_until(lambda: rig.ctl.count_publishers("sensors") == 2, 10)
     now = rig.ctl.get_clock().now().nanoseconds
     c0 = None
     for k in range(20):
@@ -83,7 +86,7 @@ def test_of_two_readings_with_one_stamp_the_first_is_used(rig):
         if k == 1:
             c0 = rig.ctl.ctl.C.copy()  # (the controller exists from the first reading on)
         rig.send([0.1, 0.2], stamp)  # the robot's
-        rig.send([0.9, -0.9], stamp)  # the impostor, same stamp, at once
+        impostor.publish(contract.vector_msg([0.9, -0.9], ("a", "b"), stamp))  # same stamp
         assert rig.spin_until(lambda s=stamp: rig.answer(s) is not None, 5)
         np.testing.assert_allclose(rig.answer(stamp), np.tanh([0.1, 0.2]), atol=0.05)
     assert rig.ctl.counters["duplicate_sensor_messages"] >= 20
@@ -92,6 +95,15 @@ def test_of_two_readings_with_one_stamp_the_first_is_used(rig):
     assert rig.ctl.counters["contested_readings"] >= 20
     assert np.array_equal(rig.ctl.ctl.C, c0) and rig.ctl.counters["steps"] >= 20, \
         rig.ctl.counters
+    # the impostor gone, one publisher whose stamps repeat (a coarse clock): it learns
+    rig.probe.destroy_publisher(impostor)
+    assert rig.spin_until(lambda: rig.ctl.count_publishers("sensors") == 1, 10)
+    for k in range(20, 40):
+        stamp = now + k * 10_000_000
+        rig.send([0.1 + 0.01 * k, 0.2], stamp)
+        rig.send([0.1 + 0.01 * k + 1e-3, 0.2], stamp)
+        assert rig.spin_until(lambda s=stamp: rig.answer(s) is not None, 5)
+    assert not np.array_equal(rig.ctl.ctl.C, c0)
 
 
 def test_an_unstamped_robot_is_stepped_on_arrival_time_and_said_once(rig):

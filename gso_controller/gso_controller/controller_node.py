@@ -391,6 +391,8 @@ class HomeokineticNode(Node):
                 self.counters["rejected_teaching_messages"] += 1
                 self.throttled.warning("teaching", f"teaching not applied: {exc}")
         learns = self.readings.learns()  # (not while two publishers' readings disagree)
+        if not learns and self.count_publishers(self.loop.sub.topic_name) <= 1:
+            learns = True  # one publisher: a robot whose stamps repeat, not an impostor
         if self.readings.reset_pending or not learns:  # after a clock reset: act, not learn
             self.readings.reset_pending = False
             y = ctl.step_no_learning(x)

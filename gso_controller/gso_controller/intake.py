@@ -135,14 +135,16 @@ class StampPolicy:
         """Two readings of one stamp with other values: someone else publishes on the
         robot's topic (an impostor, a second robot). Which is the robot's cannot be told
         (rclpy gives no publisher identity), so nothing is learned for CONTEST_HOLD steps
-        after the last such pair; the controller acts on the first received meanwhile."""
+        after the last such pair; the controller acts on the first received meanwhile.
+        (The node learns on when the topic has one publisher: a robot whose stamps repeat.)"""
         if np.array_equal(a, b):
             return  # (a copy: harmless)
         self.counters["contested_readings"] += 1
         if self.hold == 0:
             self.log.warning(f"two readings stamped {stamp / 1e9:.3f} s with other values: "
-                             f"another publisher on the sensor topic? no learning until "
-                             f"{CONTEST_HOLD} steps pass without such a pair")
+                             f"another publisher on the sensor topic? while there is one, "
+                             f"no learning until {CONTEST_HOLD} steps pass without such a "
+                             "pair")
         self.hold = CONTEST_HOLD
 
     def learns(self) -> bool:
