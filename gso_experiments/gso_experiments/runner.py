@@ -215,6 +215,11 @@ WINDOW_MEASURES = ("mean_abs_v", "mean_abs_omega_z", "spin_share", "behaviour_ch
                    "reward_factor")
 
 
+def window_tag(a: float, b: float) -> str:
+    """The suffix of a measure over [a, b) s in a summary: `@<a>-<b>min`."""
+    return f"@{a / 60:g}-{b / 60:g}min"
+
+
 def _window(scenario: Scenario, rec: Trajectory, measures, a: float, b: float) -> dict:
     """The main measures over [a, b) s, named `<measure>@<a>-<b>min`."""
     k0, k1 = int(round(a / rec.dt)), min(int(round(b / rec.dt)), len(rec.x))
@@ -224,7 +229,7 @@ def _window(scenario: Scenario, rec: Trajectory, measures, a: float, b: float) -
                                 dataclasses.fields(Trajectory) if f.name != "dt"))
     inner = summarize(dataclasses.replace(scenario, measure_from=0.0, windows=(), controller={
         **scenario.controller, "guidance_start": 0.0}), part, measures)
-    tag = f"@{a / 60:g}-{b / 60:g}min"
+    tag = window_tag(a, b)
     out = {k + tag: inner[k] for k in WINDOW_MEASURES if k in inner}
     for i, share in enumerate(inner.get("share_per_axis", ())):
         out[f"share_axis{i + 1}{tag}"] = share
@@ -235,11 +240,7 @@ def _reward_measures(scenario: Scenario, rec: Trajectory) -> dict:
     """The reward r the teacher gave at each step (the same function, from the recorded
     velocities) and the factor rho the controller's C and h updates were scaled by, mean
     over the guided steps (what the control runs' learning rate follows)."""
-    from gso_controller.guidance import RewardFunction
-    p = scenario.teacher_params
-    reward = RewardFunction(p.get("reward", "speed"), float(p.get("speed_reference", 4.0)),
-                            float(p.get("spin_reference", 3.0)), float(p.get("scale", 1.0)),
-                            int(p.get("axis", 1)))
+    reward = make_teacher(scenario.teacher, scenario.teacher_params).reward  # (its own)
     k0 = int(round(float(scenario.controller.get("guidance_start", 0.0)) / rec.dt))
     r = reward.rewards(reward.measure_of_run(rec.linear_velocity[k0:],
                                              rec.angular_velocity[k0:],

@@ -37,7 +37,7 @@ import numpy as np
 from gso_msgs_py.files import atomic_file
 from gso_msgs_py.stops import STOP_SIGNALS, die_with, on_stop
 
-from .runner import run
+from .runner import run, window_tag
 from .scenario import Scenario
 
 EXAMPLE_SEED = 0
@@ -149,8 +149,7 @@ def control_scenario(scenario: Scenario, doc: dict, gamma: float) -> Scenario:
                          "reward_factor to make the control from")
     eps_c = float(scenario.controller.get("eps_c", 0.1))
     w = scenario.windows
-    keys = [(a, f"reward_factor@{a / 60:g}-{b / 60:g}min") for a, b in zip(w, w[1:],
-                                                                          strict=False)]
+    keys = [(a, "reward_factor" + window_tag(a, b)) for a, b in zip(w, w[1:], strict=False)]
     if keys and all(k in per for _, k in keys):
         schedule = tuple((a, eps_c * float(per[k]["mean"])) for a, k in keys)
     else:

@@ -125,14 +125,18 @@ class SizeMismatch(BadMessage):
 
 def vector_from_msg(msg: JointState, size: int, what: str) -> np.ndarray:
     """Values of a named vector message, checked: exactly `size` finite numbers."""
-    values = msg.position
+    return _checked(np.array(msg.position, dtype=np.float64), size, what)
+
+
+def _checked(values: np.ndarray, size: int, what: str) -> np.ndarray:
+    """values if they are exactly `size` finite numbers, else SizeMismatch / BadMessage."""
     if len(values) != size:
         raise SizeMismatch(f"{what}: expected {size} values, got {len(values)}",
                            len(values), size)
-    out = np.array(values, dtype=np.float64)
-    if not np.all(np.isfinite(out)):
-        raise BadMessage(f"{what}: non-finite values {out.tolist()}")
-    return out
+    # a sum is finite if every element is (cheap); only then is the full check needed
+    if not math.isfinite(float(values.sum())) and not np.all(np.isfinite(values)):
+        raise BadMessage(f"{what}: non-finite values {values.tolist()}")
+    return values
 
 
 def scalar_from_msg(msg: JointState, what: str) -> float:
@@ -160,8 +164,8 @@ def _joint_state(data: bytes, limit: int, what: str, values: str = "") -> JointS
 
 def _cdr_positions(data: bytes) -> tuple[np.ndarray, int] | None:
     """(position values, stamp ns) read straight from a little-endian CDR JointState
-    (what every DDS writer here sends): 12-16 us a message where deserializing it is
-    35-43 us - a flood of 10 000 bad readings a second is read at that rate. None when the
+    (what every DDS writer here sends): 3 us a message where deserializing it is 12-17
+    us - a flood of 10 000 bad readings a second is read at that rate. None when the
     bytes are not such a message as far as this reader can tell (then deserialize_message
     decides, and says what is wrong)."""
     try:
@@ -169,16 +173,17 @@ def _cdr_positions(data: bytes) -> tuple[np.ndarray, int] | None:
             return None
         sec, nsec, length = _U32X3.unpack_from(data, 4)
         o = 12 + length  # past frame_id (offsets below are from the body's start, 4)
-        for _ in range(2):  # name (strings), then position (doubles)
+        o = (o + 3) & ~3
+        (names,) = _U32.unpack_from(data, 4 + o)
+        o += 4
+        for _ in range(names):  # each a length and its characters, 4-aligned
             o = (o + 3) & ~3
-            (count,) = _U32.unpack_from(data, 4 + o)
-            o += 4
-            if _ == 0:
-                for _k in range(count):
-                    o = (o + 3) & ~3
-                    (n,) = _U32.unpack_from(data, 4 + o)
-                    o += 4 + n
-        if count and ((o + 7) & ~7) - o:
+            (n,) = _U32.unpack_from(data, 4 + o)
+            o += 4 + n
+        o = (o + 3) & ~3
+        (count,) = _U32.unpack_from(data, 4 + o)  # position: a count, then 8-aligned doubles
+        o += 4
+        if count:
             o = (o + 7) & ~7
         end = 4 + o + 8 * count
         if end > len(data) or sec < 0:
@@ -202,12 +207,7 @@ def vector_from_raw(data: bytes, size: int, what: str,
         values, stamp = fast
         if allow_empty and len(values) == 0:
             return np.zeros(0), stamp
-        if len(values) != size:
-            raise SizeMismatch(f"{what}: expected {size} values, got {len(values)}",
-                               len(values), size)
-        if not math.isfinite(float(values.sum())) and not np.all(np.isfinite(values)):
-            raise BadMessage(f"{what}: non-finite values {values.tolist()}")
-        return values, stamp
+        return _checked(values, size, what), stamp
     msg = _joint_state(data, limit, what, f" for {size} values")
     stamp = stamp_ns(msg.header.stamp)
     if allow_empty and len(msg.position) == 0:

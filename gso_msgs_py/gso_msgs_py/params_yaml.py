@@ -1,5 +1,5 @@
-"""A ROS params file read as rcl reads it, for every reader of the project (the nodes'
-start-up check, the runner's scenarios, the fallback's `param load`): rcl's YAML parser
+"""A ROS params file read as rcl reads it, for the project's readers of a file a node
+will be given (the nodes' start-up check, the runner's scenarios): rcl's YAML parser
 refuses anchors and aliases (`&a` / `*a`, an RCLError traceback in the node) and the
 stack's readers recurse, so a file nested deeper than MAX_DEPTH is refused with one line
 before any of them reads it (5000 levels were a RecursionError). No ROS import."""

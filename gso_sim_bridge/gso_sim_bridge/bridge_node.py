@@ -126,10 +126,7 @@ class SimBridge(Node):
         if self.cfg["on_divergence"] == "reset":
             self.divergence = f"{why}; reset (on_divergence: reset)"
             self.get_logger().error(self.divergence)
-            self._x = self.robot.reset(seed=self.cfg["seed"])
-            self._motor[:] = 0.0
-            self._held = None
-            self._publish_state()
+            self._restart()
         else:
             self.divergence = f"{why}; paused until ~/reset (on_divergence: pause)"
             self.get_logger().error(self.divergence)
@@ -237,12 +234,17 @@ class SimBridge(Node):
                                             clock=self.steady)
 
     # ----------------------------------------------------------- services
-    def _srv_reset(self, request, response):
-        self.divergence = ""
+    def _restart(self) -> None:
+        """The robot back at its start, with the seed; what was held for the old state
+        dropped; the new state published."""
         self._x = self.robot.reset(seed=self.cfg["seed"])
         self._motor[:] = 0.0
         self._held = None
         self._publish_state()
+
+    def _srv_reset(self, request, response):
+        self.divergence = ""
+        self._restart()
         response.success, response.message = True, f"reset with seed {self.cfg['seed']}"
         return response
 

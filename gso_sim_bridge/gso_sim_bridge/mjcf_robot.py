@@ -94,10 +94,8 @@ class MjcfRobot(MujocoRobot):
         self.sensor_names = tuple(f"{m.joint(j).name or f'joint{j}'}_pos" for j in joints)
 
     def _build(self) -> None:
-        m, c = self.model, self.config
-        substeps = c.physics_substeps or max(1, round(c.control_period / m.opt.timestep))
-        self.substeps = int(substeps)
-        m.opt.timestep = self.control_period / self.substeps
+        m = self.model
+        self._set_steps(m)
         m.opt.integrator = int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
         self.data = d = mujoco.MjData(m)
         mujoco.mj_forward(m, d)
@@ -105,6 +103,9 @@ class MjcfRobot(MujocoRobot):
         self._mid, self._half = (lo + hi) / 2, (hi - lo) / 2
         self._qadr = m.jnt_qposadr[self._joints]
         gear = m.actuator_gear[:, 0].copy()
+        # a position actuator's target is in its length units (gear x angle); a motor made
+        # a servo here works in joint units (gear 1)
+        self._gear = gear.copy()
         for i, j in enumerate(self._joints):
             if int(m.actuator_biastype[i]) == _AFFINE and m.actuator_biasprm[i, 1] < 0:
                 continue  # a position actuator: its own servo
@@ -114,7 +115,7 @@ class MjcfRobot(MujocoRobot):
             kp = force / (0.25 * (hi[i] - lo[i]))  # full force a quarter range off target
             inertia = float(m.dof_M0[m.jnt_dofadr[j]])  # (diagonal, at the start pose)
             kv = 2.0 * math.sqrt(kp * max(inertia, 1e-6))  # critical, at the start pose
-            m.actuator_gear[i, 0] = 1.0  # (the servo works in joint units: force = torque)
+            m.actuator_gear[i, 0] = self._gear[i] = 1.0  # (force = torque)
             m.actuator_gaintype[i] = int(mujoco.mjtGain.mjGAIN_FIXED)
             m.actuator_gainprm[i, :3] = (kp, 0.0, 0.0)
             m.actuator_biastype[i] = _AFFINE
@@ -123,9 +124,6 @@ class MjcfRobot(MujocoRobot):
             m.actuator_forcerange[i] = (-force, force)
             m.actuator_ctrllimited[i] = 1
             m.actuator_ctrlrange[i] = (lo[i], hi[i])
-        pos = [i for i in range(m.nu) if m.actuator_gear[i, 0] != 1.0]
-        self._gear = np.ones(m.nu)
-        self._gear[pos] = gear[pos]  # a position actuator's target is in its length units
         free = [j for j in range(m.njnt) if int(m.jnt_type[j]) == _FREE]
         self.body_id = int(m.jnt_bodyid[free[0]]) if free else next(
             b for b in range(1, m.nbody) if int(m.body_parentid[b]) == 0)

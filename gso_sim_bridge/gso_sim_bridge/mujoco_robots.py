@@ -46,17 +46,12 @@ class MujocoRobot(Robot):
     model_values: dict[str, str] = {}
 
     def _build(self) -> None:
-        c = self.config
         xml = (MODEL_DIR / self.model_file).read_text()
         for key, value in self.model_values.items():
             xml = xml.replace(key, value)
         self.model = mujoco.MjModel.from_xml_string(xml.replace(ARENA_MARKER,
                                                                 arena_xml(self.arena)))
-        substeps = c.physics_substeps or max(1, round(c.control_period /
-                                                      self.model.opt.timestep))
-        self.substeps = int(substeps)
-        # physics step follows from the control period: substeps * timestep == period
-        self.model.opt.timestep = self.control_period / self.substeps
+        self._set_steps(self.model)
         self._configure(self.model)
         self.data = mujoco.MjData(self.model)
         self.body_id = self.model.body("robot").id
@@ -64,6 +59,14 @@ class MujocoRobot(Robot):
         # by compiled code called without numba's type dispatch (checked by Robot)
         d, b = self.data, self.body_id
         self.body_views = BodyViews(d.xpos[b], d.xquat[b], d.xmat[b], d.qvel[0:6])
+
+    def _set_steps(self, model: mujoco.MjModel) -> None:
+        """substeps physics steps per control period (the config's, or as many of the
+        model's own step as fit); the physics step follows: substeps * timestep == period."""
+        c = self.config
+        self.substeps = int(c.physics_substeps or max(1, round(c.control_period /
+                                                             model.opt.timestep)))
+        model.opt.timestep = self.control_period / self.substeps
 
     def _configure(self, model: mujoco.MjModel) -> None:
         """Robot-specific changes of the loaded model from the config."""

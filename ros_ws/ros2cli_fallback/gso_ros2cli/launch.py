@@ -397,6 +397,13 @@ def _equal(left: str, right: str) -> bool:
         return left == right
 
 
+def _bool_attr(value, scope: Scope, where: Where) -> bool:
+    """A bool attribute as launch takes it: a YAML bool, or text (substituted) that is a
+    condition value."""
+    return _truth(substitute(value, scope, where), where) if isinstance(value, str) \
+        else bool(value)
+
+
 def _truth(text: str, where: Where) -> bool:
     """launch's condition values: true/1 or false/0 (any case), nothing else."""
     value = str(text).strip().lower()
@@ -611,9 +618,7 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
         elif kind == "append_env":  # launch's AppendEnvironmentVariable
             name = substitute(body["name"], scope, where)
             value = substitute(str(body["value"]), scope, where)
-            prepend = body.get("prepend", False)
-            if isinstance(prepend, str):
-                prepend = _truth(substitute(prepend, scope, where), where)
+            prepend = _bool_attr(body.get("prepend", False), scope, where)
             sep = substitute(str(body.get("separator", os.pathsep)), scope, where)
             if name in scope.env:  # (an empty value is there too: ':value')
                 old = scope.env[name]
@@ -794,9 +799,7 @@ def _param_args(params: list, scope: Scope, where: Where, prefix: str = "") -> l
             if prefix or "name" in p:
                 raise where.error("param 'from' cannot be nested or have a name")
             path = substitute(p["from"], scope, where)
-            substs = p.get("allow_substs", False)
-            if isinstance(substs, str):
-                substs = _truth(substitute(substs, scope, where), where)
+            substs = _bool_attr(p.get("allow_substs", False), scope, where)
             out += ["--params-file", _substituted_file(path, scope, where) if substs else path]
             continue
         name = prefix + substitute(p["name"], scope, where)

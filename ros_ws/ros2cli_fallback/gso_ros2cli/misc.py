@@ -219,28 +219,30 @@ def _interfaces(package: str) -> list[str]:
     return sorted(f"{package}/{n}" for n in names)
 
 
+def _kinds(args) -> list[str]:
+    """The interface kinds -m / -s / -a ask for (none: every kind)."""
+    return [k for k, flag in (("msg", args.only_msgs), ("srv", args.only_srvs),
+                              ("action", args.only_actions)) if flag]
+
+
 def interface_main(args) -> int:
     from ament_index_python import get_resources
     if args.verb == "package":
         if args.package_name not in get_resources("rosidl_interfaces"):
             raise CliError(f"Unknown package name '{args.package_name}'")
-        kinds = [k for k, flag in (("msg", args.only_msgs), ("srv", args.only_srvs),
-                                   ("action", args.only_actions)) if flag]
+        kinds = _kinds(args)
         print("\n".join(i for i in _interfaces(args.package_name)
                         if not kinds or i.split("/")[1] in kinds))
         return 0
     if args.verb == "packages":  # the packages with interfaces (of a kind), by name
-        kinds = [k for k, flag in (("msg", args.only_msgs), ("srv", args.only_srvs),
-                                   ("action", args.only_actions)) if flag][:1]
+        kinds = _kinds(args)[:1]
         print("\n".join(p for p in sorted(get_resources("rosidl_interfaces"))
                         if not kinds or any(i.split("/")[1] == kinds[0]
                                             for i in _interfaces(p))))
         return 0
     if args.verb == "list":  # as ros2interface list prints it
         every = [i for p in sorted(get_resources("rosidl_interfaces")) for i in _interfaces(p)]
-        wanted = [k for k, flag in (("msg", args.only_msgs), ("srv", args.only_srvs),
-                                    ("action", args.only_actions)) if flag] or \
-            ["msg", "srv", "action"]
+        wanted = _kinds(args) or ["msg", "srv", "action"]
         for kind, title in (("msg", "Messages"), ("srv", "Services"), ("action", "Actions")):
             if kind in wanted:
                 print(f"{title}:")
