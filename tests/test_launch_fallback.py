@@ -7,6 +7,7 @@ import json
 import os
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 from conftest import REPO
@@ -307,21 +308,30 @@ def test_nodes_get_what_the_upstream_launch_gave_them(tmp_path):
     report = str(REPO / "tests/data/launch/report_node.py")
     from rosproc import fresh_domain
     env = ros_env(fresh_domain())
-    wrong = []
-    for case, recorded in zip(cases, data["cases"], strict=True):
-        path = tmp_path / ("case.launch.xml" if "xml" in case else "case.launch.yaml")
+    commands = []  # per case: the node's command, or None (refused)
+    for i, case in enumerate(cases):
+        (tmp_path / str(i)).mkdir()
+        path = tmp_path / str(i) / ("case.launch.xml" if "xml" in case else "case.launch.yaml")
         path.write_text(case.get("launch", case.get("xml")).replace("REPORT", report))
-        got = None
         try:
             entities: list = []
             collect(str(path), Scope({}, dict(os.environ)), entities)
         except CliError as exc:
             assert "\n" not in str(exc) and str(exc).startswith("launch: "), exc
+            commands.append(None)
         else:
-            res = subprocess.run(entities[0]["cmd"], env=env, capture_output=True, text=True,
-                                 timeout=60)
-            lines = [x for x in res.stdout.splitlines() if x.startswith("REPORT ")]
-            got = json.loads(lines[0][7:]) if lines else {"failed": res.stderr[-300:]}
+            commands.append(entities[0]["cmd"])
+
+    def got_of(cmd):
+        if cmd is None:
+            return None
+        res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=60)
+        lines = [x for x in res.stdout.splitlines() if x.startswith("REPORT ")]
+        return json.loads(lines[0][7:]) if lines else {"failed": res.stderr[-300:]}
+    with ThreadPoolExecutor(3) as pool:  # (each node starts rclpy: three at a time)
+        gots = list(pool.map(got_of, commands))
+    wrong = []
+    for case, recorded, got in zip(cases, data["cases"], gots, strict=True):
         if got != recorded["got"]:
             wrong.append(f"{case['case']}:\n  upstream {recorded['got']}\n  ours     {got}")
     assert not wrong, "\n".join(wrong)
@@ -346,8 +356,13 @@ def test_the_launcher_prints_and_logs_what_the_upstream_launch_did(tmp_path):
     env = ros_env(fresh_domain())
     ros2 = shutil.which("ros2", path=env["PATH"])
     wrong = []
-    for case, recorded in zip(cases, data["cases"], strict=True):
-        res = launch(ros2, case, env)
+    # (most cases wait - timers, Ctrl-C escalations, respawn delays -: three at a time,
+    # the interrupted ones, the longest, first)
+    with ThreadPoolExecutor(3) as pool:
+        started = {i: pool.submit(launch, ros2, cases[i], env)
+                   for i in sorted(range(len(cases)), key=lambda i: "interrupt" not in cases[i])}
+        results = [started[i].result() for i in range(len(cases))]
+    for case, recorded, res in zip(cases, data["cases"], results, strict=True):
         got, want = outputs(res), recorded["got"]
         if want["screen"] is None:  # refused (before the launch: nothing in any log)
             assert res.returncode != 0 and res.stderr, case["case"]
