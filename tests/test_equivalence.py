@@ -24,15 +24,18 @@ def period_ns(scenario: str) -> int:
     return round({**BRIDGE_DEFAULTS, **load_scenario(scenario).bridge}["control_period"] * 1e9)
 
 
-@pytest.mark.parametrize("scenario, physics", [
-    ("spherical_distal", "mujoco"),  # sensor teacher
-    ("twowheeled_motor_teaching", "mujoco"),  # motor teacher
-    ("twowheeled_cross_motor", "mujoco"),  # cross-motor teacher
-    ("spherical_reward_spin", "mujoco"),  # reward teacher, InvertMotorNStep, 50 Hz
-    pytest.param("spherical_distal", "ode", marks=pytest.mark.ode),
-    pytest.param("twowheeled_cross_motor", "ode", marks=pytest.mark.ode),
+# guidance_start 2.005 s: the gate (guidance.applies in the node, guidance.first_step in the
+# runner) opens mid-run, between two steps (step 201 at 100 Hz, 101 at 50 Hz)
+@pytest.mark.parametrize("scenario, physics, start", [
+    ("spherical_distal", "mujoco", 2.005),  # sensor teacher
+    ("twowheeled_motor_teaching", "mujoco", 2.005),  # motor teacher
+    ("twowheeled_cross_motor", "mujoco", 2.005),  # cross-motor teacher
+    ("spherical_reward_spin", "mujoco", 2.005),  # reward teacher, InvertMotorNStep, 50 Hz
+    pytest.param("spherical_distal", "ode", 0.0, marks=pytest.mark.ode),
+    pytest.param("twowheeled_cross_motor", "ode", 0.0, marks=pytest.mark.ode),
 ])
-def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario, physics):
+def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario, physics,
+                                                                   start):
     params = str(REPO / "params" / f"{scenario}.yaml")
     teacher = load_scenario(scenario).teacher
     common = ["--params-file", params]
@@ -43,7 +46,7 @@ def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario
     # absent (default 5 s; it was 1 s when a loaded plain-clone run once parted at step
     # 10, cause not captured); a loaded test machine gets more to stay deterministic
     ros.start("gso_controller", "homeokinetic",
-              {"mode": "lockstep", "gamma": 0.05, "guidance_start": 0.0,
+              {"mode": "lockstep", "gamma": 0.05, "guidance_start": start,
                "teaching_wait": 20.0}, extra=common)
     ros.start("gso_controller", "teacher", {"mode": "lockstep"}, extra=common)
     listeners = 2 if teacher == "reward_teacher" else 3  # the reward teacher reads odom
@@ -58,7 +61,8 @@ def test_lockstep_ros_run_equals_in_process_run_with_the_same_seed(ros, scenario
     assert ros.probe.spin_until(lambda: node.count_publishers("sensors") >= 1, 30)
     ros.probe.spin_for(0.5)
     assert ros.probe.call(SetBool, "/sim_bridge/pause", SetBool.Request(data=False)).success
-    compare_with_in_process_run(scenario, teacher, sub, received, keep, ros.procs, physics)
+    compare_with_in_process_run(scenario, teacher, sub, received, keep, ros.procs, physics,
+                                start)
 
 
 def sensor_recorder(node):
@@ -72,7 +76,7 @@ def sensor_recorder(node):
 
 
 def compare_with_in_process_run(scenario, teacher, sub, received, keep, procs,
-                                physics="mujoco"):
+                                physics="mujoco", start=0.0):
     period = period_ns(scenario)
     end = time.monotonic() + 120  # drain, not spin: the executor would eat the messages
     while len(received) < STEPS and time.monotonic() < end:
@@ -85,7 +89,7 @@ def compare_with_in_process_run(scenario, teacher, sub, received, keep, procs,
     ros_x = np.array([received[k * period] for k in steps])
 
     sc = load_scenario(scenario).with_overrides(gamma=0.05, seed=3, physics=physics)
-    sc.controller["guidance_start"] = 0.0
+    sc.controller["guidance_start"] = start
     sc.duration, sc.measure_from = STEPS * period / 1e9, 0.0
     res = run(sc, dtype=np.float64)
     local = res.trajectory.x[steps]
@@ -96,8 +100,10 @@ def compare_with_in_process_run(scenario, teacher, sub, received, keep, procs,
                       [line for p in procs for line in p.output().splitlines()
                        if "WARN" in line or "ERROR" in line][:20])
     assert np.ptp(ros_x, axis=0).max() > 0.01  # the run is not trivially still
-    if teacher != "reward_teacher":  # teaching was applied in the run compared
-        assert np.isfinite(res.trajectory.target[STEPS // 2:]).all()
+    if teacher != "reward_teacher":  # teaching was applied in the run compared, from its start
+        first = -(-round(start * 1e9) // period)
+        assert np.isnan(res.trajectory.target[:first]).all()
+        assert np.isfinite(res.trajectory.target[first + 1:]).all()
 
 
 def test_the_one_process_stack_gives_the_same_trajectory(ros):

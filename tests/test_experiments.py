@@ -303,3 +303,20 @@ def test_a_control_learns_on_the_rewarded_runs_schedule_without_the_reward():
     k = int(60 / plain.trajectory.dt)
     assert np.array_equal(plain.trajectory.x[:k], changed.trajectory.x[:k])
     assert not np.array_equal(plain.trajectory.x[k:], changed.trajectory.x[k:])
+
+
+@pytest.mark.light
+def test_the_runners_first_guided_step_is_the_nodes_gate():
+    """guidance.first_step (the runner) is the first k whose stamp k * period passes
+    guidance.applies (the controller node), for starts on, between and near step
+    boundaries, at 100 and 50 Hz; never with gamma 0."""
+    from gso_controller import guidance
+    rng = np.random.default_rng(5)
+    starts = [0.0, 0.01, 2.005, 0.1 + 0.2, 1e-10, 299.999999999, *rng.uniform(0, 600, 50)]
+    for period_ns in (10_000_000, 20_000_000):
+        for start in starts:
+            k = guidance.first_step(0.05, start, period_ns)
+            assert guidance.applies(0.05, start, k * period_ns), (start, k)
+            assert k == 0 or not guidance.applies(0.05, start, (k - 1) * period_ns), (start, k)
+            assert guidance.first_step(0.0, start, period_ns) is None
+            assert not guidance.applies(0.0, start, 10**15)

@@ -38,7 +38,7 @@ from gso_msgs_py.graph_watch import GraphWatch
 from gso_msgs_py.node_main import release_freed_memory, run
 from gso_msgs_py.node_params import StartupError, check_overrides, declare
 
-from . import controller_params, state_file
+from . import controller_params, guidance, state_file
 from .homeokinesis import CONTROLLERS, Controller, params_from_saved, warm_up
 from .intake import Refused, StampPolicy, Teaching, TeachingBoard
 from .loops import LOOPS
@@ -372,7 +372,7 @@ class HomeokineticNode(Node):
     # ------------------------------------------------------------ stepping
     def guided(self, stamp: int) -> bool:
         """Does guidance apply at the step answering the reading `stamp`?"""
-        return self.cfg["gamma"] > 0 and stamp >= self.cfg["guidance_start"] * contract.NS_PER_S
+        return guidance.applies(self.cfg["gamma"], self.cfg["guidance_start"], stamp)
 
     def _guidance_for(self, stamp: int) -> list[Teaching]:
         """Teaching to apply at the step answering the sensor reading `stamp`."""

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gso_msgs_py.spec import NS_PER_S
+
 
 @dataclass(frozen=True)
 class CrossMotorTeaching:
@@ -261,3 +263,24 @@ class RewardFunction:
                 value, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz)):
             raise ValueError("odometry with non-finite values")
         return self._from_measure(value)
+
+
+# When guidance applies: the one rule of the controller node (each step answers a reading
+# of a stamp) and of the in-process runner (step k answers the reading stamped k periods).
+def start_ns(guidance_start: float) -> int:
+    """guidance_start (s of simulated time) as the first stamp (ns) guidance applies to."""
+    return round(float(guidance_start) * NS_PER_S)
+
+
+def applies(gamma: float, guidance_start: float, stamp: int) -> bool:
+    """Guidance applies at the step answering the reading stamped `stamp` (ns): gamma > 0
+    and stamp >= guidance_start."""
+    return gamma > 0 and stamp >= start_ns(guidance_start)
+
+
+def first_step(gamma: float, guidance_start: float, period_ns: int) -> int | None:
+    """The first step k, reading stamped k * period_ns, at which `applies` holds (None:
+    never, gamma is 0)."""
+    if not gamma > 0:
+        return None
+    return max(0, -(-start_ns(guidance_start) // int(period_ns)))

@@ -12,7 +12,8 @@ import dataclasses
 
 import numpy as np
 
-NS_PER_S = 1_000_000_000
+from gso_msgs_py.spec import NS_PER_S
+
 Reading = tuple[np.ndarray, int]  # (x, stamp ns)
 # Real time: this many distinct readings in a row stamped before the last one used are the
 # robot's time started again (a restart), not late copies: taken as a reset. Fewer are

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
-from gso_msgs_py.spec import MODES, Param, ParamSpec
+from gso_msgs_py.spec import MODES, NS_PER_S, Param, ParamSpec
 
 from .guidance import (
     PATTERNS,
@@ -37,7 +37,6 @@ from .guidance import (
 if TYPE_CHECKING:  # (a teacher node does not load the controller's compiled kernel)
     from .homeokinesis import Controller
 
-NS_PER_S = 1_000_000_000
 PRODUCES = ("motor_target", "sensor_target", "reward")
 LISTENS = ("sensors", "motors", "odom")
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from gso_controller import controller_params
+from gso_controller import controller_params, guidance
 from gso_controller.homeokinesis import make_controller
 from gso_controller.teachers import Odometry, StepInput, make_teacher, teaching_setter
 from gso_sim_bridge.robots import robot_from_params
@@ -78,10 +78,10 @@ class Episode:
         self.ctl = make_controller(kind, robot.n, robot.m, scenario.controller)
         self.teacher = make_teacher(scenario.teacher, scenario.teacher_params)  # (None: none)
         self.period_ns = round(robot.control_period * 1e9)  # the bridge stamps k * this
-        guided = self.teacher is not None and self.ctl.params.gamma > 0
-        # the first step guidance applies at (gamma > 0, stamp >= guidance_start)
-        start_ns = round(scenario.controller.get("guidance_start", 0.0) * 1e9)
-        self.teach_from = -(-start_ns // self.period_ns) if guided else None
+        # the first step guidance applies at: the controller node's rule (guidance.applies)
+        self.teach_from = None if self.teacher is None else guidance.first_step(
+            self.ctl.params.gamma, scenario.controller.get("guidance_start", 0.0),
+            self.period_ns)
         self.k = 0  # the next step
         self.y_prev = None  # y(k-1)
 

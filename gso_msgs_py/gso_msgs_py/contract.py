@@ -43,7 +43,7 @@ from rclpy.qos import (
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-from .spec import JOINT_FIELDS, MODES  # noqa: F401  (names of the contract)
+from .spec import JOINT_FIELDS, MODES, NS_PER_S  # noqa: F401  (names of the contract)
 
 SENSORS = "sensors"
 MOTORS = "motors"
@@ -53,7 +53,6 @@ MOTOR_TARGET = "teaching/motor_target"
 SENSOR_TARGET = "teaching/sensor_target"
 REWARD = "teaching/reward"
 
-NS_PER_S = 1_000_000_000
 
 def keep_last(depth: int, reliable: bool = True, latched: bool = False) -> QoSProfile:
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,

@@ -10,6 +10,7 @@ import numpy as np
 
 MODES = ("realtime", "lockstep")  # the two clock modes of the stack
 JOINT_FIELDS = ("position", "velocity", "effort")  # the fields of a sensor_msgs/JointState
+NS_PER_S = 1_000_000_000  # stamps are integer nanoseconds
 
 
 @dataclass(frozen=True)

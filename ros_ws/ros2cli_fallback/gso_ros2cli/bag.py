@@ -20,6 +20,7 @@ import yaml
 from rclpy.qos import QoSProfile
 
 from gso_msgs_py import drain
+from gso_msgs_py.spec import NS_PER_S
 from gso_msgs_py.stops import StopFlag, on_stop
 
 from .bag_storage import (
@@ -34,8 +35,6 @@ from .bag_storage import (
 from .common import CliError, CliNode, get_interface, hidden, matching_qos, qos_for_topic
 
 __all__ = ["SplitWriter", "bag_metadata", "schema_text"]  # (tests use them from here)
-
-NS_PER_S = 1_000_000_000
 
 
 def add_parser(sub):
