@@ -338,6 +338,37 @@ def test_unknown_robot_engine_or_arena_is_refused_with_reason():
         make_robot("spherical", sensor_noise=-1.0)
 
 
+def test_the_robots_bounds_are_the_bridge_parameters_bounds():
+    """One owner: the physics core's RobotConfig refuses just beyond every bound the
+    sim_bridge node declares, and takes the bound itself (they were checked twice, with
+    other bounds: pendular_range 0.005 or motor_power 0.5 built a robot the node refused)."""
+    from gso_sim_bridge import bridge_params
+    from gso_sim_bridge.robots import ROBOT_PARAMS, RobotConfig, config_from_params
+    declared = {p.name: p for p in bridge_params.PARAMS}
+    checked = 0
+    for spec in ROBOT_PARAMS:
+        assert declared[spec.name] is spec
+        if isinstance(spec.default, bool) or not isinstance(spec.default, (int, float)):
+            continue
+        for bound, step in ((spec.low, -1), (spec.high, 1)):
+            if bound is None:
+                continue
+            inside = bound if isinstance(spec.default, float) else int(bound)
+            outside = inside + step * (max(abs(bound), 1.0) * 1e-3 if isinstance(
+                spec.default, float) else 1)
+            if spec.name == "control_period":  # (a physics step must fit: given substeps)
+                extra = {"physics_substeps": 100}
+            else:
+                extra = {}
+            config_from_params({spec.name: inside, **extra})
+            with pytest.raises(ValueError, match=spec.name):
+                config_from_params({spec.name: outside, **extra})
+            checked += 1
+    assert checked >= 18
+    with pytest.raises(ValueError, match="pendular_range must be >= 0.01"):
+        RobotConfig(pendular_range=0.005)
+
+
 def test_too_many_obstacles_for_the_arena_is_refused():
     with pytest.raises(ValueError, match="cannot place"):
         ArenaConfig("cluttered", obstacles=200).obstacle_layout()

@@ -23,11 +23,12 @@ from typing import NamedTuple
 
 import numpy as np
 
+from gso_msgs_py.spec import Param
+
 from . import scene
 from .errors import PhysicsDiverged
 
 ARENAS = ("none", "walls", "cluttered")
-ARENA_SIZE_RANGE = (2.5, 100.0)  # m, half side length
 PHYSICS = ("mujoco", "ode")
 SUBSTANCES = ("plastic", "foam")
 # A world beyond these has diverged (Robot.step): no robot here gets 1000 km from its start
@@ -40,6 +41,45 @@ DIVERGED_SPIN = 1e3  # rad/s
 _POSITION2, _SPEED2, _SPIN2 = DIVERGED_POSITION ** 2, DIVERGED_SPEED ** 2, DIVERGED_SPIN ** 2
 MAX_PHYSICS_STEP = 0.02  # s: ODE's LpzRobots step is 10 ms, MuJoCo's model step 2.5 ms
 WALL_RGBA = (0.55, 0.45, 0.35, 1.0)
+ROBOT_NAMES = ("spherical", "twowheeled", "mjcf")  # (ROBOT_KINDS below: their classes)
+
+# The parameters that define a simulated robot: the one place of their defaults, bounds
+# and meanings. RobotConfig and ArenaConfig check their fields with these; the sim_bridge
+# node declares them (bridge_params.PARAMS) and docs/parameters.md lists them.
+ROBOT_PARAMS = (
+    Param("robot", "spherical", "robot model", choices=ROBOT_NAMES, read_only=True),
+    Param("model", "", "robot mjcf: the MJCF file, a path or PACKAGE:PATH in an "
+          "installed Python package (gymnasium:envs/mujoco/assets/ant.xml); motors: its "
+          "actuators as position servos, sensors: their joints' positions", read_only=True),
+    Param("physics", "mujoco", "physics engine: mujoco | ode (libode, LpzRobots' engine, "
+          "its robots built as LpzRobots builds them)", choices=PHYSICS, read_only=True),
+    Param("arena", "none", "arena: none | walls | cluttered", choices=ARENAS,
+          read_only=True),
+    Param("arena_size", 5.0, "half side length of the square arena, m", 2.5, 100.0,
+          read_only=True),
+    Param("obstacles", 12, "number of obstacles in the cluttered arena", 0, 200,
+          read_only=True),
+    Param("arena_seed", 0, "seed of the obstacle layout", 0, 2**31 - 1, read_only=True),
+    Param("seed", 0, "seed of the sensor noise (used at start and by ~/reset)", 0,
+          2**31 - 1),
+    Param("control_period", 0.01, "control period, s (one sensor message each)", 1e-4, 1.0,
+          read_only=True),
+    Param("physics_substeps", 0, "physics steps per control period (0: the engine's step: "
+          "MuJoCo 2.5 ms, ODE 10 ms as LpzRobots)", 0, 1000, read_only=True),
+    Param("sensor_noise", 0.05, "sigma of the coloured uniform sensor noise", 0.0, 1.0,
+          read_only=True),
+    Param("noise_tau", 0.1, "tau of the coloured noise (LpzRobots: 0.1; the 2007 reward "
+          "runs: 0.25)", 1e-3, 1.0, read_only=True),
+    Param("pendular_range", 0.2, "spherical: reach of each mass along its axis, in "
+          "diameters (LpzRobots' pendularrange)", 0.01, 0.4, read_only=True),
+    Param("motor_power", 100.0, "spherical: servo gain per kg of mass, N/m, also its force "
+          "limit per kg (LpzRobots' motorpowerfactor)", 1.0, 1000.0, read_only=True),
+    Param("substance", "plastic", "spherical: the shell's surface, plastic (LpzRobots' "
+          "default) | foam (the 2007 reward runs; physics ode)", choices=SUBSTANCES,
+          read_only=True),
+)
+_SPEC = {p.name: p for p in ROBOT_PARAMS}
+BRIDGE_DEFAULTS = {p.name: p.default for p in ROBOT_PARAMS}
 OBSTACLE_RGBA = (0.45, 0.55, 0.65, 1.0)
 
 
@@ -49,22 +89,17 @@ class ArenaConfig:
     `obstacles` boxes placed by `layout_seed` (same seed, same arena), none
     within `clearance` of the start position."""
 
-    kind: str = "none"
-    half_size: float = 5.0  # m; the TwoWheeled robot (1.1 m wide) needs ~9 lengths to cross
-    obstacles: int = 12
-    layout_seed: int = 0
+    kind: str = _SPEC["arena"].default
+    half_size: float = _SPEC["arena_size"].default  # m; TwoWheeled (1.1 m wide): ~9 lengths
+    obstacles: int = _SPEC["obstacles"].default
+    layout_seed: int = _SPEC["arena_seed"].default
     clearance: float = 1.5  # m around the start
     wall_height: float = 0.5
 
     def __post_init__(self):
-        if self.kind not in ARENAS:
-            raise ValueError(f"arena must be one of {ARENAS}, got {self.kind!r}")
-        low, high = ARENA_SIZE_RANGE
-        if not (math.isfinite(self.half_size) and low <= self.half_size <= high):
-            raise ValueError(f"arena half_size must be in [{low}, {high}] m, got "
-                             f"{self.half_size}")
-        if self.obstacles < 0:
-            raise ValueError(f"obstacles must be >= 0, got {self.obstacles}")
+        for name, value in (("arena", self.kind), ("arena_size", self.half_size),
+                            ("obstacles", self.obstacles), ("arena_seed", self.layout_seed)):
+            _SPEC[name].check(value)
 
     def boxes(self) -> list[tuple[str, str, tuple, tuple, float, tuple]]:
         """The arena's static boxes, the one description both engines build and every
@@ -173,34 +208,28 @@ class RobotConfig:
     (Sphererobot3Masses' pendularrange, motorpowerfactor and its surface: plastic, as in
     2012, or foam, as in the 2007 reward runs)."""
 
-    robot: str = "spherical"
-    physics: str = "mujoco"
+    robot: str = _SPEC["robot"].default
+    physics: str = _SPEC["physics"].default
     arena: ArenaConfig = field(default_factory=ArenaConfig)
-    seed: int = 0
-    control_period: float = 0.01
-    physics_substeps: int = 0
-    sensor_noise: float = 0.05
-    noise_tau: float = 0.1
-    pendular_range: float = 0.2
-    motor_power: float = 100.0
-    substance: str = "plastic"
-    model: str = ""  # robot mjcf: the MJCF file (a path, or PACKAGE:PATH in a package)
+    seed: int = _SPEC["seed"].default
+    control_period: float = _SPEC["control_period"].default
+    physics_substeps: int = _SPEC["physics_substeps"].default
+    sensor_noise: float = _SPEC["sensor_noise"].default
+    noise_tau: float = _SPEC["noise_tau"].default
+    pendular_range: float = _SPEC["pendular_range"].default
+    motor_power: float = _SPEC["motor_power"].default
+    substance: str = _SPEC["substance"].default
+    model: str = _SPEC["model"].default  # robot mjcf: a path, or PACKAGE:PATH in a package
 
     def __post_init__(self):
+        for name in ("robot", "physics", "seed", "control_period", "physics_substeps",
+                     "sensor_noise", "noise_tau", "pendular_range", "motor_power",
+                     "substance", "model"):
+            _SPEC[name].check(getattr(self, name))  # (the bounds: ROBOT_PARAMS)
         if self.robot == "mjcf" and self.physics != "mujoco":
             raise ValueError("robot mjcf (a model file of your own) runs on physics mujoco")
-        if self.robot not in ROBOT_KINDS:
-            raise ValueError(f"robot must be one of {sorted(ROBOT_KINDS)}, got {self.robot!r}")
-        if self.physics not in PHYSICS:
-            raise ValueError(f"physics must be one of {', '.join(PHYSICS)}, got "
-                             f"{self.physics!r}")
         if isinstance(self.arena, str):
             object.__setattr__(self, "arena", ArenaConfig(kind=self.arena))
-        if not (math.isfinite(self.control_period) and self.control_period > 0):
-            raise ValueError(f"control_period must be > 0, got {self.control_period}")
-        if int(self.physics_substeps) < 0:
-            raise ValueError(f"physics_substeps must be >= 1 (0: the engine's step), got "
-                             f"{self.physics_substeps}")
         if self.physics_substeps and \
                 self.control_period / self.physics_substeps > MAX_PHYSICS_STEP:
             raise ValueError(
@@ -209,17 +238,6 @@ class RobotConfig:
                 f"{MAX_PHYSICS_STEP:g} s: no robot here is stable at it (raise "
                 f"physics_substeps to >= {math.ceil(self.control_period / MAX_PHYSICS_STEP)}, "
                 "or 0: the engine's step)")
-        if not (math.isfinite(self.sensor_noise) and self.sensor_noise >= 0):
-            raise ValueError(f"sensor_noise must be >= 0, got {self.sensor_noise}")
-        if not (0 < self.noise_tau <= 1):
-            raise ValueError(f"noise tau must be in (0, 1], got {self.noise_tau}")
-        if not (0 < self.pendular_range <= 0.4):
-            raise ValueError(f"pendular_range must be in (0, 0.4], got {self.pendular_range}")
-        if not (math.isfinite(self.motor_power) and self.motor_power > 0):
-            raise ValueError(f"motor_power must be > 0, got {self.motor_power}")
-        if self.substance not in SUBSTANCES:
-            raise ValueError(f"substance must be one of {', '.join(SUBSTANCES)}, got "
-                             f"{self.substance!r}")
 
 
 class Robot:
@@ -398,7 +416,7 @@ class TwoWheeledRobot(Robot):
 
 ROBOT_KINDS = {"spherical": SphericalRobot, "twowheeled": TwoWheeledRobot,
                "mjcf": None}  # (mjcf: any MJCF model, mjcf_robot.MjcfRobot; MuJoCo only)
-ROBOTS = ROBOT_KINDS  # (the kinds, by name)
+assert tuple(ROBOT_KINDS) == ROBOT_NAMES
 
 
 def robot_class(kind: str, physics: str) -> type[Robot]:
@@ -419,21 +437,6 @@ def make_robot(kind: str, physics: str = "mujoco", **kwargs) -> Robot:
     kwargs: the fields of RobotConfig (arena: a kind or an ArenaConfig)."""
     config = RobotConfig(robot=kind, physics=physics, **kwargs)
     return robot_class(kind, physics)(config)
-
-
-# The defaults of the bridge's parameters, defined once here (the sim_bridge node's
-# parameter table takes its defaults from this dict, the in-process runner fills
-# missing keys from it).
-_D = RobotConfig()
-BRIDGE_DEFAULTS = {
-    "robot": _D.robot, "physics": _D.physics, "arena": ArenaConfig.kind,
-    "arena_size": ArenaConfig.half_size, "obstacles": ArenaConfig.obstacles,
-    "arena_seed": ArenaConfig.layout_seed, "seed": _D.seed,
-    "control_period": _D.control_period, "physics_substeps": _D.physics_substeps,
-    "sensor_noise": _D.sensor_noise, "noise_tau": _D.noise_tau,
-    "pendular_range": _D.pendular_range, "motor_power": _D.motor_power,
-    "substance": _D.substance, "model": _D.model,
-}
 
 
 def config_from_params(cfg: dict, seed: int | None = None) -> RobotConfig:
