@@ -6,6 +6,7 @@ import math
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -403,3 +404,33 @@ def test_a_world_that_diverges_is_found_at_the_step_and_a_1_s_step_is_refused(ph
     r.reset()
     assert r.steps == 0 and steps < 3000
     r.step(np.zeros(3))  # after a reset, physics again
+
+
+@pytest.mark.light
+def test_the_chatter_counter_keeps_the_physics_and_finds_the_mujoco_wheels_chatter():
+    """scripts/wheel_chatter.py steps the MuJoCo TwoWheeled one physics step at a time: the
+    same trajectory bit for bit; and in the run docs/results.md explains (cross-motor
+    teaching at gamma 0.1, the model's 1 ms step) it finds the wheels reversing at every
+    physics step while the robot stands."""
+    import importlib.util
+
+    from gso_experiments.runner import Episode
+    from gso_experiments.scenario import load_scenario
+    spec = importlib.util.spec_from_file_location(
+        "wheel_chatter", Path(__file__).resolve().parents[1] / "scripts" / "wheel_chatter.py")
+    chatter = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(chatter)
+    rng = np.random.default_rng(2)
+    ys = rng.uniform(-1, 1, (300, 2))
+    plain, counted = (make_robot("twowheeled", physics="mujoco", seed=1) for _ in range(2))
+    chatter.counting(counted)
+    for y in ys:
+        assert np.array_equal(plain.step(y), counted.step(y))
+    sc = load_scenario("twowheeled_cross_motor").with_overrides(minutes=1, gamma=0.1, seed=0)
+    ep = Episode(sc)
+    ep.advance(6000)
+    seen = chatter.counting(ep.robot)
+    ep.advance(100)
+    assert np.mean(seen) > 0.5, np.mean(seen)
+    assert np.abs(ep.robot.wheel_speeds()).min() > 0.5  # turning fast ...
+    assert np.hypot(*ep.robot.ground_truth().linear_velocity[:2]) < 0.05  # ... standing
