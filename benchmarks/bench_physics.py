@@ -8,7 +8,7 @@ import numpy as np
 from timing import best_per_call
 
 from gso_sim_bridge import ode_lib
-from gso_sim_bridge.robots import make_robot
+from gso_sim_bridge.registry import make_robot
 
 
 def cost(kind: str, physics: str, arena: str, periods: int = 5_000,

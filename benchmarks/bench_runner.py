@@ -20,7 +20,7 @@ from gso_experiments.runner import run
 from gso_experiments.scenario import load_scenario, scenario_names
 from gso_experiments.sweep import sweep
 from gso_sim_bridge import ode_lib
-from gso_sim_bridge.robots import robot_from_params
+from gso_sim_bridge.registry import robot_from_params
 
 MINUTES = 2.0
 REPEATS = 7

@@ -17,7 +17,7 @@ import numpy as np
 from gso_experiments.runner import run
 from gso_experiments.scenario import load_scenario
 from gso_sim_bridge import render
-from gso_sim_bridge.robots import make_robot
+from gso_sim_bridge.registry import make_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 BODIES = ["ant", "half_cheetah", "hopper", "walker2d", "swimmer", "humanoid"]

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from gso_sim_bridge.robots import make_robot
+from gso_sim_bridge.registry import make_robot
 
 ENGINES = ("ode", "mujoco")
 COMMANDS = ((1.0, 1.0), (1.0, -1.0), (0.5, 0.5), (1.0, 0.0), (1.0, 0.5), (0.0, 0.0))

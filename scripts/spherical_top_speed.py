@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gso_sim_bridge.robots import make_robot
+from gso_sim_bridge.registry import make_robot
 
 
 def mean_speed(freq: float, amp: float, seconds: float = 60.0) -> float:

@@ -22,7 +22,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from gso_msgs_py.node_main import run
-from gso_sim_bridge.robots import make_robot
+from gso_sim_bridge.registry import make_robot
 
 EXTRA = ("caster_swivel", "lidar_mount", "camera_tilt")
 WHEELS = ("left_wheel_joint", "right_wheel_joint")

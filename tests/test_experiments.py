@@ -11,7 +11,7 @@ from gso_experiments import sweep as sweep_mod
 from gso_experiments.runner import run
 from gso_experiments.scenario import load_scenario, scenario_names
 from gso_sim_bridge import ode_lib
-from gso_sim_bridge.robots import make_robot
+from gso_sim_bridge.registry import make_robot
 
 ODE = ode_lib.available()
 pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)

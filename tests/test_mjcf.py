@@ -12,7 +12,7 @@ from conftest import REPO
 
 from gso_experiments.runner import run
 from gso_experiments.scenario import load_scenario
-from gso_sim_bridge.robots import make_robot
+from gso_sim_bridge.registry import make_robot
 
 pytestmark = pytest.mark.light  # in-process, or one child process at a time
 OWN = REPO / "tests" / "data" / "mjcf" / "quadruped8.xml"

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from gso_sim_bridge import ode_lib
-from gso_sim_bridge.robots import ArenaConfig, make_robot
+from gso_sim_bridge.registry import make_robot
+from gso_sim_bridge.robots import ArenaConfig
 
 pytestmark = pytest.mark.light  # in-process only (conftest: may run beside solo tests)
 
@@ -275,7 +276,7 @@ def test_ode_spherical_free_run_rolls_about_one_metre_per_second():
 
 
 def test_missing_libode_is_one_line_naming_the_package():
-    code = ("from gso_sim_bridge.robots import make_robot\n"
+    code = ("from gso_sim_bridge.registry import make_robot\n"
             "from gso_sim_bridge.ode_lib import OdeUnavailable\n"
             "try:\n    make_robot('spherical', physics='ode')\n"
             "except OdeUnavailable as e:\n    print(e)\n")

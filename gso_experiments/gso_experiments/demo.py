@@ -370,8 +370,8 @@ def render_video(rec, path: Path, seconds: float, switch: float) -> Path | None:
     try:
         import mujoco
 
+        from gso_sim_bridge.registry import make_robot
         from gso_sim_bridge.render import VideoRecorder
-        from gso_sim_bridge.robots import make_robot
     except ImportError:
         return None
     robot = make_robot("spherical")

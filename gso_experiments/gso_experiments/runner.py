@@ -24,7 +24,7 @@ import numpy as np
 from gso_controller import controller_params, guidance
 from gso_controller.homeokinesis import make_controller
 from gso_controller.teachers import Odometry, StepInput, make_teacher, teaching_setter
-from gso_sim_bridge.robots import robot_from_params
+from gso_sim_bridge.registry import robot_from_params
 
 from . import metrics
 from .scenario import Scenario

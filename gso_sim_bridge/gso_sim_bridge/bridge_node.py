@@ -36,7 +36,7 @@ from gso_msgs_py.node_params import StartupError, check_overrides, declare
 from . import scene
 from .bridge_params import PARAMS
 from .errors import OdeUnavailable, PhysicsDiverged
-from .robots import robot_from_params
+from .registry import robot_from_params
 
 
 class SimBridge(Node):

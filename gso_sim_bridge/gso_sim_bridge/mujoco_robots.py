@@ -294,5 +294,5 @@ class MujocoTwoWheeled(TwoWheeledRobot, MujocoRobot):
         return self.data.qvel[self._wheel_dofs]
 
 
-ROBOTS = {"spherical": MujocoSpherical, "twowheeled": MujocoTwoWheeled}
-__all__ = ["MujocoRobot", "MujocoSpherical", "MujocoTwoWheeled", "ROBOTS", "arena_xml"]
+BODIES = {"spherical": MujocoSpherical, "twowheeled": MujocoTwoWheeled}  # (by robot name)
+__all__ = ["MujocoRobot", "MujocoSpherical", "MujocoTwoWheeled", "BODIES", "arena_xml"]

@@ -507,15 +507,15 @@ class OdeTwoWheeled(TwoWheeledRobot, OdeRobot):
         return self._rates.copy()
 
 
-ROBOTS = {"spherical": OdeSpherical, "twowheeled": OdeTwoWheeled}
+BODIES = {"spherical": OdeSpherical, "twowheeled": OdeTwoWheeled}
 
 
 def warm_up() -> None:
     """Compile (first time) or load the compiled step (numba cache)."""
-    for kind in ROBOTS:
-        robot = ROBOTS[kind](RobotConfig(robot=kind, physics="ode", arena="walls"))
+    for kind in BODIES:
+        robot = BODIES[kind](RobotConfig(robot=kind, physics="ode", arena="walls"))
         robot.step(np.zeros(robot.m))
 
 
 __all__ = ["OdeWorld", "SphericalBuild", "TwoWheeledBuild", "build_spherical", "build_twowheeled",
-           "build_arena", "OdeRobot", "OdeSpherical", "OdeTwoWheeled", "ROBOTS", "warm_up"]
+           "build_arena", "OdeRobot", "OdeSpherical", "OdeTwoWheeled", "BODIES", "warm_up"]

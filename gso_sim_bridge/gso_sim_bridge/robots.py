@@ -1,6 +1,6 @@
 """The robots, shaped like simulation environments, on either physics engine (no ROS).
 
-    robot = make_robot("spherical", physics="ode", arena="none", seed=1)
+    robot = registry.make_robot("spherical", physics="ode", arena="none", seed=1)
     x = robot.reset(seed=1)        # (n,) sensors
     x = robot.step(y)              # y: (m,) motors in [-1, 1]; one control period
     robot.ground_truth()           # position, orientation, velocities (world and body)
@@ -41,7 +41,7 @@ DIVERGED_SPIN = 1e3  # rad/s
 _POSITION2, _SPEED2, _SPIN2 = DIVERGED_POSITION ** 2, DIVERGED_SPEED ** 2, DIVERGED_SPIN ** 2
 MAX_PHYSICS_STEP = 0.02  # s: ODE's LpzRobots step is 10 ms, MuJoCo's model step 2.5 ms
 WALL_RGBA = (0.55, 0.45, 0.35, 1.0)
-ROBOT_NAMES = ("spherical", "twowheeled", "mjcf")  # (ROBOT_KINDS below: their classes)
+ROBOT_NAMES = ("spherical", "twowheeled", "mjcf")  # (their classes: registry.py)
 
 # The parameters that define a simulated robot: the one place of their defaults, bounds
 # and meanings. RobotConfig and ArenaConfig check their fields with these; the sim_bridge
@@ -414,31 +414,6 @@ class TwoWheeledRobot(Robot):
         raise NotImplementedError
 
 
-ROBOT_KINDS = {"spherical": SphericalRobot, "twowheeled": TwoWheeledRobot,
-               "mjcf": None}  # (mjcf: any MJCF model, mjcf_robot.MjcfRobot; MuJoCo only)
-assert tuple(ROBOT_KINDS) == ROBOT_NAMES
-
-
-def robot_class(kind: str, physics: str) -> type[Robot]:
-    """The class of a robot kind on an engine; ODE's raises ode_lib.OdeUnavailable (one
-    line naming the package to install) where libode is missing."""
-    if kind == "mjcf":
-        from .mjcf_robot import MjcfRobot
-        return MjcfRobot
-    if physics == "ode":
-        from . import ode_robots
-        return ode_robots.ROBOTS[kind]
-    from . import mujoco_robots
-    return mujoco_robots.ROBOTS[kind]
-
-
-def make_robot(kind: str, physics: str = "mujoco", **kwargs) -> Robot:
-    """Robot by name ('spherical' | 'twowheeled') on an engine ('mujoco' | 'ode');
-    kwargs: the fields of RobotConfig (arena: a kind or an ArenaConfig)."""
-    config = RobotConfig(robot=kind, physics=physics, **kwargs)
-    return robot_class(kind, physics)(config)
-
-
 def config_from_params(cfg: dict, seed: int | None = None) -> RobotConfig:
     """The RobotConfig of the sim_bridge node's parameters (missing keys:
     BRIDGE_DEFAULTS)."""
@@ -454,13 +429,6 @@ def config_from_params(cfg: dict, seed: int | None = None) -> RobotConfig:
                        model=c["model"])
 
 
-def robot_from_params(cfg: dict, seed: int | None = None) -> Robot:
-    """The robot the sim_bridge node builds from its parameters. Shared by the node and
-    the in-process runner."""
-    config = config_from_params(cfg, seed)
-    return robot_class(config.robot, config.physics)(config)
-
-
 __all__ = ["ArenaConfig", "BodyViews", "ColouredNoise", "GroundTruth", "Robot", "RobotConfig",
-           "SphericalRobot", "TwoWheeledRobot", "make_robot", "robot_from_params",
-           "config_from_params", "BRIDGE_DEFAULTS", "PHYSICS", "replace"]
+           "SphericalRobot", "TwoWheeledRobot", "config_from_params", "BRIDGE_DEFAULTS",
+           "PHYSICS", "ROBOT_NAMES", "ROBOT_PARAMS", "replace"]
