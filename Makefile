@@ -49,7 +49,7 @@ $(WS)/install/.stamp: $(STAMP) $(BUILD_INPUTS)
 	@# compile the numba kernels once (cached): nodes must not compile in their first step
 	$(ACTIVATE) && python -c "from gso_controller.homeokinesis import warm_up; warm_up(); \
 		from gso_experiments.metrics import smoothed; import numpy; smoothed(numpy.ones((3, 2)), 0.01, 1.0); \
-		from gso_sim_bridge.robots import make_robot; make_robot('spherical').odometry(); \
+		from gso_sim_bridge.registry import make_robot; make_robot('spherical').odometry(); \
 		from gso_sim_bridge import ode_lib, ode_robots; ode_lib.available() and ode_robots.warm_up(); \
 		[make_robot(k).step([0.0, 0.0, 0.0][:n]) for k, n in (('spherical', 3), ('twowheeled', 2))]; \
 		from gso_experiments.runner import run; from gso_experiments.scenario import load_scenario; \

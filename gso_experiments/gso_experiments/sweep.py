@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from gso_msgs_py.files import atomic_file
-from gso_msgs_py.stops import STOP_SIGNALS, die_with, on_stop
+from gso_msgs_py.stops import STOP_SIGNALS, StopFlag, die_with, on_stop
 
 from .runner import run, window_tag
 from .scenario import Scenario
@@ -339,14 +339,14 @@ def _stops_deferred():
         # handlers belong to the main thread; one set outside Python could not be put back
         yield
         return
-    came = []
-    before = on_stop(lambda signum, _frame: came.append(signum))
+    came = StopFlag()
+    before = on_stop(came)
     try:
         yield
     finally:
         for sig, handler in before.items():
             signal.signal(sig, handler)
-        for sig in dict.fromkeys(came):  # each kind once, in order
+        for sig in dict.fromkeys(came.signals):  # each kind once, in order
             signal.raise_signal(sig)  # to the handler that is back in place
 
 

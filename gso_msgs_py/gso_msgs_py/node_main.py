@@ -15,24 +15,9 @@ from rclpy.signals import SignalHandlerOptions
 
 from .dds import use_loopback_profile
 from .node_params import NothingToRun, StartupError, params_files
-from .stops import on_stop
+from .stops import StopFlag, on_stop
 
 _RCLError = _impl.RCLError
-
-
-class _Stop:
-    """Ctrl-C and friends set a flag; the spin loop checks it every 0.1 s. Never an
-    exception: one raised in the middle of the executor's own code leaves rclpy objects
-    half-made ("Exception ignored in Future.__del__ ... no attribute '_exception'"), and
-    one raised while the node is still being built would skip its final save (a
-    controller that has just loaded its state). A stop asked for during construction
-    takes effect once the node is complete."""
-
-    def __init__(self):
-        self.requested = False
-
-    def __call__(self, signum, frame):
-        self.requested = True
 
 
 EXECUTORS = ("single_threaded", "events")
@@ -126,7 +111,13 @@ def run(factory: Callable[[], object], args=None,
         why = str(exc).split(", at /")[0].removeprefix("failed to initialize rcl: ")
         print(f"[ERROR] --ros-args: {why}", file=sys.stderr)
         sys.exit(2)
-    stop = _Stop()
+    # Ctrl-C and friends set a flag the spin loop checks every 0.1 s. Never an exception:
+    # one raised in the middle of the executor's own code leaves rclpy objects half-made
+    # ("Exception ignored in Future.__del__ ... no attribute '_exception'"), and one raised
+    # while the node is still being built would skip its final save (a controller that has
+    # just loaded its state). A stop asked for during construction takes effect once the
+    # node is complete.
+    stop = StopFlag()
     on_stop(stop)
     nodes, executor = [], None
     try:
@@ -143,7 +134,7 @@ def run(factory: Callable[[], object], args=None,
             return
         for node in nodes:
             executor.add_node(node)
-        while rclpy.ok() and not stop.requested:
+        while rclpy.ok() and not stop.is_set():
             # bounded waits: a node without timers would otherwise sit in the C wait
             # and never run the Python signal handler
             executor.spin_once(timeout_sec=0.1)

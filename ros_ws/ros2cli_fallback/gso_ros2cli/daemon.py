@@ -152,7 +152,7 @@ def serve() -> None:
     from rclpy.signals import SignalHandlerOptions
 
     from gso_msgs_py.dds import use_loopback_profile
-    from gso_msgs_py.stops import on_stop
+    from gso_msgs_py.stops import StopFlag, on_stop
     path = socket_path()
     use_loopback_profile()
     # one daemon per domain: the one that holds the lock serves, any other leaves at once
@@ -171,15 +171,15 @@ def serve() -> None:
             time.sleep(0.1)
     server, bound = _listen(path)
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-    on_stop(lambda *_: stop.append(1))
+    stop = StopFlag()
+    on_stop(stop)
     node = rclpy.create_node(f"_ros2cli_daemon_{os.getpid()}", start_parameter_services=False)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     started = changed = last_request = next_check = time.monotonic()
     seen = None
     try:
-        while not stop and time.monotonic() - last_request < IDLE_TIMEOUT:
+        while not stop.is_set() and time.monotonic() - last_request < IDLE_TIMEOUT:
             executor.spin_once(timeout_sec=0.02)
             if time.monotonic() >= next_check:  # is the socket still ours?
                 next_check = time.monotonic() + 1.0
@@ -211,7 +211,7 @@ def serve() -> None:
                 except (OSError, ValueError):
                     continue
                 if request.get("call") == "stop":
-                    stop.append(1)
+                    stop.set()
                     answer = {"stopped": True}
                 else:
                     topics = node.get_topic_names_and_types()
