@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -127,7 +128,7 @@ launch:
     ("- timer: {period: soon, children: []}", "timer period 'soon' is not a number"),
     ("- node: {pkg: gso_controller, exec: homeokinetic, output: loud}",
      "test.launch.yaml:3: output 'loud'"),
-    ("- executable: {cmd: \"echo $(anon ls)\"}", "substitution $(anon ...)"),
+    ("- executable: {cmd: \"echo $(param ls x)\"}", "substitution $(param ...)"),
     ("- executable: {cmd: \"echo $(var nowhere)\"}", "'nowhere' does not exist"),
     ("- arg: {name: mode, default: fast, choice: [{value: slow}, {value: medium}]}",
      "not one of"),
@@ -271,12 +272,12 @@ def test_hostile_files_and_values_are_one_line_each(tmp_path):
 
 def test_a_launch_log_folder_that_cannot_be_made_is_one_line(tmp_path, monkeypatch):
     """(ROS_LOG_DIR under a file: a FileExistsError / NotADirectoryError traceback.)"""
-    from gso_ros2cli.launch import LaunchLog
+    from gso_ros2cli.launch import LaunchLog, log_folder
     (tmp_path / "afile").write_text("")
     monkeypatch.setenv("ROS_LOG_DIR", str(tmp_path / "afile" / "logs"))
     with pytest.raises(CliError, match="cannot make the launch log folder .*afile/logs/") \
             as err:
-        LaunchLog()
+        LaunchLog(log_folder())
     assert "\n" not in str(err.value)
 
 
@@ -542,6 +543,33 @@ def test_var_with_a_default_if_find_exec_and_file_content_substitute_as_launch_d
                       ("$(find-exec no_such_program_zz)", "not found on the PATH"),
                       (f"$(file-content {tmp_path / 'none'})", "File not found")):
         with pytest.raises(CliError, match=says.replace("(", r"\(").replace(")", r"\)")):
+            resolve(tmp_path, f"launch:\n- executable: {{cmd: \"echo {bad}\", name: e}}\n")
+
+
+def test_anon_exec_in_pkg_and_the_launch_log_dir_substitute_as_launch_does(tmp_path):
+    """(All three were refused.) `$(anon NAME)`: one name per NAME for the whole launch,
+    NAME_host_pid_number with '.', '-', ':' made '_', another for another NAME;
+    `$(exec-in-pkg EXEC PKG)`: the executable in the package's lib folder;
+    `$(launch_log_dir)` / `$(log_dir)`: the launch's log folder."""
+    import socket
+    text = ("launch:\n- executable: {cmd: \"echo $(anon n.a) $(anon n.a) $(anon b) "
+            "$(exec-in-pkg homeokinetic gso_controller)\", name: e}\n"
+            "- executable: {cmd: \"echo $(launch_log_dir) $(log_dir)\", name: f}\n")
+    path = tmp_path / "test.launch.yaml"
+    path.write_text(text)
+    entities: list = []
+    collect(str(path), Scope({}, dict(os.environ), log_dir="/logs/here"), entities)
+    first, again, other, exe = entities[0]["cmd"][1:]
+    host = socket.gethostname().replace(".", "_").replace("-", "_").replace(":", "_")
+    assert first == again and first != other, (first, other)
+    assert first.startswith(f"n_a_{host}_{os.getpid()}_") and first.split("_")[-1].isdigit()
+    assert other.startswith(f"b_{host}_{os.getpid()}_")
+    assert exe.endswith("/lib/gso_controller/homeokinetic") and os.access(exe, os.X_OK)
+    assert entities[1]["cmd"][1:] == ["/logs/here", "/logs/here"]
+    for bad, says in (("$(exec-in-pkg no_such_exe gso_controller)", "executable 'no_such_exe'"),
+                      ("$(exec-in-pkg x no_such_package_q)", "package 'no_such_package_q'"),
+                      ("$(anon)", "takes 1 argument"), ("$(log_dir)", "no log folder")):
+        with pytest.raises(CliError, match=re.escape(says)):
             resolve(tmp_path, f"launch:\n- executable: {{cmd: \"echo {bad}\", name: e}}\n")
 
 

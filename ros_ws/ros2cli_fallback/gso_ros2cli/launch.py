@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import os
+import random
 import re
 import shlex
 import signal
@@ -90,8 +91,9 @@ class Scope:
 
     def __init__(self, configs: dict, env: dict, namespace: str = "", delay: float = 0.0,
                  params: list | None = None, remaps: list | None = None,
-                 origin_env: dict | None = None):
+                 origin_env: dict | None = None, log_dir: str = ""):
         self.configs, self.env, self.namespace = configs, env, namespace
+        self.log_dir = log_dir  # this launch's log folder ($(launch_log_dir))
         # the environment the launch started with: what a group that does not forward
         # starts from (launch's ResetEnvironment), whatever set_env did outside it
         self.origin_env = dict(env) if origin_env is None else origin_env
@@ -106,8 +108,9 @@ class Scope:
         dropped."""
         if forwarding:
             return Scope(dict(self.configs), dict(self.env), self.namespace, self.delay,
-                         list(self.params), list(self.remaps), self.origin_env)
-        return Scope({}, dict(self.origin_env), "", self.delay, [], [], self.origin_env)
+                         list(self.params), list(self.remaps), self.origin_env, self.log_dir)
+        return Scope({}, dict(self.origin_env), "", self.delay, [], [], self.origin_env,
+                     self.log_dir)
 
 
 class Where:
@@ -272,7 +275,9 @@ _ARGS = {"var": (1, 2), "if": (2, 3), "find-exec": (1, 1), "file-content": (1, 1
          "command": (1, 2),
          "env": (1, 2), "find-pkg-share": (1, 1),
          "find-pkg-prefix": (1, 1), "eval": (1, 2), "dirname": (0, 0), "filename": (0, 0),
-         "not": (1, 1), "and": (2, 2), "or": (2, 2), "equals": (2, 2), "not-equals": (2, 2)}
+         "not": (1, 1), "and": (2, 2), "or": (2, 2), "equals": (2, 2), "not-equals": (2, 2),
+         "anon": (1, 1), "exec-in-pkg": (2, 2), "launch_log_dir": (0, 0), "log_dir": (0, 0)}
+_ANON = random.Random(os.getpid() ^ time.time_ns())  # (seeded: one stream per launch)
 
 
 def _evaluate(kind: str, args: list[str], scope: Scope, where: Where) -> str:
@@ -293,6 +298,29 @@ def _evaluate(kind: str, args: list[str], scope: Scope, where: Where) -> str:
         return args[1] if _truth(args[0], where) else (args[2] if len(args) == 3 else "")
     if kind == "command":
         return _command(args[0], args[1] if len(args) == 2 else "fail", where)
+    if kind == "anon":  # launch's AnonName: one name per argument for the whole launch
+        key = "anon" + args[0]
+        if key not in scope.configs:
+            import socket
+            name = (f"{args[0]}_{socket.gethostname()}_{os.getpid()}_"
+                    f"{_ANON.randint(0, sys.maxsize)}")
+            scope.configs[key] = name.replace(".", "_").replace("-", "_").replace(":", "_")
+        return scope.configs[key]
+    if kind == "exec-in-pkg":  # launch_ros' ExecutableInPackage: $(exec-in-pkg EXEC PKG)
+        import shutil
+        try:
+            libexec = os.path.join(get_package_prefix(args[1]), "lib", args[1])
+        except (PackageNotFoundError, ValueError):
+            raise where.error(f"package '{args[1]}' not found") from None
+        found = shutil.which(args[0], path=libexec) if os.path.isdir(libexec) else None
+        if found is None:
+            raise where.error(f"executable '{args[0]}' not found in package '{args[1]}' "
+                              f"({libexec})")
+        return found
+    if kind in ("launch_log_dir", "log_dir"):
+        if not scope.log_dir:
+            raise where.error(f"$({kind}): this launch has no log folder")
+        return scope.log_dir
     if kind == "find-exec":
         import shutil
         found = shutil.which(args[0], path=scope.env.get("PATH"))
@@ -967,19 +995,25 @@ def say(line: str) -> None:
             os.close(devnull)
 
 
+def log_folder() -> str:
+    """The folder a launch started now logs to: $ROS_LOG_DIR or ~/.ros/log, then the time,
+    the host and the pid, as launch names it."""
+    import socket
+    base = os.environ.get("ROS_LOG_DIR") or os.path.join(
+        os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "log")
+    return os.path.join(base, time.strftime("%Y-%m-%d-%H-%M-%S-") +
+                        f"{time.time_ns() % 10**6:06d}-{socket.gethostname()}-{os.getpid()}")
+
+
 class LaunchLog:
     """The launch log file, where launch puts it ($ROS_LOG_DIR or ~/.ros/log, a folder per
     launch, `latest` a link to the newest): every line of the launcher and what the
     processes' `output` sends to the log, each line whole and after the time it was written
     (`1797923842.0628109 [talk-1] hi`), as the running launch 3.4.3 writes it."""
 
-    def __init__(self) -> None:
-        import socket
-        base = os.environ.get("ROS_LOG_DIR") or os.path.join(
-            os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "log")
-        self.folder = os.path.join(base, time.strftime("%Y-%m-%d-%H-%M-%S-") +
-                                   f"{time.time_ns() % 10**6:06d}-{socket.gethostname()}-"
-                                   f"{os.getpid()}")
+    def __init__(self, folder: str) -> None:
+        self.folder = folder
+        base = os.path.dirname(folder)
         try:
             os.makedirs(self.folder, exist_ok=True)
         except OSError as exc:
@@ -1062,7 +1096,8 @@ def main(args) -> int:
     entities: list = []
     if args.show_args:
         shown: list = []
-        collect(path, Scope(dict(cli_args), dict(os.environ)), entities, shown)
+        collect(path, Scope(dict(cli_args), dict(os.environ), log_dir=log_folder()), entities,
+                shown)
         print("Arguments (pass arguments as '<name>:=<value>'):")
         for name, default, desc in shown:  # each once, as the real one lists them
             default_text = f"(default: {describe(default, Where(path, None))})" \
@@ -1071,7 +1106,7 @@ def main(args) -> int:
                   f"        {default_text}")
         return 0
     if args.print:  # (launch prints its description objects; this, what they resolve to)
-        collect(path, Scope(dict(cli_args), dict(os.environ)), entities)
+        collect(path, Scope(dict(cli_args), dict(os.environ), log_dir=log_folder()), entities)
         print(f"<launch description of {path}>")
         for i, ent in enumerate(entities):
             branch = "└── " if i == len(entities) - 1 else "├── "
@@ -1084,12 +1119,12 @@ def main(args) -> int:
             print(f"{branch}ExecuteProcess(name={ent['name']!r}, cmd={ent['cmd']!r}, "
                   f"cwd={ent['cwd']!r}, output={ent['output']!r}{extra})")
         return 0
-    log = LaunchLog()
+    log = LaunchLog(log_folder())
     header = [f"[INFO] [launch]: All log files can be found below {log.folder}",
               "[INFO] [launch]: Default logging verbosity is set to "
               f"{'DEBUG' if args.debug else 'INFO'}"]
     try:
-        collect(path, Scope(dict(cli_args), dict(os.environ)), entities)
+        collect(path, Scope(dict(cli_args), dict(os.environ), log_dir=log.folder), entities)
     except CliError as exc:  # one line on the screen; the log says it too, as launch's
         for line in header:
             log.write(line)
