@@ -8,6 +8,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
@@ -571,6 +572,41 @@ def test_anon_exec_in_pkg_and_the_launch_log_dir_substitute_as_launch_does(tmp_p
                       ("$(anon)", "takes 1 argument"), ("$(log_dir)", "no log folder")):
         with pytest.raises(CliError, match=re.escape(says)):
             resolve(tmp_path, f"launch:\n- executable: {{cmd: \"echo {bad}\", name: e}}\n")
+
+
+def test_shutdown_ros_timer_set_ros_log_dir_and_set_use_sim_time_act_as_launch_ros(tmp_path):
+    """(All were refused.) A `shutdown` in a timer ends the launch then, its processes
+    stopped as by Ctrl-C, exit 0; `ros_timer` delays as a timer (wall time);
+    `set_ros_log_dir` joins its folder to ROS_LOG_DIR (an absolute one replaces it), for
+    what comes after it; `set_use_sim_time` false fails as in launch_ros, and a ros_timer
+    on simulated time is refused (this launcher counts wall time)."""
+    text = f"""
+launch:
+- set_env: {{name: ROS_LOG_DIR, value: {tmp_path}/logs}}
+- executable: {{cmd: "echo before", name: a}}
+- set_ros_log_dir: {{new_log_dir: sub}}
+- ros_timer: {{period: 1.5, children: [{{executable: {{cmd: "echo later", name: b}}}}]}}
+- set_ros_log_dir: {{new_log_dir: /abs/where}}
+- executable: {{cmd: "echo after", name: c}}
+"""
+    a, b, c = resolve(tmp_path, text)
+    assert a["env"]["ROS_LOG_DIR"] == f"{tmp_path}/logs" and a["delay"] == 0.0
+    assert b["env"]["ROS_LOG_DIR"] == f"{tmp_path}/logs/sub" and b["delay"] == 1.5
+    assert c["env"]["ROS_LOG_DIR"] == "/abs/where"
+    for bad, says in (("- set_use_sim_time: {value: 'false'}", "false fails in launch_ros"),
+                      ("- set_use_sim_time: {value: 'true'}\n- ros_timer: {period: 1, "
+                       "children: []}", "ros_timer on simulated time")):
+        with pytest.raises(CliError, match=re.escape(says)):
+            resolve(tmp_path, f"launch:\n{bad}\n")
+    path = tmp_path / "stop.launch.yaml"
+    path.write_text("launch:\n- executable: {cmd: \"sleep 30\", name: s}\n"
+                    "- timer: {period: 1.0, children: [{shutdown: {reason: done}}]}\n")
+    t0 = time.monotonic()
+    res = subprocess.run(["ros2", "launch", str(path)], capture_output=True, text=True,
+                         timeout=60, env={**ros_env(1), "ROS_LOG_DIR": str(tmp_path / "l")})
+    assert res.returncode == 0 and time.monotonic() - t0 < 20, res.stdout + res.stderr
+    assert "sending signal 'SIGINT' to process[s-1]" in res.stdout + res.stderr
+    assert "Traceback" not in res.stderr
 
 
 def test_append_env_reset_env_and_set_parameters_from_file_act_as_launch_does(tmp_path):

@@ -473,7 +473,7 @@ ENTITIES = {
     "arg": {"name", "default", "description", "choice"},
     "let": {"name", "value"},
     "group": {"scoped", "forwarding", "keep", "children"},
-    "timer": {"period", "children"},
+    "timer": {"period", "children"}, "ros_timer": {"period", "children"},
     "push-ros-namespace": {"namespace"}, "push_ros_namespace": {"namespace"},
     "include": {"file", "arg"},
     "node": {"pkg", "exec", "exec_name", "name", "namespace", "output", "args", "ros_args",
@@ -484,16 +484,18 @@ ENTITIES = {
     "append_env": {"name", "value", "prepend", "separator"}, "reset_env": set(),
     "set_parameter": {"name", "value"}, "set_remap": {"from", "to"},
     "set_parameters_from_file": {"filename"},
-    "log": {"message"},
+    "log": {"message"}, "shutdown": {"reason"},
+    "set_ros_log_dir": {"new_log_dir"}, "set_use_sim_time": {"value"},
 }
 OUTPUTS = ("log", "screen", "both")
+SIM_TIME = "\0use_sim_time"  # (in the launch configurations: no argument has this name)
 # the attributes that are lists
 LISTS = {"param", "remap", "env", "arg", "children", "choice", "keep"}
 SCALARS = (str, int, float, bool, type(None))
 # what launch_yaml reads as text only (a number or a bool there is its TypeError)
 TEXT = {"if", "unless", "name", "default", "description", "value", "namespace", "file",
         "pkg", "exec", "exec_name", "output", "cmd", "cwd", "message", "launch-prefix",
-        "respawn", "on_exit"}
+        "respawn", "on_exit", "reason", "new_log_dir"}
 # (NUMBERS, from launch_xml.py, which converts XML's text to them: what launch_yaml reads
 # as a number of exactly that type - an int for a float is its TypeError)
 
@@ -606,9 +608,9 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
         if len(keys) != 1:
             raise where.error(f"an entity is a mapping with one key, got {item!r}")
         kind, body = keys[0], item[keys[0]]
-        if kind in ("group", "timer") and isinstance(body, list):  # a list: its children
+        if kind in ("group", "timer", "ros_timer") and isinstance(body, list):  # its children
             body = {"children": body}
-        if kind == "reset_env" and body is None:  # (`- reset_env:`: no attributes)
+        if kind in ("reset_env", "shutdown") and body is None:  # (`- reset_env:`: nothing)
             body = {}
         _check(kind, body, where)
         where = Where(path, body.get("__line__", where.line))
@@ -678,9 +680,22 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
                 inner.configs[substitute(str(kept["name"]), scope, where)] = substitute(
                     str(kept["value"]), scope, where)
             _entities(body.get("children") or [], path, inner, entities, shown, including)
-        elif kind == "timer":
+        elif kind == "set_ros_log_dir":  # launch_ros': ROS_LOG_DIR from here on (in scope)
+            current = scope.env.get("ROS_LOG_DIR") or os.path.join(
+                scope.env.get("ROS_HOME", os.path.expanduser("~/.ros")), "log")
+            scope.env["ROS_LOG_DIR"] = os.path.join(
+                current, substitute(str(body["new_log_dir"]), scope, where))
+        elif kind == "set_use_sim_time":  # launch_ros': the clock of the ros_timers after it
+            if not _bool_attr(body["value"], scope, where):  # (Jazzy's raises for false too)
+                raise where.error("set_use_sim_time: false fails in launch_ros (it checks "
+                                  "that use_sim_time is true after setting it)")
+            scope.configs[SIM_TIME] = "true"
+        elif kind in ("timer", "ros_timer"):
             if "period" not in body:
-                raise where.error("'timer' needs 'period' (seconds)")
+                raise where.error(f"'{kind}' needs 'period' (seconds)")
+            if kind == "ros_timer" and scope.configs.get(SIM_TIME):
+                raise where.error("ros_timer on simulated time (after set_use_sim_time) is "
+                                  "not supported by this launcher: it counts wall time")
             period = substitute(str(body["period"]), scope, where)
             try:
                 seconds = float(period)
@@ -690,13 +705,17 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
                 raise where.error(f"timer period {seconds} must be >= 0 s")
             # (not scoped: its children act in the same configurations, later)
             inner = Scope(scope.configs, scope.env, scope.namespace, scope.delay + seconds,
-                          scope.params, scope.remaps, scope.origin_env)
+                          scope.params, scope.remaps, scope.origin_env, scope.log_dir)
             _entities(body.get("children") or [], path, inner, entities, shown, including)
         elif kind == "include":
             # (not scoped, as in launch: what the included file declares stays visible)
             for a in body.get("arg", []):
                 scope.configs[a["name"]] = substitute(str(a["value"]), scope, where)
             collect(substitute(body["file"], scope, where), scope, entities, shown, including)
+        elif kind == "shutdown":  # (launch's Shutdown: the launch ends, as after Ctrl-C)
+            if shown is None:
+                entities.append({"shutdown": substitute(str(body.get(
+                    "reason", "reason not given")), scope, where), "delay": scope.delay})
         elif kind == "log":  # (launch's LogInfo: a line from the logger launch.user)
             if shown is None:
                 entities.append({"log": substitute(body["message"], scope, where),
@@ -1113,6 +1132,9 @@ def main(args) -> int:
             if "log" in ent:
                 print(f"{branch}LogInfo(msg={ent['log']!r})")
                 continue
+            if "shutdown" in ent:
+                print(f"{branch}Shutdown(reason={ent['shutdown']!r})")
+                continue
             extra = "".join(f", {k}={ent[k]!r}" for k in ("delay", "respawn")
                             if ent.get(k)) + (", on_exit='shutdown'"
                                               if ent.get("shutdown_on_exit") else "")
@@ -1155,6 +1177,9 @@ def supervise(entities: list[dict], log: LaunchLog, debug: bool = False) -> int:
         nonlocal numbered, code
         if "log" in ent:
             log.say(f"[INFO] [launch.user]: {ent['log']}")
+            return
+        if "shutdown" in ent:  # (launch says nothing of its reason)
+            stop.set()
             return
         if label is None:  # (a respawned process keeps its label, as launch's)
             numbered += 1

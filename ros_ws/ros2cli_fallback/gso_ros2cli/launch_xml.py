@@ -21,7 +21,7 @@ CHILD_LISTS = {
     "group": {"keep": "keep"},
     "param": {"param": "param"},
 }
-HOLDS_ENTITIES = {"launch", "group", "timer"}
+HOLDS_ENTITIES = {"launch", "group", "timer", "ros_timer"}
 BOOLS = {"scoped", "forwarding"}
 # attributes that are numbers (launch_xml converts their text; launch.py's YAML reader wants
 # exactly that type, as launch_yaml)
