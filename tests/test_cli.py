@@ -812,3 +812,21 @@ def test_pkg_xml_and_interface_packages_answer_as_ros2cli():
         set(packages)
     with_services = run("interface", "packages", "-s").stdout.split()
     assert "std_srvs" in with_services and "std_msgs" not in with_services
+
+
+@pytest.mark.light  # one short process at a time
+def test_bag_list_names_the_storages_it_has_as_ros2bag_does():
+    """`ros2 bag list storage [-v]` (was refused): the two storages this recorder writes, by
+    the names and descriptions rosbag2's plugins give; no compressor; a wrong kind exit 2."""
+    env = ros_env(fresh_domain())
+
+    def run(*args):
+        return subprocess.run(["ros2", "bag", "list", *args], env=env, capture_output=True,
+                              text=True, timeout=60)
+    assert run("storage").stdout == "mcap\nsqlite3\n"
+    verbose = run("storage", "-v").stdout
+    assert verbose.startswith("available storage plugins are:\nname: mcap\n\t"), verbose
+    assert "\ttype: rosbag2_storage_plugins::SqliteStorage\n" in verbose
+    assert run("compressor").stdout == ""
+    bad = run("codecs")
+    assert bad.returncode == 2 and "invalid choice: 'codecs'" in bad.stderr

@@ -71,6 +71,12 @@ def add_parser(sub):
     v.add_argument("-t", "--topic-name", action="store_true", help="Only display topic names.")
     v.add_argument("-v", "--verbose", action="store_true",
                    help="Display request/response information for services")
+    v = verbs.add_parser("list", help="Print information about available plugins to the "
+                         "screen")
+    v.add_argument("plugin_type", choices=["storage", "converter", "compressor",
+                                           "decompressor"], help="lists available plugins")
+    v.add_argument("-v", "--verbose", action="store_true",
+                   help="output verbose information about the available plugin")
     v = verbs.add_parser("reindex", help="Reconstruct metadata.yaml from the bag's files")
     v.add_argument("bag_path")
     v.add_argument("-s", "--storage", default="mcap", choices=sorted(SUFFIX))
@@ -166,8 +172,31 @@ def main(args) -> int:
         return play(args)
     if args.verb == "reindex":
         return reindex(Path(args.bag_path))
+    if args.verb == "list":
+        return list_plugins(args.plugin_type, args.verbose)
     return record(args) if args.verb == "record" else info(args.bag_path, args.topic_name,
                                                            args.verbose)
+
+
+# What this recorder and player have, as rosbag2's plugins describe themselves (their
+# plugin_description.xml in rosbag2 jazzy): the two storages; no converter, no compression.
+PLUGINS = {"storage": [
+    ("mcap", "rosbag2 storage plugin using the MCAP file format",
+     "rosbag2_storage_plugins::MCAPStorage",
+     "rosbag2_storage::storage_interfaces::ReadWriteInterface"),
+    ("sqlite3", "Plugin to write to SQLite3 databases", "rosbag2_storage_plugins::SqliteStorage",
+     "rosbag2_storage::storage_interfaces::ReadWriteInterface")]}
+
+
+def list_plugins(kind: str, verbose: bool) -> int:
+    """`ros2 bag list storage|converter|compressor|decompressor [-v]`, in ros2bag's form."""
+    if verbose:
+        print(f"available {kind} plugins are:")
+    for name, description, type_name, base in PLUGINS.get(kind, []):
+        print(f"name: {name}" if verbose else name)
+        if verbose:
+            print(f"\t{description}\n\ttype: {type_name}\n\tbase_class: {base}")
+    return 0
 
 
 def load_metadata(bag: Path) -> dict:
