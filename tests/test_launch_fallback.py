@@ -578,8 +578,8 @@ def test_shutdown_ros_timer_set_ros_log_dir_and_set_use_sim_time_act_as_launch_r
     """(All were refused.) A `shutdown` in a timer ends the launch then, its processes
     stopped as by Ctrl-C, exit 0; `ros_timer` delays as a timer (wall time);
     `set_ros_log_dir` joins its folder to ROS_LOG_DIR (an absolute one replaces it), for
-    what comes after it; `set_use_sim_time` false fails as in launch_ros, and a ros_timer
-    on simulated time is refused (this launcher counts wall time)."""
+    what comes after it; `set_use_sim_time` fails, as in Jazzy's launch_ros whatever the
+    value (tests/data/launch/output_cases.yaml records it)."""
     text = f"""
 launch:
 - set_env: {{name: ROS_LOG_DIR, value: {tmp_path}/logs}}
@@ -593,9 +593,8 @@ launch:
     assert a["env"]["ROS_LOG_DIR"] == f"{tmp_path}/logs" and a["delay"] == 0.0
     assert b["env"]["ROS_LOG_DIR"] == f"{tmp_path}/logs/sub" and b["delay"] == 1.5
     assert c["env"]["ROS_LOG_DIR"] == "/abs/where"
-    for bad, says in (("- set_use_sim_time: {value: 'false'}", "false fails in launch_ros"),
-                      ("- set_use_sim_time: {value: 'true'}\n- ros_timer: {period: 1, "
-                       "children: []}", "ros_timer on simulated time")):
+    for bad, says in (("- set_use_sim_time: {value: 'false'}", "fails in Jazzy's launch_ros"),
+                      ("- set_use_sim_time: {value: 'true'}", "whatever its value")):
         with pytest.raises(CliError, match=re.escape(says)):
             resolve(tmp_path, f"launch:\n{bad}\n")
     path = tmp_path / "stop.launch.yaml"

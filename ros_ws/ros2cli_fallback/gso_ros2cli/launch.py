@@ -488,7 +488,6 @@ ENTITIES = {
     "set_ros_log_dir": {"new_log_dir"}, "set_use_sim_time": {"value"},
 }
 OUTPUTS = ("log", "screen", "both")
-SIM_TIME = "\0use_sim_time"  # (in the launch configurations: no argument has this name)
 # the attributes that are lists
 LISTS = {"param", "remap", "env", "arg", "children", "choice", "keep"}
 SCALARS = (str, int, float, bool, type(None))
@@ -686,16 +685,12 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
             scope.env["ROS_LOG_DIR"] = os.path.join(
                 current, substitute(str(body["new_log_dir"]), scope, where))
         elif kind == "set_use_sim_time":  # launch_ros': the clock of the ros_timers after it
-            if not _bool_attr(body["value"], scope, where):  # (Jazzy's raises for false too)
-                raise where.error("set_use_sim_time: false fails in launch_ros (it checks "
-                                  "that use_sim_time is true after setting it)")
-            scope.configs[SIM_TIME] = "true"
+            raise where.error("set_use_sim_time from a launch file fails in Jazzy's launch_ros "
+                              "0.26, whatever its value (it gives the parameter the text, not a "
+                              "bool); ros_timer counts wall time")
         elif kind in ("timer", "ros_timer"):
             if "period" not in body:
                 raise where.error(f"'{kind}' needs 'period' (seconds)")
-            if kind == "ros_timer" and scope.configs.get(SIM_TIME):
-                raise where.error("ros_timer on simulated time (after set_use_sim_time) is "
-                                  "not supported by this launcher: it counts wall time")
             period = substitute(str(body["period"]), scope, where)
             try:
                 seconds = float(period)

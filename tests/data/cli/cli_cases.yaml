@@ -129,3 +129,12 @@
 - args: [topic, pub, --once, -w, "0", --stdin, /cli_in, std_msgs/msg/String]
   stdin: "data: from stdin"
   graph: true
+- args: [service, info, /cli_probe/set]
+  graph: true
+- args: [service, info, /no_such_service]
+  graph: true
+- args: [interface, packages]
+- args: [pkg, xml, gso_controller]
+- args: [pkg, xml, gso_controller, -t, version]
+- args: [pkg, xml, gso_controller, -t, depend]
+- args: [pkg, xml, no_such_package_q]

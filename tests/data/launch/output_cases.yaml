@@ -280,3 +280,53 @@
     <launch>
       <executable cmd="python3 -c 'import signal, time&#10;signal.signal(2, signal.SIG_IGN)&#10;signal.signal(15, signal.SIG_IGN)&#10;print(&quot;x&quot;, flush=True)&#10;while True: time.sleep(1)'" name="x" output="screen" sigterm_timeout="0.5" sigkill_timeout="0.5"/>
     </launch>
+- case: "a shutdown in a timer ends the launch, its processes stopped as by Ctrl-C"
+  launch: |
+    launch:
+    - executable: {cmd: "sleep 20", name: s}
+    - timer: {period: 1.0, children: [{shutdown: {reason: done}}]}
+- case: "xml: a shutdown without a reason, in a timer"
+  xml: |
+    <launch>
+      <executable cmd="sleep 20" name="s"/>
+      <timer period="1.0"><shutdown/></timer>
+    </launch>
+- case: "ros_timer starts its children later, as a timer"
+  launch: |
+    launch:
+    - ros_timer: {period: 0.5, children: [{executable: {cmd: "echo later", name: l, output: screen}}]}
+    - executable: {cmd: "echo now", name: n, output: screen}
+- case: "set_ros_log_dir joins a relative folder, replaces with an absolute one"
+  launch: |
+    launch:
+    - set_env: {name: ROS_LOG_DIR, value: /tmp/gso_case_logs}
+    - set_ros_log_dir: {new_log_dir: sub}
+    - executable: {cmd: "sh -c 'echo A=$ROS_LOG_DIR'", name: a, output: screen}
+    - set_ros_log_dir: {new_log_dir: /tmp/gso_case_abs}
+    - executable: {cmd: "sh -c 'echo B=$ROS_LOG_DIR'", name: b, output: screen}
+- case: "set_use_sim_time false fails"
+  launch: |
+    launch:
+    - set_use_sim_time: {value: 'false'}
+    - executable: {cmd: "echo never", name: e, output: screen}
+- case: "anon: one name per argument"
+  launch: |
+    launch:
+    - executable: {cmd: "echo $(eval \"'$(anon a)' == '$(anon a)'\") $(eval \"'$(anon a)' == '$(anon b)'\") $(eval \"'$(anon a)'.startswith('a_')\")", name: e, output: screen}
+- case: "launch_log_dir and log_dir name the same folder"
+  launch: |
+    launch:
+    - executable: {cmd: "echo $(eval \"'$(launch_log_dir)' == '$(log_dir)'\")", name: e, output: screen}
+- case: "exec-in-pkg finds the executable in the package's lib folder"
+  launch: |
+    launch:
+    - executable: {cmd: "echo $(eval \"'$(exec-in-pkg homeokinetic gso_controller)'.endswith('/lib/gso_controller/homeokinetic')\")", name: e, output: screen}
+- case: "exec-in-pkg of an executable the package lacks"
+  launch: |
+    launch:
+    - executable: {cmd: "echo $(exec-in-pkg no_such_exe gso_controller)", name: e, output: screen}
+- case: "set_use_sim_time true fails too"
+  launch: |
+    launch:
+    - set_use_sim_time: {value: 'true'}
+    - executable: {cmd: "echo never", name: e, output: screen}
