@@ -314,10 +314,12 @@ def test_nodes_get_what_the_upstream_launch_gave_them(tmp_path):
     for i, case in enumerate(cases):
         (tmp_path / str(i)).mkdir()
         path = tmp_path / str(i) / ("case.launch.xml" if "xml" in case else "case.launch.yaml")
-        path.write_text(case.get("launch", case.get("xml")).replace("REPORT", report))
+        path.write_text(case.get("launch", case.get("xml")).replace("REPORT", report).replace(
+            "PARAMS_FILE", str(REPO / "tests/data/launch/allow_substs.params.yaml")))
+        cli = dict(a.split(":=", 1) for a in case.get("args", []))
         try:
             entities: list = []
-            collect(str(path), Scope({}, dict(os.environ)), entities)
+            collect(str(path), Scope(cli, dict(os.environ)), entities)
         except CliError as exc:
             assert "\n" not in str(exc) and str(exc).startswith("launch: "), exc
             commands.append(None)

@@ -323,3 +323,57 @@
       <set_remap from="chatter" to="xml_chat"/>
       <node exec="REPORT" name="h" output="screen"/>
     </launch>
+- case: "numbers in exponent form, from the file and from arguments"
+  args: ["t:=5e-2", "big:=2e6"]
+  launch: |
+    launch:
+    - arg: {name: t, default: '1e-3'}
+    - arg: {name: big, default: '0'}
+    - node:
+        exec: REPORT
+        output: screen
+        param:
+        - {name: from_arg, value: $(var t)}
+        - {name: big, value: $(var big)}
+        - {name: plain_exp, value: 1e-3}
+        - {name: quoted_exp, value: '1e3'}
+        - {name: exp_list, value: '[1e-3, 2e-3]'}
+        - {name: inf_text, value: '.inf'}
+- case: "xml: numbers in exponent form"
+  xml: |
+    <launch>
+      <node exec="REPORT" output="screen">
+        <param name="a" value="1e3"/>
+        <param name="b" value="1e-3"/>
+        <param name="c" value="inf"/>
+      </node>
+    </launch>
+- case: "a params file with allow_substs"
+  launch: |
+    launch:
+    - arg: {name: x, default: '42'}
+    - node:
+        exec: REPORT
+        name: h
+        output: screen
+        param:
+        - {from: PARAMS_FILE, allow_substs: true}
+- case: "a group that does not forward drops the pushed namespace"
+  launch: |
+    launch:
+    - push-ros-namespace: {namespace: outer_ns}
+    - group:
+        scoped: true
+        forwarding: false
+        children:
+        - node: {exec: REPORT, name: h, output: screen}
+- case: "ros_args before name, namespace and remap: theirs win"
+  launch: |
+    launch:
+    - node:
+        exec: REPORT
+        name: given
+        namespace: given_ns
+        output: screen
+        remap: [{from: chatter, to: by_remap}]
+        ros_args: "-r __node:=by_ros_args -r __ns:=/by_ros_args_ns -r chatter:=by_ros_args_chat"

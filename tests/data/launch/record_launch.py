@@ -37,7 +37,8 @@ def launch(ros2: str, case: dict, env: dict | None = None) -> subprocess.Complet
         kind = "xml" if "xml" in case else "yaml"
         path = Path(tmp) / f"case.launch.{kind}"
         path.write_text(case.get("launch", case.get("xml")).replace(
-            "REPORT", str(HERE / "report_node.py")))
+            "REPORT", str(HERE / "report_node.py")).replace(
+            "PARAMS_FILE", str(HERE / "allow_substs.params.yaml")))
         logs = Path(tmp) / "log"
         proc = subprocess.Popen([ros2, "launch", str(path), *case.get("args", [])],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
