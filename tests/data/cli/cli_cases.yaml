@@ -138,3 +138,11 @@
 - args: [pkg, xml, gso_controller, -t, version]
 - args: [pkg, xml, gso_controller, -t, depend]
 - args: [pkg, xml, no_such_package_q]
+- args: [param, set, /cli_probe, gain, 1e-3]
+  graph: true
+- args: [param, get, /cli_probe, gain]
+  graph: true
+- args: [param, set, /cli_probe, gain, "2E6"]
+  graph: true
+- args: [param, get, /cli_probe, gain]
+  graph: true
