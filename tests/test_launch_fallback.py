@@ -129,7 +129,7 @@ launch:
     ("- timer: {period: soon, children: []}", "timer period 'soon' is not a number"),
     ("- node: {pkg: gso_controller, exec: homeokinetic, output: loud}",
      "test.launch.yaml:3: output 'loud'"),
-    ("- executable: {cmd: \"echo $(param ls x)\"}", "substitution $(param ...)"),
+    ("- executable: {cmd: \"echo $(any true)\"}", "$(any ...) fails in Jazzy"),
     ("- executable: {cmd: \"echo $(var nowhere)\"}", "'nowhere' does not exist"),
     ("- arg: {name: mode, default: fast, choice: [{value: slow}, {value: medium}]}",
      "not one of"),

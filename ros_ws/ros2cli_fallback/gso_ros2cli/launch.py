@@ -276,7 +276,8 @@ _ARGS = {"var": (1, 2), "if": (2, 3), "find-exec": (1, 1), "file-content": (1, 1
          "env": (1, 2), "find-pkg-share": (1, 1),
          "find-pkg-prefix": (1, 1), "eval": (1, 2), "dirname": (0, 0), "filename": (0, 0),
          "not": (1, 1), "and": (2, 2), "or": (2, 2), "equals": (2, 2), "not-equals": (2, 2),
-         "anon": (1, 1), "exec-in-pkg": (2, 2), "launch_log_dir": (0, 0), "log_dir": (0, 0)}
+         "anon": (1, 1), "exec-in-pkg": (2, 2), "launch_log_dir": (0, 0), "log_dir": (0, 0),
+         "any": (0, 1 << 20), "all": (0, 1 << 20), "param": (1, 2)}
 _ANON = random.Random(os.getpid() ^ time.time_ns())  # (seeded: one stream per launch)
 
 
@@ -368,6 +369,19 @@ def _evaluate(kind: str, args: list[str], scope: Scope, where: Where) -> str:
         return os.path.basename(where.path)
     if kind in ("equals", "not-equals"):
         return str(_equal(*args) == (kind == "equals")).lower()
+    if kind in ("any", "all"):  # (recorded: tests/data/launch/substitutions.json)
+        raise where.error(f"$({kind} ...) fails in Jazzy's launch 3.4 whatever its arguments "
+                          "(its frontend passes them by a keyword the substitution does not "
+                          "take); use $(and)/$(or) or $(eval)")
+    if kind == "param":  # launch_ros' Parameter: the first set_parameter of that name before
+        given = iter(scope.params)
+        for flag in given:
+            value = next(given)
+            if flag == "-p" and value.partition(":=")[0] == args[0]:
+                return value.partition(":=")[2]
+        if len(args) == 2:
+            return args[1]
+        raise where.error(f"parameter '{args[0]}' not found (set_parameter sets one)")
     if kind in ("not", "and", "or"):
         values = [_truth(v, where) for v in args]
         if kind == "not":

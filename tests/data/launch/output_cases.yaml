@@ -330,3 +330,11 @@
     launch:
     - set_use_sim_time: {value: 'true'}
     - executable: {cmd: "echo never", name: e, output: screen}
+- case: "param: the first set_parameter of that name, as text"
+  launch: |
+    launch:
+    - set_parameter: {name: p, value: "5"}
+    - set_parameter: {name: p, value: "6"}
+    - set_parameter: {name: flag, value: "true"}
+    - set_parameter: {name: word, value: "abc"}
+    - executable: {cmd: "echo $(param p) $(param flag) $(param word) $(param none default)", name: e, output: screen}
