@@ -149,12 +149,16 @@ def test_anything_the_launcher_would_read_differently_is_refused_with_key_and_li
         resolve(tmp_path, f"# a comment line\nlaunch:\n{entity}\n")
 
 
-@pytest.mark.parametrize("name", ["scenario", "robot"])
+@pytest.mark.parametrize("name", ["scenario", "robot", "show_args_case"])
 def test_show_args_prints_what_the_upstream_launch_printed(name):
     """`-s` of our launch files, character for character as the upstream `ros2 launch`
     (Jazzy) printed it (tests/data/launch/<name>.show_args.upstream.txt, recorded with
-    it), substitution defaults described as it describes them."""
-    res = subprocess.run(["ros2", "launch", "gso_experiments", f"{name}.launch.yaml", "-s"],
+    it), substitution defaults described as it describes them; show_args_case (a file of
+    tests/data/launch): choices in the description, a required argument without a default
+    line, arguments under a condition marked '*' with launch's footnote."""
+    where = ["gso_experiments", f"{name}.launch.yaml"] if name != "show_args_case" else [
+        str(REPO / f"tests/data/launch/{name}.launch.yaml")]
+    res = subprocess.run(["ros2", "launch", *where, "-s"],
                          env=ros_env(1), capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stderr
     expected = (REPO / f"tests/data/launch/{name}.show_args.upstream.txt").read_text()

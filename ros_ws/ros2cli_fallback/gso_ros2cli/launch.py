@@ -94,6 +94,7 @@ class Scope:
                  origin_env: dict | None = None, log_dir: str = ""):
         self.configs, self.env, self.namespace = configs, env, namespace
         self.log_dir = log_dir  # this launch's log folder ($(launch_log_dir))
+        self.conditional = False  # (--show-args: inside an entity with if / unless)
         # the environment the launch started with: what a group that does not forward
         # starts from (launch's ResetEnvironment), whatever set_env did outside it
         self.origin_env = dict(env) if origin_env is None else origin_env
@@ -107,10 +108,13 @@ class Scope:
         launch_ros), the environment back to the launch's own, set_parameter / set_remap
         dropped."""
         if forwarding:
-            return Scope(dict(self.configs), dict(self.env), self.namespace, self.delay,
-                         list(self.params), list(self.remaps), self.origin_env, self.log_dir)
-        return Scope({}, dict(self.origin_env), "", self.delay, [], [], self.origin_env,
-                     self.log_dir)
+            inner = Scope(dict(self.configs), dict(self.env), self.namespace, self.delay,
+                          list(self.params), list(self.remaps), self.origin_env, self.log_dir)
+        else:
+            inner = Scope({}, dict(self.origin_env), "", self.delay, [], [], self.origin_env,
+                          self.log_dir)
+        inner.conditional = self.conditional
+        return inner
 
 
 class Where:
@@ -614,7 +618,8 @@ def collect(path: str, scope: Scope, entities: list, shown: list | None = None,
 
 
 def _entities(items: list, path: str, scope: Scope, entities: list, shown,
-              including: tuple[str, ...] = ()) -> None:
+              including: tuple[str, ...] = (), condition: bool = True) -> None:
+    """condition False: the one item's if / unless is not looked at (--show-args)."""
     for item in items:
         where = Where(path, item.get("__line__") if isinstance(item, dict) else None)
         keys = [k for k in item if k != "__line__"] if isinstance(item, dict) else []
@@ -627,12 +632,22 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
             body = {}
         _check(kind, body, where)
         where = Where(path, body.get("__line__", where.line))
-        if not _applies(body, scope, where):
+        if condition and shown is not None and ("if" in body or "unless" in body):
+            # --show-args lists what a condition may leave out too, marked (as launch does)
+            was, scope.conditional = scope.conditional, True
+            try:
+                _entities([item], path, scope, entities, shown, including, condition=False)
+            finally:
+                scope.conditional = was
+            continue
+        if condition and not _applies(body, scope, where):
             continue
         if kind == "arg":
             name = body["name"]
             if shown is not None and name not in [n for n, *_ in shown]:
-                shown.append((name, body.get("default"), body.get("description", "")))
+                shown.append((name, body.get("default"), body.get("description", ""),
+                              [str(c.get("value")) for c in body.get("choice") or []
+                               if isinstance(c, dict)], scope.conditional))
             if name not in scope.configs:
                 if "default" in body:
                     scope.configs[name] = substitute(str(body["default"]), scope, where)
@@ -715,6 +730,7 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
             # (not scoped: its children act in the same configurations, later)
             inner = Scope(scope.configs, scope.env, scope.namespace, scope.delay + seconds,
                           scope.params, scope.remaps, scope.origin_env, scope.log_dir)
+            inner.conditional = scope.conditional
             _entities(body.get("children") or [], path, inner, entities, shown, including)
         elif kind == "include":
             # (not scoped, as in launch: what the included file declares stays visible)
@@ -1127,11 +1143,15 @@ def main(args) -> int:
         collect(path, Scope(dict(cli_args), dict(os.environ), log_dir=log_folder()), entities,
                 shown)
         print("Arguments (pass arguments as '<name>:=<value>'):")
-        for name, default, desc in shown:  # each once, as the real one lists them
-            default_text = f"(default: {describe(default, Where(path, None))})" \
-                if default is not None else "(argument must be set)"
-            print(f"\n    '{name}':\n        {desc or 'no description given'}\n"
-                  f"        {default_text}")
+        for name, default, desc, choices, conditional in shown:  # each once, as launch
+            desc = desc or "no description given"
+            if choices:
+                desc += f". Valid choices are: {choices}"
+            print(f"\n    '{name}':{'*' if conditional else ''}\n        {desc}")
+            if default is not None:  # (a required one: no line)
+                print(f"        (default: {describe(default, Where(path, None))})")
+        if any(conditional for *_, conditional in shown):
+            print("\n* argument(s) which are only used if specific conditions occur")
         return 0
     if args.print:  # (launch prints its description objects; this, what they resolve to)
         collect(path, Scope(dict(cli_args), dict(os.environ), log_dir=log_folder()), entities)
