@@ -743,8 +743,10 @@ def test_topic_pub_waits_for_a_subscriber_restamps_and_takes_ros2clis_flags(ros)
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGINT)
             proc.wait(10)
-    assert out.startswith("publisher: beginning loop\n"
-                          "Waiting for at least 1 matching subscription(s)...\n"), out
+    # (as ros2topic: the waiting line once a second, then the loop begins)
+    head, _, rest = out.partition("publisher: beginning loop\n")
+    assert rest and set(head.splitlines()) == {
+        "Waiting for at least 1 matching subscription(s)..."}, out
     assert "publishing #2:" in out and "publishing #1:" not in out  # -p 2: every second one
     stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in got]
     assert len(set(stamps)) == 3 and stamps == sorted(stamps)  # stamped at every publish

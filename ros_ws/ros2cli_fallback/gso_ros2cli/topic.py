@@ -485,16 +485,24 @@ def _pub(cli, args) -> int:
         qos = _qos(cli, args, topic)
     pub = cli.node.create_publisher(cls, topic, qos)
     times = 1 if args.once else args.times
-    print("publisher: beginning loop")
-    count = 0
     wait = args.wait_matching_subscriptions
     if wait is None:
         wait = 1 if times else 0
-    if wait and pub.get_subscription_count() < wait:
-        print(f"Waiting for at least {wait} matching subscription(s)...", flush=True)
-        limit = args.max_wait_time_secs
-        cli.spin_until(lambda: pub.get_subscription_count() >= wait,
-                       limit if limit is not None else float("inf"))
+    limit = args.max_wait_time_secs
+    if wait == 0 and limit is not None:
+        raise CliError("--max-wait-time-secs option is only effective with "
+                       "--wait-matching-subscriptions, --once or --times")
+    waited = 0.0  # (as ros2topic: the line once a second, a look every 0.1 s)
+    while pub.get_subscription_count() < wait:
+        if waited % 1.0 < 0.05:
+            print(f"Waiting for at least {wait} matching subscription(s)...", flush=True)
+        if limit is not None and waited >= limit:
+            raise CliError(f"Timed out waiting for subscribers: Expected {wait} subcribers "
+                           f"but only got {pub.get_subscription_count()} subscribers")
+        cli.spin_for(0.1)
+        waited = round(waited + 0.1, 6)
+    print("publisher: beginning loop")
+    count = 0
     while True:
         count += 1
         if count > 1:

@@ -146,3 +146,7 @@
   graph: true
 - args: [param, get, /cli_probe, gain]
   graph: true
+- args: [topic, pub, --once, --max-wait-time-secs, "1", /cli_nobody, std_msgs/msg/String, "{data: hi}"]
+  stderr: true
+- args: [topic, pub, -w, "0", --max-wait-time-secs, "1", /cli_nobody, std_msgs/msg/String, "{data: hi}"]
+  stderr: true
