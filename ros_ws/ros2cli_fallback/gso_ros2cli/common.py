@@ -56,8 +56,10 @@ class CliNode:
             from gso_msgs_py.dds import use_loopback_profile
             use_loopback_profile()
             rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
-            node = rclpy.create_node(getattr(self.args, "pub_node_name", None)
-                                     or f"_{self.name}_fallback_{os.getpid()}",
+            # (ros2cli's own node is _ros2cli_<pid> for every verb; the bag's is ours)
+            own = f"_ros2cli_{os.getpid()}" if self.name != "bag" else \
+                f"_bag_fallback_{os.getpid()}"
+            node = rclpy.create_node(getattr(self.args, "pub_node_name", None) or own,
                                      start_parameter_services=False)
             if getattr(self.args, "use_sim_time", False):
                 from rclpy.parameter import Parameter
