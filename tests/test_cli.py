@@ -832,3 +832,57 @@ def test_bag_list_names_the_storages_it_has_as_ros2bag_does():
     assert run("compressor").stdout == ""
     bad = run("codecs")
     assert bad.returncode == 2 and "invalid choice: 'codecs'" in bad.stderr
+
+
+def test_bag_record_pauses_resumes_keeps_custom_data_and_filters_types_leaves_and_late_topics(
+        ros, tmp_path):
+    """rosbag2's --start-paused (nothing written until /rosbag2_recorder/resume; a Trigger
+    here), --custom-data (metadata custom_data, the last value of a key wins),
+    --exclude-topic-types, --ignore-leaf-topics (a topic nobody subscribes to), and
+    --no-discovery (a topic that appears after the first second is not recorded)."""
+    from std_msgs.msg import Int32, String
+    from std_srvs.srv import Trigger
+    node = ros.probe.node
+    env = ros_env(ros.domain)
+    bags = {k: tmp_path / k for k in ("paused", "types", "fixed")}
+    common = ["--include-unpublished-topics"]
+    recs = {k: subprocess.Popen(["ros2", "bag", "record", "-o", str(bags[k]), *args, *common],
+                                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True, start_new_session=True)
+            for k, args in (("paused", ["--start-paused", "--custom-data", "a=1", "b=x",
+                                        "a=2", "--node-name", "rec_p", "/p_text"]),
+                            ("types", ["-e", "/p_.*", "--exclude-topic-types",
+                                       "std_msgs/msg/Int32", "--ignore-leaf-topics",
+                                       "--node-name", "rec_t"]),
+                            ("fixed", ["--no-discovery", "-e", "/p_(text|number|late)",
+                                       "--node-name", "rec_f"]))}
+    try:
+        text = node.create_publisher(String, "/p_text", contract.RELIABLE)
+        number = node.create_publisher(Int32, "/p_number", contract.RELIABLE)
+        node.create_subscription(String, "/p_text", lambda m: None, 10)  # (not a leaf)
+        node.create_subscription(Int32, "/p_number", lambda m: None, 10)
+        leaf = node.create_publisher(String, "/p_leaf", contract.RELIABLE)
+        assert ros.probe.spin_until(lambda: text.get_subscription_count() >= 3, 30)
+        ros.probe.spin_for(1.5)  # (the no-discovery recorder's first second is over)
+        late = node.create_publisher(String, "/p_late", contract.RELIABLE)
+        for k in range(100):
+            if k == 50:
+                assert ros.probe.call(Trigger, "/rec_p/resume", Trigger.Request()).success
+            for pub in (text, leaf, late):
+                pub.publish(String(data=str(k)))
+            number.publish(Int32(data=k))
+            ros.probe.spin_for(0.02)
+        ros.probe.spin_for(0.5)
+    finally:
+        for rec in recs.values():
+            os.killpg(rec.pid, signal.SIGINT)
+        outs = {k: rec.communicate(timeout=30)[0] for k, rec in recs.items()}
+    meta = {k: yaml.safe_load((b / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+            for k, b in bags.items()}
+    counts = {k: {t["topic_metadata"]["name"]: t["message_count"]
+                  for t in m["topics_with_message_count"]} for k, m in meta.items()}
+    assert 0 < counts["paused"].get("/p_text", 0) <= 52, (counts, outs["paused"])
+    assert meta["paused"]["custom_data"] == {"a": "2", "b": "x"}
+    # (/p_leaf and /p_late: no subscriber but this recorder - the others do not take them)
+    assert set(counts["types"]) == {"/p_text"}, counts["types"]
+    assert "/p_text" in counts["fixed"] and "/p_late" not in counts["fixed"], counts["fixed"]

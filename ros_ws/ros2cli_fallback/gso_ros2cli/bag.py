@@ -62,6 +62,26 @@ def add_parser(sub):
                    "(0: no limit)")
     v.add_argument("--topic-types", nargs="+", default=[], metavar="TopicType",
                    help="also record every topic of these types")
+    v.add_argument("--exclude-topic-types", nargs="+", default=[], metavar="ExcludeTopicTypes",
+                   help="topic types not recorded (on top of --all, --topics, --regex)")
+    v.add_argument("--no-discovery", action="store_true",
+                   help="only topics present at startup (its first second) are recorded")
+    v.add_argument("-p", "--polling-interval", type=int, default=100,
+                   help="ms between two looks for new topics (no effect with --no-discovery)")
+    v.add_argument("--ignore-leaf-topics", action="store_true",
+                   help="Ignore topics without a subscription.")
+    v.add_argument("--custom-data", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="key=value pairs stored in metadata.yaml under custom_data (the last "
+                   "value of a key wins)")
+    v.add_argument("--start-paused", action="store_true",
+                   help="start paused: nothing is written until /<node-name>/resume (a "
+                   "std_srvs/srv/Trigger here)")
+    # (accepted for rosbag2's command lines; no effect here: no keyboard controls, the
+    # messages go to the file every second, one log level)
+    v.add_argument("--disable-keyboard-controls", action="store_true")
+    v.add_argument("--max-cache-size", type=int, default=100 * 1024 * 1024)
+    v.add_argument("--log-level", default="info",
+                   choices=["debug", "info", "warn", "error", "fatal"])
     v.add_argument("--node-name", default="rosbag2_recorder")
     v.add_argument("-o", "--output")
     v.add_argument("-s", "--storage", default="mcap", choices=sorted(SUFFIX))
@@ -475,6 +495,8 @@ def recordable(topic: str, args, publishers: int, type_name: str = "") -> bool:
         return False
     if args.exclude_regex and re.search(args.exclude_regex, topic):
         return False
+    if type_name in getattr(args, "exclude_topic_types", ()):
+        return False
     if hidden(topic) and not args.include_hidden_topics:
         if not _HIDDEN_SAID:
             _HIDDEN_SAID.append(topic)
@@ -506,6 +528,14 @@ def record(args) -> int:
                        "--topic-types, --regex, topics")
     if args.max_bag_size < 0 or args.max_bag_duration < 0:
         raise CliError("--max-bag-size and --max-bag-duration must be >= 0 (0: no split)")
+    if args.polling_interval <= 0:
+        raise CliError(f"--polling-interval must be > 0 ms, got {args.polling_interval}")
+    custom = {}
+    for item in args.custom_data:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise CliError(f"--custom-data takes key=value pairs, got {item!r}")
+        custom[key] = value
     for topic in args.topics + args.topics_positional:
         _check_topic_name(topic)
     out = Path(args.output or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
@@ -525,6 +555,33 @@ def record(args) -> int:
         cli.node.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
     clock = cli.node.get_clock()
     tag = f"[INFO] [{args.node_name}]:"
+    paused = [args.start_paused]
+
+    def pause_service(value: bool):
+        def call(_req, resp):
+            paused[0] = value
+            print(f"{tag} {'Pausing' if value else 'Resuming'} recording.", flush=True)
+            resp.success, resp.message = True, "paused" if value else "recording"
+            return resp
+        return call
+    if args.start_paused:
+        print(f"{tag} Recording is paused: /{args.node_name}/resume starts it", flush=True)
+    # (rosbag2's recorder offers rosbag2_interfaces/srv/*, not installable here: Trigger;
+    # on a node of their own, whose executor never takes the recorded messages)
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from std_srvs.srv import Trigger
+    services = rclpy.create_node(args.node_name, start_parameter_services=False,
+                                 context=cli.node.context)
+    services.create_service(Trigger, "~/pause", pause_service(True))
+    services.create_service(Trigger, "~/resume", pause_service(False))
+    control = SingleThreadedExecutor(context=cli.node.context)
+    control.add_node(services)
+
+    def metadata(meta: dict) -> dict:
+        if custom:
+            meta["custom_data"] = dict(custom)
+        return meta
     # Ctrl-C, SIGTERM, SIGHUP end the recording; the file is finished below in any case
     on_stop(stop)
     try:
@@ -534,6 +591,8 @@ def record(args) -> int:
                     continue
                 publishers = cli.node.get_publishers_info_by_topic(topic)
                 if not recordable(topic, args, len(publishers), types[0]):
+                    continue
+                if args.ignore_leaf_topics and not cli.node.count_subscribers(topic):
                     continue
                 tname = types[0]
                 type_hash = next((str(i.topic_type_hash) for i in publishers
@@ -548,26 +607,28 @@ def record(args) -> int:
 
         def write(sub, data):
             now = clock.now().nanoseconds if args.use_sim_time else time.time_ns()
-            if now == 0:  # sim time before the first /clock: not written (as rosbag2)
+            if now == 0 or paused[0]:  # sim time before the first /clock: not written
                 return
             bag.write(by_sub[sub], bytes(data), now)
-        next_scan = 0.0
-        write_metadata(out, bag.metadata())  # a bag from the start (no messages yet)
+        next_scan, started = 0.0, time.monotonic()
+        write_metadata(out, metadata(bag.metadata()))  # a bag from the start (no messages)
         while not stop.is_set():
-            if time.monotonic() >= next_scan:
+            if time.monotonic() >= next_scan and not (
+                    args.no_discovery and time.monotonic() - started > 1.0):
                 known = len(bag.channels)
                 subscribe_new()
-                next_scan = time.monotonic() + 0.5
+                next_scan = time.monotonic() + args.polling_interval / 1000
                 if len(bag.channels) != known:
-                    write_metadata(out, bag.metadata())
+                    write_metadata(out, metadata(bag.metadata()))
             if args.use_sim_time:
                 cli.executor.spin_once(timeout_sec=0)  # the time source's /clock
+            control.spin_once(timeout_sec=0)  # pause, resume
             # taken directly (gso_msgs_py.drain): an executor falls behind at ~1 kHz
             if not drain(by_sub, write):
                 time.sleep(0.002)
             if bag.flush_due():  # what is on disk is a bag, counted, at every second
-                write_metadata(out, bag.metadata())
-        meta = bag.finish()
+                write_metadata(out, metadata(bag.metadata()))
+        meta = metadata(bag.finish())
     except (OSError, sqlite3.Error) as exc:  # disk full, file too large, the folder gone
         bag.abandon()
         why = getattr(exc, "strerror", None) or exc
@@ -580,6 +641,8 @@ def record(args) -> int:
             pass
         return 1
     finally:
+        control.shutdown()
+        services.destroy_node()
         cli.close()
     write_metadata(out, meta)
     print(f"{tag} Recording stopped: {out}", flush=True)
