@@ -886,3 +886,55 @@ def test_bag_record_pauses_resumes_keeps_custom_data_and_filters_types_leaves_an
     # (/p_leaf and /p_late: no subscriber but this recorder - the others do not take them)
     assert set(counts["types"]) == {"/p_text"}, counts["types"]
     assert "/p_text" in counts["fixed"] and "/p_late" not in counts["fixed"], counts["fixed"]
+
+
+def test_bag_play_clock_topics_and_qos_overrides_as_rosbag2(ros, tmp_path):
+    """--clock-topics: a /clock update, at the message's log time, as each message of those
+    topics is played (none for the others); --qos-profile-overrides-path: the player offers
+    the file's QoS on its topic (best effort here, recorded reliable); a bad file is one
+    line, exit 1."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+    bag = tmp_path / "bag"
+    env = ros_env(ros.domain)
+    rec = subprocess.Popen(["ros2", "bag", "record", "-o", str(bag), "/c_a", "/c_b"], env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                           start_new_session=True)
+    node = ros.probe.node
+    pubs = {t: node.create_publisher(String, t, contract.RELIABLE) for t in ("/c_a", "/c_b")}
+    assert ros.probe.spin_until(lambda: all(p.get_subscription_count() for p in pubs.values()),
+                                30)
+    for k in range(10):
+        for p in pubs.values():
+            p.publish(String(data=str(k)))
+        ros.probe.spin_for(0.05)
+    ros.probe.spin_for(1.5)
+    os.killpg(rec.pid, signal.SIGINT)
+    rec.wait(30)
+    overrides = tmp_path / "qos.yaml"
+    overrides.write_text("/c_a:\n  reliability: best_effort\n  depth: 3\n")
+    clocks, got = [], []
+    node.create_subscription(Clock, "/clock", clocks.append, 100)
+    node.create_subscription(String, "/c_a", got.append,
+                             QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
+    play = subprocess.Popen(["ros2", "bag", "play", str(bag), "--clock-topics", "c_a",
+                             "--qos-profile-overrides-path", str(overrides)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+    offered = []
+    assert ros.probe.spin_until(lambda: offered.extend(
+        i for i in node.get_publishers_info_by_topic("/c_a")
+        if i.node_name == "rosbag2_player") or offered, 30)
+    assert ros.probe.spin_until(lambda: play.poll() is not None, 60), "the play ends"
+    ros.probe.spin_for(0.5)
+    assert offered[0].qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+    assert len(got) == 10 and len(clocks) == 10, (len(got), len(clocks), play.stdout.read())
+    stamps = [contract.stamp_ns(c.clock) for c in clocks]
+    assert stamps == sorted(stamps) and stamps[0] > 10**18  # (log times: wall clock, ns)
+    overrides.write_text("/c_a: {reliability: sometimes}\n")
+    bad = subprocess.run(["ros2", "bag", "play", str(bag), "--qos-profile-overrides-path",
+                          str(overrides)], env=env, capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 1 and "reliability: 'sometimes': not one of" in bad.stderr, \
+        bad.stderr
+    assert "Traceback" not in bad.stderr

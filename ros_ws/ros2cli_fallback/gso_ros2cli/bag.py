@@ -62,6 +62,8 @@ def add_parser(sub):
                    "(0: no limit)")
     v.add_argument("--topic-types", nargs="+", default=[], metavar="TopicType",
                    help="also record every topic of these types")
+    v.add_argument("--qos-profile-overrides-path", default=None, metavar="FILE",
+                   help="a YAML file: topic -> QoS the recorder subscribes with (as play's)")
     v.add_argument("--exclude-topic-types", nargs="+", default=[], metavar="ExcludeTopicTypes",
                    help="topic types not recorded (on top of --all, --topics, --regex)")
     v.add_argument("--no-discovery", action="store_true",
@@ -110,7 +112,18 @@ def add_parser(sub):
     v.add_argument("--exclude-topics", nargs="+", default=[], metavar="topic")
     v.add_argument("-l", "--loop", action="store_true")
     v.add_argument("--remap", "-m", nargs="+", default=[])
-    v.add_argument("--clock", type=_positive, nargs="?", const=40.0, default=0.0)
+    clocks = v.add_mutually_exclusive_group()
+    clocks.add_argument("--clock", type=_positive, nargs="?", const=40.0, default=0.0)
+    clocks.add_argument("--clock-topics", nargs="+", default=[], metavar="topic",
+                        help="a /clock update (the message's log time) as each message on "
+                        "these topics is played")
+    clocks.add_argument("--clock-topics-all", action="store_true",
+                        help="a /clock update before each message played")
+    v.add_argument("--read-ahead-queue-size", type=int, default=1000,
+                   help="accepted for rosbag2's command lines (this player reads as it plays)")
+    v.add_argument("--qos-profile-overrides-path", default=None, metavar="FILE",
+                   help="a YAML file: topic -> QoS (history, depth, reliability, durability, "
+                   "deadline, lifespan, liveliness, liveliness_lease_duration)")
     v.add_argument("-d", "--delay", type=float, default=0.0)
     v.add_argument("--start-offset", type=_non_negative_s, default=0.0,
                    help="Start the playback player this many seconds into the bag file.")
@@ -206,6 +219,64 @@ PLUGINS = {"storage": [
      "rosbag2_storage::storage_interfaces::ReadWriteInterface"),
     ("sqlite3", "Plugin to write to SQLite3 databases", "rosbag2_storage_plugins::SqliteStorage",
      "rosbag2_storage::storage_interfaces::ReadWriteInterface")]}
+
+
+QOS_DURATIONS = ("deadline", "lifespan", "liveliness_lease_duration")
+QOS_VALUES = ("depth", "avoid_ros_namespace_conventions")
+QOS_POLICIES = ("history", "reliability", "durability", "liveliness")
+
+
+def qos_overrides(path: str | None) -> dict:
+    """rosbag2's --qos-profile-overrides-path: a YAML mapping of topic -> QoS fields (the
+    policies by their short names, depth, durations as {sec, nsec}); one line for a file
+    that is not one."""
+    if path is None:
+        return {}
+    from rclpy import qos as q
+    from rclpy.duration import Duration
+
+    from gso_msgs_py.params_yaml import load_params_text
+    try:
+        with open(path, encoding="utf-8") as f:
+            doc = load_params_text(f.read())  # (no anchors, bounded depth)
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise CliError(f"--qos-profile-overrides-path {path}: "
+                       f"{getattr(exc, 'strerror', None) or exc}") from None
+    if not isinstance(doc, dict):
+        raise CliError(f"--qos-profile-overrides-path {path}: not a mapping of topic -> QoS")
+    policy = {"history": q.HistoryPolicy, "reliability": q.ReliabilityPolicy,
+              "durability": q.DurabilityPolicy, "liveliness": q.LivelinessPolicy}
+    out = {}
+    for topic, fields in doc.items():
+        if not isinstance(fields, dict):
+            raise CliError(f"{path}: the QoS of {topic!r} is not a mapping")
+        given = {}
+        for key, value in fields.items():
+            try:
+                if key in QOS_DURATIONS:
+                    if not isinstance(value, dict) or set(value) != {"sec", "nsec"}:
+                        raise ValueError("a duration is {sec: S, nsec: N}")
+                    d = Duration(seconds=value["sec"], nanoseconds=value["nsec"])
+                    if d.nanoseconds < 0:
+                        raise ValueError("a duration may not be negative")
+                    given[key] = d
+                elif key in QOS_POLICIES:
+                    names = policy[key].short_keys()
+                    if str(value) not in names:
+                        raise ValueError(f"not one of {', '.join(names)}")
+                    given[key] = policy[key].get_from_short_key(str(value))
+                elif key in QOS_VALUES:
+                    if isinstance(value, bool) != (key != "depth") or value < 0:
+                        raise ValueError("must be a number >= 0" if key == "depth"
+                                         else "must be true or false")
+                    given[key] = value
+                else:
+                    raise ValueError("not a QoS field")
+            except (KeyError, ValueError, TypeError) as exc:
+                raise CliError(f"{path}: {topic}: {key}: {value!r}: {exc}") from None
+        out[topic if str(topic).startswith("/") else f"/{topic}"] = q.QoSProfile(
+            **{"depth": 10, **given})
+    return out
 
 
 def list_plugins(kind: str, verbose: bool) -> int:
@@ -368,6 +439,7 @@ def play(args) -> int:
     # the fallback's pause and resume are std_srvs/srv/Trigger)
     node.create_service(Trigger, "~/pause", service(paused.set))
     node.create_service(Trigger, "~/resume", service(paused.clear))
+    overrides = qos_overrides(args.qos_profile_overrides_path)
     pubs = {}
     for name, md in topics.items():
         profiles = md.get("offered_qos_profiles") or []
@@ -377,10 +449,10 @@ def play(args) -> int:
             warn(f"Topic {name} is not played: its type {md['type']} is not installed "
                  f"here ({exc})")
             continue
-        pubs[name] = node.create_publisher(msg_type, remap.get(name, name),
-                                           recorded_qos(profiles if isinstance(profiles, list)
-                                                        else []))
-    clock_pub = node.create_publisher(Clock, "/clock", 10) if args.clock else None
+        pubs[name] = node.create_publisher(msg_type, remap.get(name, name), overrides.get(
+            name) or recorded_qos(profiles if isinstance(profiles, list) else []))
+    clock_pub = node.create_publisher(Clock, "/clock", 10) \
+        if args.clock or args.clock_topics or args.clock_topics_all else None
     files = [bag / f for f in meta["relative_file_paths"]]
     for path in files:
         if not path.is_file():
@@ -444,6 +516,7 @@ def _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn) -> No
     from gso_msgs_py.contract import time_from_ns
     t0 = wall0 = None
     next_clock = 0.0
+    clock_topics = {t if t.startswith("/") else "/" + t for t in args.clock_topics}
     offset = round(args.start_offset * 1e9)
     for path in files:
         if not path.is_file():
@@ -467,7 +540,7 @@ def _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn) -> No
                     wall0 += time.monotonic() - now
                     due += time.monotonic() - now
                     continue
-                if clock_pub is not None and now >= next_clock:
+                if args.clock and now >= next_clock:
                     bag_ns = t0 + int((now - wall0) * args.rate * 1e9)
                     clock_pub.publish(Clock(clock=time_from_ns(bag_ns)))
                     next_clock = now + 1.0 / args.clock
@@ -476,6 +549,8 @@ def _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn) -> No
                 executor.spin_once(timeout_sec=min(due - now, 0.02))
             if stop.is_set():
                 return
+            if args.clock_topics_all or channel.topic in clock_topics:
+                clock_pub.publish(Clock(clock=time_from_ns(message.log_time)))
             pub.publish(bytes(message.data))
 
 
@@ -530,6 +605,7 @@ def record(args) -> int:
         raise CliError("--max-bag-size and --max-bag-duration must be >= 0 (0: no split)")
     if args.polling_interval <= 0:
         raise CliError(f"--polling-interval must be > 0 ms, got {args.polling_interval}")
+    overrides = qos_overrides(args.qos_profile_overrides_path)
     custom = {}
     for item in args.custom_data:
         key, sep, value = item.partition("=")
@@ -601,7 +677,8 @@ def record(args) -> int:
                               type_hash)
                 sub = cli.node.create_subscription(
                     get_interface(tname), topic, lambda _m: None,
-                    qos_for_topic(cli.node, topic, depth=1000), raw=True)
+                    overrides.get(topic) or qos_for_topic(cli.node, topic, depth=1000),
+                    raw=True)
                 by_sub[sub] = topic
                 print(f"{tag} Subscribed to topic '{topic}'", flush=True)
 
