@@ -104,7 +104,7 @@ launch:
 
 @pytest.mark.parametrize("entity, message", [
     ("- node: {pkg: gso_controller, exec: homeokinetic, emulate_tty: 'true'}",
-     "test.launch.yaml:3: 'node' has attribute(s) emulate_tty"),
+     "test.launch.yaml:3: emulate_tty must be a bool"),
     ("- node: {pkg: gso_controller, exec: homeokinetic, sigterm_timeout: '2'}",
      "'node' attribute 'sigterm_timeout' must be a float, got str '2'"),
     # (launch takes .inf, and the launch can then be stopped only by SIGKILL, the node

@@ -486,7 +486,7 @@ def _ros_value(value) -> str:
 COMMON = {"if", "unless", "__line__", "__xml__"}  # (__xml__: read from an XML file)
 # what becomes of a process when it ends (launch's ExecuteProcess attributes)
 LIFECYCLE = {"respawn", "respawn_delay", "respawn_max_retries", "on_exit", "sigterm_timeout",
-             "sigkill_timeout"}
+             "sigkill_timeout", "emulate_tty"}
 ENTITIES = {
     "arg": {"name", "default", "description", "choice"},
     "let": {"name", "value"},
@@ -771,7 +771,12 @@ def _lifecycle(body: dict, scope: Scope, where: Where) -> dict:
     respawn_max_retries (< 0: for ever), on_exit (only 'shutdown': the launch ends when
     the process does), as launch's ExecuteProcess."""
     out = {"respawn": False, "respawn_delay": 0.0, "respawn_max_retries": -1,
-           "shutdown_on_exit": False}
+           "shutdown_on_exit": False, "tty": False}
+    if "emulate_tty" in body:  # (launch: the process's stdout and stderr are terminals)
+        if not isinstance(body["emulate_tty"], bool):
+            raise where.error(f"emulate_tty must be a bool (true or false), got "
+                              f"{body['emulate_tty']!r}")
+        out["tty"] = body["emulate_tty"]
     if "respawn" in body:
         text = substitute(body["respawn"], scope, where)
         value = _yaml_value({"1": "true", "0": "false"}.get(text, text))
@@ -1094,7 +1099,15 @@ class LaunchLog:
 def _pump(stream, label: str, screen: bool, log: LaunchLog | None) -> None:
     """One output stream of a process: to the screen (prefixed with its name) and/or the
     launch log file, as `output` says (launch's log: stdout to the log, stderr to both)."""
-    for line in iter(stream.readline, b""):
+    while True:
+        try:
+            line = stream.readline()
+        except OSError:  # (a terminal's reading end: EIO once the process has ended)
+            break
+        if not line:
+            break
+        if line.endswith(b"\r\n"):  # (a terminal writes \r\n: emulate_tty)
+            line = line[:-2] + b"\n"
         text = f"[{label}] {line.decode(errors='replace')}"
         if screen:
             say(text)
@@ -1218,11 +1231,20 @@ def supervise(entities: list[dict], log: LaunchLog, debug: bool = False) -> int:
             gone = sorted(set(os.environ) - set(ent["env"]))
             log.say(f"[DEBUG] [{label}]: cmd {ent['cmd']!r}, cwd {ent['cwd']!r}, env set "
                     f"{changed!r}, env unset {gone!r}")
+        ends = [os.openpty() for _ in range(2)] if ent.get("tty") else None
         try:
-            p = subprocess.Popen(ent["cmd"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+            p = subprocess.Popen(ent["cmd"], stdout=ends[0][1] if ends else subprocess.PIPE,
+                                 stderr=ends[1][1] if ends else subprocess.PIPE,
                                  start_new_session=True, preexec_fn=dies_with_me(),
                                  env={**ent["env"], "PYTHONUNBUFFERED": "1"}, cwd=ent["cwd"])
+            if ends:  # (emulate_tty: the process writes to terminals, read here)
+                p.stdout, p.stderr = (os.fdopen(master, "rb") for master, _ in ends)
+                for _, slave in ends:
+                    os.close(slave)
         except OSError as exc:  # not there, not executable, a bad cwd: the rest runs on
+            for master, slave in ends or ():
+                os.close(master)
+                os.close(slave)
             code = 1  # (launch's own line, and its reason without launch's traceback)
             log.say(f"[ERROR] [{label}]: exception occurred while executing process:\n"
                     f"{type(exc).__name__}: {exc}")

@@ -22,7 +22,7 @@ CHILD_LISTS = {
     "param": {"param": "param"},
 }
 HOLDS_ENTITIES = {"launch", "group", "timer", "ros_timer"}
-BOOLS = {"scoped", "forwarding"}
+BOOLS = {"scoped", "forwarding", "emulate_tty"}
 # attributes that are numbers (launch_xml converts their text; launch.py's YAML reader wants
 # exactly that type, as launch_yaml)
 NUMBERS = {"respawn_delay": float, "respawn_max_retries": int, "sigterm_timeout": float,

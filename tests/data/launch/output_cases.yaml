@@ -338,3 +338,13 @@
     - set_parameter: {name: flag, value: "true"}
     - set_parameter: {name: word, value: "abc"}
     - executable: {cmd: "echo $(param p) $(param flag) $(param word) $(param none default)", name: e, output: screen}
+- case: "emulate_tty: the process writes to terminals"
+  launch: |
+    launch:
+    - executable: {cmd: "python3 -c \"import sys; print(sys.stdout.isatty(), sys.stderr.isatty()); print(2, file=sys.stderr)\"", name: t, output: screen, emulate_tty: true}
+    - executable: {cmd: "python3 -c \"import sys; print(sys.stdout.isatty())\"", name: n, output: both}
+- case: "xml: emulate_tty"
+  xml: |
+    <launch>
+      <executable cmd="python3 -c &quot;import sys; print(sys.stdout.isatty())&quot;" name="x" output="both" emulate_tty="true"/>
+    </launch>
