@@ -364,9 +364,10 @@ def test_the_launcher_prints_and_logs_what_the_upstream_launch_did(tmp_path):
     env = ros_env(fresh_domain())
     ros2 = shutil.which("ros2", path=env["PATH"])
     wrong = []
-    # (most cases wait - timers, Ctrl-C escalations, respawn delays -: three at a time,
-    # the interrupted ones, the longest, first)
-    with ThreadPoolExecutor(3) as pool:
+    # (most cases wait - timers, Ctrl-C escalations, respawn delays -: two at a time, the
+    # interrupted ones, the longest, first; their processes must be up within 1.5 s, so
+    # not more beside them)
+    with ThreadPoolExecutor(2) as pool:
         started = {i: pool.submit(launch, ros2, cases[i], env)
                    for i in sorted(range(len(cases)), key=lambda i: "interrupt" not in cases[i])}
         results = [started[i].result() for i in range(len(cases))]

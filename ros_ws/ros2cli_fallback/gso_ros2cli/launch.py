@@ -502,7 +502,7 @@ ENTITIES = {
     "append_env": {"name", "value", "prepend", "separator"}, "reset_env": set(),
     "set_parameter": {"name", "value"}, "set_remap": {"from", "to"},
     "set_parameters_from_file": {"filename"},
-    "log": {"message"}, "shutdown": {"reason"},
+    "log": {"message"}, "shutdown": {"reason"}, "reset": {"keep"},
     "set_ros_log_dir": {"new_log_dir"}, "set_use_sim_time": {"value"},
 }
 OUTPUTS = ("log", "screen", "both")
@@ -628,7 +628,8 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
         kind, body = keys[0], item[keys[0]]
         if kind in ("group", "timer", "ros_timer") and isinstance(body, list):  # its children
             body = {"children": body}
-        if kind in ("reset_env", "shutdown") and body is None:  # (`- reset_env:`: nothing)
+        if kind in ("reset_env", "shutdown") and body is None:  # (`- reset_env:`: nothing;
+            # `- reset:` fails in launch_yaml 3.4, so it is refused here too)
             body = {}
         _check(kind, body, where)
         where = Where(path, body.get("__line__", where.line))
@@ -683,6 +684,17 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
                 scope.env[name] = value + sep + old if prepend else old + sep + value
             else:
                 scope.env[name] = value
+        elif kind == "reset":  # launch's ResetLaunchConfigurations: all of them, then `keep`
+            kept = {}
+            for k in body.get("keep", []):  # (evaluated before the clearing)
+                if not isinstance(k, dict) or set(k) - COMMON != {"name", "value"}:
+                    raise where.error("each 'keep' of a reset is {name: ..., value: ...}")
+                kept[substitute(str(k["name"]), scope, where)] = substitute(
+                    str(k["value"]), scope, where)
+            scope.configs.clear()  # (launch_ros keeps its namespace, set_parameter and
+            scope.configs.update(kept)  # set_remap in them: gone too)
+            scope.namespace = ""
+            del scope.params[:], scope.remaps[:]
         elif kind == "reset_env":  # launch's ResetEnvironment: the launch's own again
             scope.env.clear()
             scope.env.update(scope.origin_env)

@@ -19,6 +19,7 @@ CHILD_LISTS = {
     "arg": {"choice": "choice"},
     "include": {"arg": "arg"},
     "group": {"keep": "keep"},
+    "reset": {"keep": "keep"},
     "param": {"param": "param"},
 }
 HOLDS_ENTITIES = {"launch", "group", "timer", "ros_timer"}

@@ -377,3 +377,20 @@
         output: screen
         remap: [{from: chatter, to: by_remap}]
         ros_args: "-r __node:=by_ros_args -r __ns:=/by_ros_args_ns -r chatter:=by_ros_args_chat"
+- case: "reset clears the launch configurations, namespace and set_parameter, then keeps"
+  launch: |
+    launch:
+    - arg: {name: x, default: 'one'}
+    - push-ros-namespace: {namespace: ns}
+    - set_parameter: {name: g, value: "1"}
+    - set_remap: {from: chatter, to: remapped}
+    - reset:
+        keep: [{name: y, value: "$(var x)-kept"}]
+    - node: {exec: REPORT, name: h, output: screen, args: "$(var y)"}
+- case: "xml: reset with keep"
+  xml: |
+    <launch>
+      <let name="x" value="one"/>
+      <reset><keep name="y" value="$(var x)-kept"/></reset>
+      <node exec="REPORT" name="h" output="screen" args="$(var y)"/>
+    </launch>

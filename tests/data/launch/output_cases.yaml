@@ -348,3 +348,14 @@
     <launch>
       <executable cmd="python3 -c &quot;import sys; print(sys.stdout.isatty())&quot;" name="x" output="both" emulate_tty="true"/>
     </launch>
+- case: "after a reset a configuration it did not keep is gone"
+  launch: |
+    launch:
+    - arg: {name: x, default: 'one'}
+    - reset: {keep: [{name: y, value: 'k'}]}
+    - executable: {cmd: "echo $(var y no-y) $(var x no-x)", name: e, output: screen}
+- case: "an empty reset fails in launch_yaml"
+  launch: |
+    launch:
+    - reset:
+    - executable: {cmd: "echo never", name: e, output: screen}
