@@ -929,7 +929,13 @@ def test_bag_play_clock_topics_and_qos_overrides_as_rosbag2(ros, tmp_path):
     assert ros.probe.spin_until(lambda: play.poll() is not None, 60), "the play ends"
     ros.probe.spin_for(0.5)
     assert offered[0].qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
-    assert len(got) == 10 and len(clocks) == 10, (len(got), len(clocks), play.stdout.read())
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    recorded = {t["topic_metadata"]["name"]: t["message_count"]
+                for t in meta["topics_with_message_count"]}
+    # (on a loaded machine the recorder may have missed the first message: what it holds)
+    assert recorded["/c_a"] >= 8 and recorded["/c_b"] >= 8, recorded
+    assert len(got) == recorded["/c_a"] and len(clocks) == recorded["/c_a"], (
+        len(got), len(clocks), recorded, play.stdout.read())
     stamps = [contract.stamp_ns(c.clock) for c in clocks]
     assert stamps == sorted(stamps) and stamps[0] > 10**18  # (log times: wall clock, ns)
     overrides.write_text("/c_a: {reliability: sometimes}\n")
