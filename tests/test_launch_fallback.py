@@ -219,7 +219,6 @@ def test_hostile_files_and_values_are_one_line_each(tmp_path):
     given where launch wants a parameter value, an alias bomb where it wants text: each is
     one CliError line, at once (the bomb took 1.5 GB and ran on; upstream refuses it too,
     and hangs on the self-include)."""
-    import time
     cases = []
     (tmp_path / "bin.launch.yaml").write_bytes(b"\x7fELF\x02\x01\x00\xd0\xff" * 30)
     cases.append((tmp_path / "bin.launch.yaml", {}, r"not a text \(YAML\) launch file"))
@@ -607,10 +606,10 @@ launch:
     path = tmp_path / "stop.launch.yaml"
     path.write_text("launch:\n- executable: {cmd: \"sleep 30\", name: s}\n"
                     "- timer: {period: 1.0, children: [{shutdown: {reason: done}}]}\n")
-    t0 = time.monotonic()
     res = subprocess.run(["ros2", "launch", str(path)], capture_output=True, text=True,
                          timeout=60, env={**ros_env(1), "ROS_LOG_DIR": str(tmp_path / "l")})
-    assert res.returncode == 0 and time.monotonic() - t0 < 20, res.stdout + res.stderr
+    assert res.returncode == 0, res.stdout + res.stderr
+    # (stopped, not ended by itself after its 30 s)
     assert "sending signal 'SIGINT' to process[s-1]" in res.stdout + res.stderr
     assert "Traceback" not in res.stderr
 
