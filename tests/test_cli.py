@@ -348,7 +348,11 @@ def replay_the_demo_bag(ros, bag) -> None:
         recorded = [m.log_time for _, ch, m in make_reader(f).iter_messages(
             log_time_order=True) if ch.topic == "/sensors"]
     assert len(recorded) > 1000
-    recorded = [t for t in recorded if t - recorded[0] <= 4e9]
+    # from where the stream is dense: a recorder that subscribes early also holds the
+    # bridge's first readings, published before it was paused to wait for the monitor
+    dense = next(i for i in range(len(recorded) - 1) if recorded[i + 1] - recorded[i] < 1e8)
+    offset = (recorded[dense] - recorded[0]) / 1e9
+    recorded = [t for t in recorded[dense:] if t - recorded[dense] <= 4e9]
     assert len(recorded) > 500
     got, arrivals = [], []
 
@@ -357,7 +361,8 @@ def replay_the_demo_bag(ros, bag) -> None:
         arrivals.append(time.monotonic())
     sub = ros.probe.node.create_subscription(JointState, "/sensors", lambda m: None, QoSProfile(
         depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-    proc = play(ros, bag, "--topics", "/sensors", "--playback-duration", "4")
+    proc = play(ros, bag, "--topics", "/sensors", "--start-offset", f"{offset:.9f}",
+                "--playback-duration", "4")
     expected = (recorded[-1] - recorded[0]) / 1e9
     end = time.monotonic() + 60 + 3 * expected  # drained, not spun: keeps up with ~1 kHz
     while len(got) < len(recorded) and time.monotonic() < end:
