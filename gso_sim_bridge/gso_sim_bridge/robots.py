@@ -41,6 +41,7 @@ DIVERGED_SPIN = 1e3  # rad/s
 _POSITION2, _SPEED2, _SPIN2 = DIVERGED_POSITION ** 2, DIVERGED_SPEED ** 2, DIVERGED_SPIN ** 2
 MAX_PHYSICS_STEP = 0.02  # s: ODE's LpzRobots step is 10 ms, MuJoCo's model step 2.5 ms
 WALL_RGBA = (0.55, 0.45, 0.35, 1.0)
+OBSTACLE_RGBA = (0.45, 0.55, 0.65, 1.0)
 ROBOT_NAMES = ("spherical", "twowheeled", "mjcf")  # (their classes: registry.py)
 
 # The parameters that define a simulated robot: the one place of their defaults, bounds
@@ -80,7 +81,6 @@ ROBOT_PARAMS = (
 )
 _SPEC = {p.name: p for p in ROBOT_PARAMS}
 BRIDGE_DEFAULTS = {p.name: p.default for p in ROBOT_PARAMS}
-OBSTACLE_RGBA = (0.45, 0.55, 0.65, 1.0)
 
 
 @dataclass(frozen=True)

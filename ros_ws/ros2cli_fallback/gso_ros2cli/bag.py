@@ -32,7 +32,15 @@ from .bag_storage import (
     schema_text,
     storage_files,
 )
-from .common import CliError, CliNode, get_interface, hidden, matching_qos, qos_for_topic
+from .common import (
+    CliError,
+    CliNode,
+    absolute_name,
+    get_interface,
+    hidden,
+    matching_qos,
+    qos_for_topic,
+)
 
 __all__ = ["SplitWriter", "bag_metadata", "schema_text"]  # (tests use them from here)
 
@@ -274,9 +282,30 @@ def qos_overrides(path: str | None) -> dict:
                     raise ValueError("not a QoS field")
             except (KeyError, ValueError, TypeError) as exc:
                 raise CliError(f"{path}: {topic}: {key}: {value!r}: {exc}") from None
-        out[topic if str(topic).startswith("/") else f"/{topic}"] = q.QoSProfile(
+        out[absolute_name(str(topic))] = q.QoSProfile(
             **{"depth": 10, **given})
     return out
+
+
+def pause_services(node, paused: threading.Event, running: str, said=None) -> None:
+    """The player's and the recorder's ~/pause and ~/resume: set or clear `paused`, answer
+    'paused' or `running`, and said(paused) if given. (rosbag2's are rosbag2_interfaces/srv/*,
+    which is not installable here: std_srvs/srv/Trigger.)"""
+    from std_srvs.srv import Trigger
+
+    def service(pause: bool):
+        def call(_req, resp):
+            if pause:
+                paused.set()
+            else:
+                paused.clear()
+            if said is not None:
+                said(pause)
+            resp.success, resp.message = True, "paused" if pause else running
+            return resp
+        return call
+    node.create_service(Trigger, "~/pause", service(True))
+    node.create_service(Trigger, "~/resume", service(False))
 
 
 def list_plugins(kind: str, verbose: bool) -> int:
@@ -390,7 +419,6 @@ def play(args) -> int:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
-    from std_srvs.srv import Trigger
 
     from gso_msgs_py.dds import use_loopback_profile
 
@@ -402,10 +430,9 @@ def play(args) -> int:
         old, sep, new = item.partition(":=")
         if not sep:
             raise CliError(f"remap must be old:=new, got {item!r}")
-        remap[old if old.startswith("/") else "/" + old] = new if new.startswith("/") \
-            else "/" + new
-    wanted = {t if t.startswith("/") else "/" + t for t in args.topics}
-    excluded = {t if t.startswith("/") else "/" + t for t in args.exclude_topics}
+        remap[absolute_name(old)] = absolute_name(new)
+    wanted = {absolute_name(t) for t in args.topics}
+    excluded = {absolute_name(t) for t in args.exclude_topics}
 
     def plays(topic: str) -> bool:
         if topic in excluded or (args.exclude_regex and re.search(args.exclude_regex, topic)):
@@ -428,17 +455,7 @@ def play(args) -> int:
     paused = threading.Event()
     if args.start_paused:
         paused.set()
-
-    def service(action):
-        def call(_req, resp):
-            action()
-            resp.success, resp.message = True, "paused" if paused.is_set() else "playing"
-            return resp
-        return call
-    # (rosbag2's player offers rosbag2_interfaces/srv/*, which is not installable here:
-    # the fallback's pause and resume are std_srvs/srv/Trigger)
-    node.create_service(Trigger, "~/pause", service(paused.set))
-    node.create_service(Trigger, "~/resume", service(paused.clear))
+    pause_services(node, paused, "playing")
     overrides = qos_overrides(args.qos_profile_overrides_path)
     pubs = {}
     for name, md in topics.items():
@@ -516,7 +533,7 @@ def _play_once(files, pubs, clock_pub, args, stop, paused, executor, warn) -> No
     from gso_msgs_py.contract import time_from_ns
     t0 = wall0 = None
     next_clock = 0.0
-    clock_topics = {t if t.startswith("/") else "/" + t for t in args.clock_topics}
+    clock_topics = {absolute_name(t) for t in args.clock_topics}
     offset = round(args.start_offset * 1e9)
     for path in files:
         if not path.is_file():
@@ -562,15 +579,15 @@ def recordable(topic: str, args, publishers: int, type_name: str = "") -> bool:
     --all-services."""
     if is_service_event(topic, type_name):
         return args.all_services
-    named = {t if t.startswith("/") else "/" + t for t in args.topics + args.topics_positional}
+    named = {absolute_name(t) for t in args.topics + args.topics_positional}
     if not (args.all or args.all_topics) and topic not in named and not (
             args.regex and re.search(args.regex, topic)) and type_name not in args.topic_types:
         return False
-    if topic in {t if t.startswith("/") else "/" + t for t in args.exclude_topics}:
+    if topic in {absolute_name(t) for t in args.exclude_topics}:
         return False
     if args.exclude_regex and re.search(args.exclude_regex, topic):
         return False
-    if type_name in getattr(args, "exclude_topic_types", ()):
+    if type_name in args.exclude_topic_types:
         return False
     if hidden(topic) and not args.include_hidden_topics:
         if not _HIDDEN_SAID:
@@ -588,7 +605,7 @@ def _check_topic_name(topic: str) -> None:
     """A topic name rcl would refuse ('/a//b', '/../x', 'a b') is one line, exit 1, as
     rosbag2 refuses it (it was accepted, and nothing was ever recorded)."""
     from rclpy.validate_full_topic_name import validate_full_topic_name
-    full = topic if topic.startswith("/") else "/" + topic
+    full = absolute_name(topic)
     try:
         validate_full_topic_name(full)
     except Exception as exc:  # noqa: BLE001 - rclpy's InvalidTopicNameException
@@ -625,32 +642,23 @@ def record(args) -> int:
     bag = WRITERS[args.storage](out, args.max_bag_duration * NS_PER_S, args.max_bag_size)
     stop = StopFlag()  # (a signal handler takes no lock: see StopFlag)
     by_sub: dict = {}
-    cli = CliNode("bag")
+    cli = CliNode("bag_fallback")  # (the recorder's own subscriber node)
     if args.use_sim_time:  # log time = the node's clock, i.e. /clock
         from rclpy.parameter import Parameter
         cli.node.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
     clock = cli.node.get_clock()
     tag = f"[INFO] [{args.node_name}]:"
-    paused = [args.start_paused]
-
-    def pause_service(value: bool):
-        def call(_req, resp):
-            paused[0] = value
-            print(f"{tag} {'Pausing' if value else 'Resuming'} recording.", flush=True)
-            resp.success, resp.message = True, "paused" if value else "recording"
-            return resp
-        return call
+    paused = threading.Event()
     if args.start_paused:
+        paused.set()
         print(f"{tag} Recording is paused: /{args.node_name}/resume starts it", flush=True)
-    # (rosbag2's recorder offers rosbag2_interfaces/srv/*, not installable here: Trigger;
-    # on a node of their own, whose executor never takes the recorded messages)
+    # (on a node of their own, whose executor never takes the recorded messages)
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from std_srvs.srv import Trigger
     services = rclpy.create_node(args.node_name, start_parameter_services=False,
                                  context=cli.node.context)
-    services.create_service(Trigger, "~/pause", pause_service(True))
-    services.create_service(Trigger, "~/resume", pause_service(False))
+    pause_services(services, paused, "recording", lambda pause: print(
+        f"{tag} {'Pausing' if pause else 'Resuming'} recording.", flush=True))
     control = SingleThreadedExecutor(context=cli.node.context)
     control.add_node(services)
 
@@ -684,7 +692,7 @@ def record(args) -> int:
 
         def write(sub, data):
             now = clock.now().nanoseconds if args.use_sim_time else time.time_ns()
-            if now == 0 or paused[0]:  # sim time before the first /clock: not written
+            if now == 0 or paused.is_set():  # sim time before the first /clock: not written
                 return
             bag.write(by_sub[sub], bytes(data), now)
         next_scan, started = 0.0, time.monotonic()

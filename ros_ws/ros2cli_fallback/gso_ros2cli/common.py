@@ -34,7 +34,7 @@ class CliNode:
     is first needed: a list the daemon answers never loads rclpy (0.4 -> 0.1 s)."""
 
     def __init__(self, name: str = "ros2cli", args=None):
-        self.name = name
+        self.name = name  # the node is _<name>_<pid> (ros2cli's: _ros2cli_<pid>, every verb)
         self.args = args
         self.spin_time = getattr(args, "spin_time", None)
         self.graph = None  # the daemon's answer, when one is used
@@ -56,10 +56,8 @@ class CliNode:
             from gso_msgs_py.dds import use_loopback_profile
             use_loopback_profile()
             rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
-            # (ros2cli's own node is _ros2cli_<pid> for every verb; the bag's is ours)
-            own = f"_ros2cli_{os.getpid()}" if self.name != "bag" else \
-                f"_bag_fallback_{os.getpid()}"
-            node = rclpy.create_node(getattr(self.args, "pub_node_name", None) or own,
+            node = rclpy.create_node(getattr(self.args, "pub_node_name", None)
+                                     or f"_{self.name}_{os.getpid()}",
                                      start_parameter_services=False)
             if getattr(self.args, "use_sim_time", False):
                 from rclpy.parameter import Parameter
@@ -194,7 +192,8 @@ def hidden(name: str) -> bool:
     return any(part.startswith("_") for part in name.split("/"))
 
 
-def absolute_node_name(name: str) -> str:
+def absolute_name(name: str) -> str:
+    """A node, topic or service name as given, or relative: with its leading '/'."""
     return name if name.startswith("/") else "/" + name
 
 

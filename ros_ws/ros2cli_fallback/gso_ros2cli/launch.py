@@ -91,10 +91,11 @@ class Scope:
 
     def __init__(self, configs: dict, env: dict, namespace: str = "", delay: float = 0.0,
                  params: list | None = None, remaps: list | None = None,
-                 origin_env: dict | None = None, log_dir: str = ""):
+                 origin_env: dict | None = None, log_dir: str = "",
+                 conditional: bool = False):
         self.configs, self.env, self.namespace = configs, env, namespace
         self.log_dir = log_dir  # this launch's log folder ($(launch_log_dir))
-        self.conditional = False  # (--show-args: inside an entity with if / unless)
+        self.conditional = conditional  # (--show-args: inside an entity with if / unless)
         # the environment the launch started with: what a group that does not forward
         # starts from (launch's ResetEnvironment), whatever set_env did outside it
         self.origin_env = dict(env) if origin_env is None else origin_env
@@ -108,13 +109,11 @@ class Scope:
         launch_ros), the environment back to the launch's own, set_parameter / set_remap
         dropped."""
         if forwarding:
-            inner = Scope(dict(self.configs), dict(self.env), self.namespace, self.delay,
-                          list(self.params), list(self.remaps), self.origin_env, self.log_dir)
-        else:
-            inner = Scope({}, dict(self.origin_env), "", self.delay, [], [], self.origin_env,
-                          self.log_dir)
-        inner.conditional = self.conditional
-        return inner
+            return Scope(dict(self.configs), dict(self.env), self.namespace, self.delay,
+                         list(self.params), list(self.remaps), self.origin_env, self.log_dir,
+                         self.conditional)
+        return Scope({}, dict(self.origin_env), "", self.delay, [], [], self.origin_env,
+                     self.log_dir, self.conditional)
 
 
 class Where:
@@ -685,12 +684,7 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
             else:
                 scope.env[name] = value
         elif kind == "reset":  # launch's ResetLaunchConfigurations: all of them, then `keep`
-            kept = {}
-            for k in body.get("keep", []):  # (evaluated before the clearing)
-                if not isinstance(k, dict) or set(k) - COMMON != {"name", "value"}:
-                    raise where.error("each 'keep' of a reset is {name: ..., value: ...}")
-                kept[substitute(str(k["name"]), scope, where)] = substitute(
-                    str(k["value"]), scope, where)
+            kept = _kept(body, kind, scope, where)  # (evaluated before the clearing)
             scope.configs.clear()  # (launch_ros keeps its namespace, set_parameter and
             scope.configs.update(kept)  # set_remap in them: gone too)
             scope.namespace = ""
@@ -714,17 +708,11 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
         elif kind == "group":
             forwarding = _flag(body, "forwarding", where)
             inner = scope.child(forwarding) if _flag(body, "scoped", where) else scope
-            for kept in body.get("keep", []):  # (launch: evaluated outside, set inside)
-                if not isinstance(kept, dict) or set(kept) - COMMON != {"name", "value"}:
-                    raise where.error("each 'keep' of a group is {name: ..., value: ...}")
-                inner.configs[substitute(str(kept["name"]), scope, where)] = substitute(
-                    str(kept["value"]), scope, where)
+            inner.configs.update(_kept(body, kind, scope, where))  # (evaluated outside)
             _entities(body.get("children") or [], path, inner, entities, shown, including)
         elif kind == "set_ros_log_dir":  # launch_ros': ROS_LOG_DIR from here on (in scope)
-            current = scope.env.get("ROS_LOG_DIR") or os.path.join(
-                scope.env.get("ROS_HOME", os.path.expanduser("~/.ros")), "log")
             scope.env["ROS_LOG_DIR"] = os.path.join(
-                current, substitute(str(body["new_log_dir"]), scope, where))
+                ros_log_dir(scope.env), substitute(str(body["new_log_dir"]), scope, where))
         elif kind == "set_use_sim_time":  # launch_ros': the clock of the ros_timers after it
             raise where.error("set_use_sim_time from a launch file fails in Jazzy's launch_ros "
                               "0.26, whatever its value (it gives the parameter the text, not a "
@@ -741,8 +729,8 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
                 raise where.error(f"timer period {seconds} must be >= 0 s")
             # (not scoped: its children act in the same configurations, later)
             inner = Scope(scope.configs, scope.env, scope.namespace, scope.delay + seconds,
-                          scope.params, scope.remaps, scope.origin_env, scope.log_dir)
-            inner.conditional = scope.conditional
+                          scope.params, scope.remaps, scope.origin_env, scope.log_dir,
+                          scope.conditional)
             _entities(body.get("children") or [], path, inner, entities, shown, including)
         elif kind == "include":
             # (not scoped, as in launch: what the included file declares stays visible)
@@ -760,6 +748,17 @@ def _entities(items: list, path: str, scope: Scope, entities: list, shown,
         elif shown is None:
             entities.append({**(_node(body, scope, where) if kind == "node"
                                 else _executable(body, scope, where)), "delay": scope.delay})
+
+
+def _kept(body: dict, kind: str, scope: Scope, where: Where) -> dict:
+    """The `keep` list of a group or a reset, substituted in `scope`: name -> value."""
+    out = {}
+    for kept in body.get("keep", []):
+        if not isinstance(kept, dict) or set(kept) - COMMON != {"name", "value"}:
+            raise where.error(f"each 'keep' of a {kind} is {{name: ..., value: ...}}")
+        out[substitute(str(kept["name"]), scope, where)] = substitute(
+            str(kept["value"]), scope, where)
+    return out
 
 
 def _global_param(raw: str, scope: Scope, where: Where) -> str:
@@ -1056,13 +1055,17 @@ def say(line: str) -> None:
             os.close(devnull)
 
 
+def ros_log_dir(env) -> str:
+    """ROS' log folder in an environment: $ROS_LOG_DIR, else $ROS_HOME/log (~/.ros/log)."""
+    return env.get("ROS_LOG_DIR") or os.path.join(
+        env.get("ROS_HOME", os.path.expanduser("~/.ros")), "log")
+
+
 def log_folder() -> str:
-    """The folder a launch started now logs to: $ROS_LOG_DIR or ~/.ros/log, then the time,
-    the host and the pid, as launch names it."""
+    """The folder a launch started now logs to: ros_log_dir(), then the time, the host and
+    the pid, as launch names it."""
     import socket
-    base = os.environ.get("ROS_LOG_DIR") or os.path.join(
-        os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "log")
-    return os.path.join(base, time.strftime("%Y-%m-%d-%H-%M-%S-") +
+    return os.path.join(ros_log_dir(os.environ), time.strftime("%Y-%m-%d-%H-%M-%S-") +
                         f"{time.time_ns() % 10**6:06d}-{socket.gethostname()}-{os.getpid()}")
 
 

@@ -14,6 +14,7 @@ from ament_index_python.packages import PackageNotFoundError, get_package_share_
 from .common import (
     CliError,
     CliNode,
+    absolute_name,
     add_strategy_args,
     fill,
     get_interface,
@@ -114,7 +115,7 @@ def _split(full: str) -> tuple[str, str]:
 
 
 def node_main(args) -> int:
-    with CliNode("node", args) as cli:
+    with CliNode(args=args) as cli:
         cli.discover(own=args.verb != "list")
         if args.verb == "list":
             names = cli.node_names(unique=False, hidden=args.all)
@@ -151,7 +152,7 @@ def node_main(args) -> int:
 
 
 def service_main(args) -> int:
-    with CliNode("service", args) as cli:
+    with CliNode(args=args) as cli:
         cli.discover(own=args.verb in ("call", "info"))
         if args.verb == "type":
             name = args.service_name if args.service_name.startswith("/") else \
@@ -195,7 +196,7 @@ def _call(cli, args) -> int:
     except yaml.YAMLError as exc:
         raise CliError(f"the values are not YAML: {' '.join(str(exc).split())}") from None
     fill(request, values)
-    name = args.service_name if args.service_name.startswith("/") else "/" + args.service_name
+    name = absolute_name(args.service_name)
     client = cli.node.create_client(cls, name)
     if not client.service_is_ready():
         print("waiting for service to become available...", flush=True)

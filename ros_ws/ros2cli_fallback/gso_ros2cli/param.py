@@ -10,7 +10,7 @@ from rcl_interfaces.msg import Parameter, ParameterType
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
 from rclpy.parameter import get_parameter_value, parameter_value_to_python
 
-from .common import CliError, CliNode, absolute_node_name, add_strategy_args
+from .common import CliError, CliNode, absolute_name, add_strategy_args
 
 TYPE_NAMES = {ParameterType.PARAMETER_BOOL: "boolean", ParameterType.PARAMETER_INTEGER: "integer",
               ParameterType.PARAMETER_DOUBLE: "double", ParameterType.PARAMETER_STRING: "string",
@@ -77,7 +77,7 @@ def add_parser(sub):
 
 
 def _node(cli: CliNode, name: str, args=None) -> str:
-    full = absolute_node_name(name)
+    full = absolute_name(name)
     hidden = bool(getattr(args, "include_hidden_nodes", False))
     timeout = getattr(args, "timeout", None)
     if not cli.wait_for_node(full, 5.0 if timeout is None else timeout, hidden,
@@ -98,7 +98,7 @@ def _get(cli, node, names):
 
 
 def main(args) -> int:
-    with CliNode("param", args) as cli:
+    with CliNode(args=args) as cli:
         cli.discover()
         if args.verb == "list":
             nodes = [_node(cli, args.node_name, args)] if args.node_name else \
@@ -260,7 +260,7 @@ def _sections_for(doc: dict, node: str, use_wildcard: bool) -> list[str]:
     node's too: ros2cli #863; the later ros2param loads only the node's.)"""
     own, matched = [], []
     for key in doc:
-        name = str(key) if str(key).startswith("/") else "/" + str(key)
+        name = absolute_name(str(key))
         if name == node:
             own.append(key)
         elif use_wildcard and "*" in name:

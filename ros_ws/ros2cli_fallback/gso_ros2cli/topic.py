@@ -11,6 +11,7 @@ import yaml
 from .common import (
     CliError,
     CliNode,
+    absolute_name,
     add_strategy_args,
     fill,
     get_interface,
@@ -169,12 +170,8 @@ def _qos(cli, args, topic: str, depth: int = 10):
     return qos
 
 
-def _topic(name: str) -> str:
-    return name if name.startswith("/") else "/" + name
-
-
 def main(args) -> int:
-    with CliNode("topic", args) as cli:
+    with CliNode(args=args) as cli:
         # (list, type, find: the daemon's answer, list -v's counts too)
         cli.discover(own=args.verb not in ("list", "type", "find"))
         return {"list": _list, "echo": _echo, "hz": _hz, "bw": _bw, "delay": _delay,
@@ -225,7 +222,7 @@ def _type(cli, args) -> int:
 
 
 def _resolve(cli, args):
-    topic = _topic(args.topic_name)
+    topic = absolute_name(args.topic_name)
     tname = getattr(args, "message_type", None) or topic_type(cli, topic)
     if tname is None:
         raise CliError(f"Could not determine the type for the passed topic '{topic}'")
@@ -358,7 +355,7 @@ def _hz(cli, args) -> int:
 def _wait_for_type(cli, args, end: float):
     """The topic and its message class, waiting until it is published (as ros2topic's bw
     and delay wait) or `end`: then the class is None."""
-    topic = _topic(args.topic_name)
+    topic = absolute_name(args.topic_name)
     tname = None
     while tname is None:
         tname = topic_type(cli, topic, timeout=max(0.0, min(2.0, end - time.monotonic())))
@@ -447,7 +444,7 @@ def _delay(cli, args) -> int:
 
 
 def _info(cli, args) -> int:
-    topic = _topic(args.topic_name)
+    topic = absolute_name(args.topic_name)
     types = dict(cli.topic_names_and_types()).get(topic)
     if not types:
         raise CliError(f"Unknown topic '{topic}'")
@@ -465,7 +462,7 @@ def _info(cli, args) -> int:
 
 
 def _pub(cli, args) -> int:
-    topic = _topic(args.topic_name)
+    topic = absolute_name(args.topic_name)
     cls = get_interface(args.message_type)
     msg = cls()
     text = sys.stdin.buffer.read(1 << 24).decode(errors="replace") if args.stdin \
