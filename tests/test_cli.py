@@ -555,11 +555,11 @@ def test_bag_record_splits_by_size_and_records_by_type(ros, tmp_path):
     # --topic-types alone selects by type (the recorder's own filter, as rosbag2's)
     import argparse
 
+    from gso_ros2cli import bag as bag_cli
     from gso_ros2cli.bag import recordable
-    args = argparse.Namespace(all=False, all_topics=False, topics=[], topics_positional=[],
-                              regex="", exclude_topics=[], exclude_regex="",
-                              include_hidden_topics=False, include_unpublished_topics=False,
-                              all_services=False, topic_types=["sensor_msgs/msg/JointState"])
+    parser = argparse.ArgumentParser()
+    bag_cli.add_parser(parser.add_subparsers())
+    args = parser.parse_args(["bag", "record", "--topic-types", "sensor_msgs/msg/JointState"])
     assert recordable("/a", args, 1, "sensor_msgs/msg/JointState")
     assert not recordable("/b", args, 1, "std_msgs/msg/String")
 
@@ -896,8 +896,8 @@ def test_bag_record_pauses_resumes_keeps_custom_data_and_filters_types_leaves_an
 def test_bag_play_clock_topics_and_qos_overrides_as_rosbag2(ros, tmp_path):
     """--clock-topics: a /clock update, at the message's log time, as each message of those
     topics is played (none for the others); --qos-profile-overrides-path: the player offers
-    the file's QoS on its topic (best effort here, recorded reliable); a bad file is one
-    line, exit 1."""
+    the file's QoS on its topic (reliable here, recorded best effort: with -w every message
+    arrives, the last one too, before the player ends); a bad file is one line, exit 1."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import String
@@ -907,7 +907,8 @@ def test_bag_play_clock_topics_and_qos_overrides_as_rosbag2(ros, tmp_path):
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                            start_new_session=True)
     node = ros.probe.node
-    pubs = {t: node.create_publisher(String, t, contract.RELIABLE) for t in ("/c_a", "/c_b")}
+    best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    pubs = {t: node.create_publisher(String, t, best_effort) for t in ("/c_a", "/c_b")}
     assert ros.probe.spin_until(lambda: all(p.get_subscription_count() for p in pubs.values()),
                                 30)
     for k in range(10):
@@ -918,13 +919,14 @@ def test_bag_play_clock_topics_and_qos_overrides_as_rosbag2(ros, tmp_path):
     os.killpg(rec.pid, signal.SIGINT)
     rec.wait(30)
     overrides = tmp_path / "qos.yaml"
-    overrides.write_text("/c_a:\n  reliability: best_effort\n  depth: 3\n")
+    overrides.write_text("/c_a:\n  reliability: reliable\n  depth: 100\n")
     clocks, got = [], []
     node.create_subscription(Clock, "/clock", clocks.append, 100)
     node.create_subscription(String, "/c_a", got.append,
-                             QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
+                             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     play = subprocess.Popen(["ros2", "bag", "play", str(bag), "--clock-topics", "c_a",
-                             "--qos-profile-overrides-path", str(overrides)], env=env,
+                             "--qos-profile-overrides-path", str(overrides), "-w", "10000"],
+                            env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)
     offered = []
@@ -933,7 +935,7 @@ def test_bag_play_clock_topics_and_qos_overrides_as_rosbag2(ros, tmp_path):
         if i.node_name == "rosbag2_player") or offered, 30)
     assert ros.probe.spin_until(lambda: play.poll() is not None, 60), "the play ends"
     ros.probe.spin_for(0.5)
-    assert offered[0].qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+    assert offered[0].qos_profile.reliability == ReliabilityPolicy.RELIABLE
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     recorded = {t["topic_metadata"]["name"]: t["message_count"]
                 for t in meta["topics_with_message_count"]}
